@@ -1,0 +1,33 @@
+# One task runner. `make run`: set up + main job; `make test`: set up + tests.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test setup lint bench clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+$(STAMP): $(PY) pyproject.toml
+	$(PY) -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+run: $(STAMP)
+	$(PY) analyses/main.py
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check toolkit analyses tests
+	$(VENV)/bin/ruff format --check toolkit analyses tests
+
+bench: $(STAMP)
+	$(PY) analyses/bench_model.py
+
+clean:
+	rm -rf results

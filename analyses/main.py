@@ -1,0 +1,31 @@
+"""The main job (``make run``): every analysis on the bundled Scorbot model, into ``results/``.
+
+Currently: the model check (``results/model_check/``).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import model_check
+
+STEPS = [("model check (10^4 states)", lambda: model_check.main([]))]
+
+
+def main(argv=None) -> int:
+    t_all = time.perf_counter()
+    for k, (name, step) in enumerate(STEPS, 1):
+        print(f"[{k}/{len(STEPS)}] {name} ...", flush=True)
+        t0 = time.perf_counter()
+        rc = step()
+        if rc != 0:
+            print(f"main: step '{name}' failed with status {rc}", file=sys.stderr)
+            return rc
+        print(f"[{k}/{len(STEPS)}] {name} done in {time.perf_counter() - t0:.1f} s", flush=True)
+    print(f"main job done in {time.perf_counter() - t_all:.1f} s; outputs under results/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""Model check: Pinocchio's M, C, G of the bundled Scorbot URDF against eq. 40 of the paper
+(Table 1's numbers) and against Pinocchio's own identities.
+
+Writes ``results/model_check/``: ``consistency.csv`` and ``consistency.json`` (per quantity
+the max absolute and relative error over the sample; the skew-symmetry residual of
+dM/dt - 2C for Pinocchio's C and for the printed C), and ``model_check.png/.svg`` (error
+distributions; printed-minus-Christoffel C over q2).
+
+    python analyses/model_check.py [--states N] [--seed S] [--urdf PATH] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from toolkit import ToolkitError, load_model
+from toolkit.cli import format_report
+from toolkit.consistency import consistency_check
+from toolkit.io import write_csv, write_json
+from toolkit.params import PAPER_ARM
+from toolkit.plotting import model_check_figure, save_figure
+from toolkit.sampling import random_states
+
+
+def run(states: int = 10_000, seed: int = 0, urdf: str | None = None, out: str | Path = "results/model_check"):
+    out = Path(out)
+    robot = load_model(urdf, geometry=False)
+    report = consistency_check(robot, n=states, seed=seed)
+    rows = [[r.quantity, r.reference, r.unit, r.max_abs, r.max_rel, r.expect] for r in report.rows]
+    rows.append(
+        [
+            "skew residual max|N+N^T| (Pinocchio C)",
+            "0 (skew-symmetric)",
+            "kg m^2/s",
+            report.skew["pinocchio"],
+            "",
+            "equal",
+        ]
+    )
+    if report.skew["printed"] is not None:
+        rows.append(
+            [
+                "skew residual max|N+N^T| (printed C)",
+                "0 (skew-symmetric)",
+                "kg m^2/s",
+                report.skew["printed"],
+                "",
+                "differ",
+            ]
+        )
+    write_csv(out / "consistency.csv", ["quantity", "reference", "unit", "max_abs", "max_rel", "expect"], rows)
+    write_json(out / "consistency.json", report.as_dict())
+    q, _ = random_states(robot, states, seed)
+    v = PAPER_ARM.values()
+    h = v["m2"] * v["L1"] * v["L2"] * np.sin(q[:, 1])
+    save_figure(model_check_figure(report, q[:, 1], h), out / "model_check")
+    return report
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--states", type=int, default=10_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--urdf", default=None)
+    p.add_argument("--out", default="results/model_check")
+    args = p.parse_args(argv)
+    try:
+        if args.states < 1:
+            raise ToolkitError(f"--states must be positive, got {args.states}")
+        report = run(args.states, args.seed, args.urdf, args.out)
+    except ToolkitError as exc:
+        print(f"model_check: error: {exc}", file=sys.stderr)
+        return 2
+    print(format_report(report))
+    print(f"wrote {args.out}/consistency.csv, consistency.json, model_check.png, model_check.svg")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,28 @@
+"""Smoke tests of the analysis scripts on a short sample: they run and write what they promise."""
+
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "analyses"))
+
+import model_check  # noqa: E402
+
+
+def test_model_check_writes_table_and_figure(tmp_path):
+    assert model_check.main(["--states", "300", "--out", str(tmp_path)]) == 0
+    for name in ("consistency.csv", "consistency.json", "model_check.png", "model_check.svg"):
+        assert (tmp_path / name).stat().st_size > 0, f"{name} missing or empty"
+    table = json.loads((tmp_path / "consistency.json").read_text())
+    assert table["n_states"] == 300
+    m = next(r for r in table["rows"] if r["quantity"] == "M")
+    assert m["max_rel"] <= 1e-12, f"M vs eq. 40 in the written table: {m['max_rel']}"
+    assert table["skew_residual"]["pinocchio"] <= 1e-9 < table["skew_residual"]["printed"]
+
+
+def test_model_check_bad_input_exit_2(tmp_path, capsys):
+    assert model_check.main(["--states", "0", "--out", str(tmp_path)]) == 2
+    assert model_check.main(["--urdf", str(tmp_path / "missing.urdf"), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("error" in line for line in err)

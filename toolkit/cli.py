@@ -1,0 +1,235 @@
+"""The ``scorbot`` command: thin over the toolkit.
+
+Every :class:`~toolkit.errors.ToolkitError` and every usage error becomes one line on stderr
+and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from .errors import InputError, ToolkitError
+
+__all__ = ["main"]
+
+UNITS = {
+    "q": "rad",
+    "dq": "rad/s",
+    "M": "kg m^2",
+    "C": "kg m^2/s",
+    "G": "N m",
+    "mass": "kg",
+    "limits": "rad",
+    "velocity_limit": "rad/s",
+    "effort_limit": "N m",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse prints usage + message otherwise)
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+
+def _finite_pair(values, name) -> np.ndarray:
+    a = np.asarray(values, dtype=float)
+    if a.shape != (2,):
+        raise InputError(f"--{name} needs exactly 2 numbers, got {len(values)}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"--{name} must be finite, got {list(values)}")
+    return a
+
+
+def _load(args, geometry=False):
+    from .model import load_model
+
+    return load_model(args.urdf, geometry=geometry)
+
+
+def cmd_dynamics(args) -> dict:
+    from .closed_form import eq40_coriolis_printed, eq40_gravity, eq40_mass_matrix
+    from .consistency import closed_form_for
+    from .dynamics import Dynamics
+
+    q, dq = _finite_pair(args.q, "q"), _finite_pair(args.dq, "dq")
+    robot = _load(args)
+    kind, arm = closed_form_for(robot)  # raises ModelStructureError unless planar 2R
+    dyn = Dynamics(robot)
+    M, C, G = dyn.mass_matrix(q), dyn.coriolis(q, dq), dyn.gravity(q)
+    if kind == "eq40":
+        cf = {"kind": "eq40", "M": eq40_mass_matrix(q), "C": eq40_coriolis_printed(q, dq), "G": eq40_gravity(q)}
+    else:
+        cf = {"kind": "general planar 2R", "M": arm.mass_matrix(q), "C": arm.coriolis(q, dq), "G": arm.gravity(q)}
+    cf["C_christoffel"] = arm.coriolis(q, dq)
+    out = {
+        "urdf": str(robot.urdf_path),
+        "q": q.tolist(),
+        "dq": dq.tolist(),
+        "M": M.tolist(),
+        "C": C.tolist(),
+        "G": G.tolist(),
+        "closed_form": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in cf.items()},
+        "difference": {
+            "M": (M - cf["M"]).tolist(),
+            "C": (C - cf["C"]).tolist(),
+            "C_christoffel": (C - cf["C_christoffel"]).tolist(),
+            "G": (G - cf["G"]).tolist(),
+        },
+        "units": {k: UNITS[k] for k in ("q", "dq", "M", "C", "G")},
+    }
+    if not args.json:
+        _print_dynamics(out)
+    return out
+
+
+def _fmt_mat(a) -> str:
+    a = np.atleast_2d(a)
+    return "\n".join("    [" + ", ".join(f"{x: .9g}" for x in row) + "]" for row in a)
+
+
+def _print_dynamics(out: dict) -> None:
+    print(f"URDF: {out['urdf']}")
+    print(f"q = {out['q']} rad, dq = {out['dq']} rad/s")
+    cf = out["closed_form"]
+    for key, unit in (("M", "kg m^2"), ("C", "kg m^2/s"), ("G", "N m")):
+        print(f"{key} (Pinocchio) [{unit}]:\n{_fmt_mat(out[key])}")
+        print(f"{key} (closed form, {cf['kind']}) [{unit}]:\n{_fmt_mat(cf[key])}")
+        print(f"{key} difference [{unit}]:\n{_fmt_mat(out['difference'][key])}")
+    print(f"C difference from the Christoffel closed form [kg m^2/s]:\n{_fmt_mat(out['difference']['C_christoffel'])}")
+
+
+def model_summary(robot) -> dict:
+    """Links, joints, masses and limits of a loaded model (SI units)."""
+    m = robot.model
+    joints = []
+    for j in range(1, m.njoints):
+        joints.append(
+            {
+                "name": m.names[j],
+                "type": m.joints[j].shortname(),
+                "parent": m.names[m.parents[j]],
+                "lower": float(m.lowerPositionLimit[m.joints[j].idx_q]),
+                "upper": float(m.upperPositionLimit[m.joints[j].idx_q]),
+                "velocity_limit": float(m.velocityLimit[m.joints[j].idx_v]),
+                "effort_limit": float(m.effortLimit[m.joints[j].idx_v]),
+                "mass": float(m.inertias[j].mass),
+                "com": [float(x) for x in m.inertias[j].lever],
+            }
+        )
+    import pinocchio as pin
+
+    links = [f.name for f in m.frames if f.type == pin.FrameType.BODY]
+    return {
+        "urdf": str(robot.urdf_path),
+        "sha256": robot.urdf_sha256,
+        "links": links,
+        "joints": joints,
+        "gravity": [float(x) for x in m.gravity.linear],
+        "units": {
+            "mass": "kg",
+            "com": "m",
+            "lower": "rad",
+            "upper": "rad",
+            "velocity_limit": "rad/s",
+            "effort_limit": "N m",
+            "gravity": "m/s^2",
+        },
+    }
+
+
+def cmd_model(args) -> dict:
+    from .consistency import consistency_check
+
+    if args.states < 1:
+        raise InputError(f"--states must be positive, got {args.states}")
+    robot = _load(args)
+    out = model_summary(robot)
+    report = consistency_check(robot, n=args.states, seed=args.seed)
+    out["consistency"] = report.as_dict()
+    if not args.json:
+        print(f"URDF: {out['urdf']} (sha256 {out['sha256'][:12]}…)")
+        print(f"links: {', '.join(out['links'])}")
+        for jt in out["joints"]:
+            print(
+                f"joint {jt['name']:<10} {jt['type']:<22} parent {jt['parent']:<10} "
+                f"limits [{jt['lower']:+.4f}, {jt['upper']:+.4f}] rad, body mass {jt['mass']:.4g} kg"
+            )
+        print(format_report(report))
+    return out
+
+
+def format_report(report) -> str:
+    lines = [
+        f"consistency over {report.n_states} states (seed {report.seed}), closed form: {report.closed_form}",
+        f"{'quantity':<28}{'reference':<38}{'max abs':>12}{'max rel':>12}  unit",
+    ]
+    for r in report.rows:
+        flag = "" if r.expect == "equal" else "  (expected to differ)"
+        lines.append(f"{r.quantity:<28}{r.reference:<38}{r.max_abs:>12.3e}{r.max_rel:>12.3e}  {r.unit}{flag}")
+    sk = report.skew
+    lines.append(
+        f"skew residual max|N+N^T|, N = dM/dt - 2C: Pinocchio C {sk['pinocchio']:.3e} kg m^2/s"
+        + (f", printed C {sk['printed']:.3e} kg m^2/s" if sk["printed"] is not None else "")
+    )
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="scorbot", description="Model-based analysis of the two-link Scorbot (Han et al. 2013).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    d = sub.add_parser("dynamics", help="M, C, G from Pinocchio and from the closed form at one state")
+    d.add_argument("--q", nargs=2, type=float, required=True, metavar=("Q1", "Q2"), help="joint angles [rad]")
+    d.add_argument("--dq", nargs=2, type=float, required=True, metavar=("V1", "V2"), help="joint rates [rad/s]")
+    d.add_argument("--urdf", help="URDF of a planar 2R arm (default: the bundled Scorbot)")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.set_defaults(func=cmd_dynamics)
+
+    m = sub.add_parser("model", help="links, joints, masses, limits and the consistency table")
+    m.add_argument("--urdf", help="URDF (default: the bundled Scorbot)")
+    m.add_argument("--states", type=int, default=10_000, help="random states of the check (default 10000)")
+    m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.set_defaults(func=cmd_model)
+    return p
+
+
+def _protect_numbers(argv: list[str]) -> list[str]:
+    """argparse takes '-inf', '-nan' or '-1e3' for options; a leading space keeps them values
+    (float() ignores it), so that non-finite input reaches our own finite-ness check."""
+    out = []
+    for a in argv:
+        try:
+            float(a)
+            out.append(" " + a if a.startswith("-") else a)
+        except ValueError:
+            out.append(a)
+    return out
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(_protect_numbers(argv))
+    try:
+        out = args.func(args)
+    except ToolkitError as exc:
+        sys.stderr.write(f"scorbot {args.command}: error: {exc}\n")
+        return 2
+    if getattr(args, "json", False):
+        print(json.dumps(out, indent=2, allow_nan=False, default=_json_default))
+    return 0
+
+
+def _json_default(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    raise TypeError(type(x))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
