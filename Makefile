@@ -28,6 +28,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) analyses/bench_model.py
+	$(PY) analyses/bench_simulate.py
 
 clean:
 	rm -rf results

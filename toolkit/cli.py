@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -179,6 +180,65 @@ def format_report(report) -> str:
     return "\n".join(lines)
 
 
+def run_summary(rec, out) -> dict:
+    """The summary object of a run record (``scorbot simulate --json``)."""
+    err = np.abs(rec.q - rec.q_des).max(axis=0) if len(rec.t) else np.full(rec.q.shape[1], np.nan)
+    return {
+        "controller": rec.meta["controller"]["name"],
+        "duration": float(rec.t[-1] - rec.t[0]),
+        "steps": rec.steps,
+        "wall_time": rec.meta.get("wall_time"),
+        "complete": rec.complete,
+        "stop_reason": rec.meta.get("stop_reason"),
+        "max_abs_error": [float(x) for x in err],
+        "out": str(out) if out is not None else None,
+        "units": {"duration": "s", "wall_time": "s", "max_abs_error": "rad"},
+    }
+
+
+def cmd_simulate(args) -> dict:
+    from .controllers import CONTROLLERS
+    from .friction import LuGre
+    from .plant import Plant
+    from .simulate import simulate
+
+    for name in ("duration", "period"):
+        x = getattr(args, name)
+        if not (math.isfinite(x) and x > 0):
+            raise InputError(f"--{name} must be a positive number of seconds, got {x}")
+    robot = _load(args)
+    controller = CONTROLLERS[args.controller](robot)
+    plant = Plant(robot, None if args.no_friction else LuGre())
+    rec = simulate(plant, controller, duration=args.duration, sample_period=args.period)
+    out = Path(args.out) if args.out else Path("results") / "runs" / f"{args.controller}.npz"
+    rec.save(out)  # saved also when incomplete: the record says where and why it stopped
+    summary = run_summary(rec, out)
+    if not args.json:
+        state = "complete" if rec.complete else f"INCOMPLETE ({rec.meta['stop_reason']})"
+        print(
+            f"{args.controller}: {rec.steps} steps, {summary['duration']:.3f} s simulated in "
+            f"{summary['wall_time']:.3f} s, {state}"
+        )
+        print(f"max |q - q_des| = {summary['max_abs_error']} rad; record: {out}")
+    return summary
+
+
+def cmd_inspect(args) -> dict:
+    from .record import load_record
+
+    rec = load_record(args.record)
+    summary = run_summary(rec, args.record)
+    summary["meta"] = rec.meta
+    summary["signals"] = {k: list(v.shape) for k, v in rec.signals.items()}
+    if not args.json:
+        print(
+            f"{args.record}: controller {summary['controller']}, {rec.steps} steps, "
+            f"{'complete' if rec.complete else 'INCOMPLETE: ' + str(rec.meta.get('stop_reason'))}"
+        )
+        print(f"max |q - q_des| = {summary['max_abs_error']} rad; signals: {summary['signals']}")
+    return summary
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="scorbot", description="Model-based analysis of the two-link Scorbot (Han et al. 2013).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -196,6 +256,23 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=int, default=0)
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_model)
+
+    from .controllers import CONTROLLERS
+
+    s = sub.add_parser("simulate", help="a sampled-data run of a controller on the Scorbot with LuGre friction")
+    s.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
+    s.add_argument("--duration", type=float, default=10.0, help="simulated time [s] (default 10, paper)")
+    s.add_argument("--period", type=float, default=1e-3, help="control sample period [s] (default 1e-3, paper)")
+    s.add_argument("--no-friction", action="store_true", help="plant without LuGre friction")
+    s.add_argument("--urdf", help="URDF of a 2-DoF arm (default: the bundled Scorbot)")
+    s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")
+    s.add_argument("--json", action="store_true", help="print a summary object")
+    s.set_defaults(func=cmd_simulate)
+
+    i = sub.add_parser("inspect", help="check and summarise a run record")
+    i.add_argument("record", help="run record (.npz)")
+    i.add_argument("--json", action="store_true")
+    i.set_defaults(func=cmd_inspect)
     return p
 
 

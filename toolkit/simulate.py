@@ -1,0 +1,156 @@
+"""Sampled-data simulation: a controller sampled every T seconds, its torque held (zero-order
+hold), the plant integrated between samples. Produces a :class:`~toolkit.record.RunRecord`.
+
+A non-finite torque or state, or an interruption, stops the run at that step; the record up
+to there is returned, marked incomplete in ``meta`` with the time and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from . import __version__
+from .controllers.base import Controller
+from .errors import InputError
+from .friction import LuGre
+from .params import Param
+from .plant import Plant
+from .record import SCHEMA_VERSION, RunRecord
+from .reference import PAPER_INITIAL_Q, PAPER_REFERENCE, SineReference
+
+__all__ = ["simulate", "DEFAULT_PERIOD", "default_plant"]
+
+DEFAULT_PERIOD = Param(1e-3, "s", "paper: Section 4 (1 kHz sampling)")
+DEFAULT_DURATION = Param(10.0, "s", "paper: Figs. 3-6 (10 s runs)")
+
+
+def _check_positive(name, x):
+    if not (isinstance(x, (int, float)) and np.isfinite(x) and x > 0):
+        raise InputError(f"{name} must be a positive finite number, got {x!r}")
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    *,
+    duration: float = float(DEFAULT_DURATION),
+    sample_period: float = float(DEFAULT_PERIOD),
+    reference: SineReference = PAPER_REFERENCE,
+    q0=None,
+    dq0=None,
+    z0=None,
+    disturbance: Callable[[float], np.ndarray] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> RunRecord:
+    """Run ``controller`` on ``plant`` for ``duration`` [s] sampled every ``sample_period`` [s].
+
+    q0 [rad], dq0 [rad/s], z0 [rad]: initial state (default: the paper's q(0) = (-0.05, 0.05),
+    dq(0) = 0, z(0) = 0). disturbance: t [s] -> F_d (n,) [N m], sampled and held like u.
+    Integration settings are the plant's (:class:`~toolkit.plant.IntegratorSettings`).
+    """
+    _check_positive("duration", duration)
+    _check_positive("sample period", sample_period)
+    K = int(round(duration / sample_period))
+    if K < 1:
+        raise InputError(f"duration {duration} s is shorter than one sample period {sample_period} s")
+    n = plant.n
+    q = np.array([float(p) for p in PAPER_INITIAL_Q] if q0 is None else q0, dtype=float).reshape(-1)
+    dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
+    z = np.zeros(n) if z0 is None else np.array(z0, dtype=float)
+    for name, a in (("q0", q), ("dq0", dq), ("z0", z)):
+        if a.shape != (n,) or not np.all(np.isfinite(a)):
+            raise InputError(f"{name} must be {n} finite numbers, got {a.tolist()}")
+
+    t = np.arange(K + 1) * sample_period
+    q_des, dq_des, ddq_des = reference(t)
+    Q, DQ, Z = np.empty((K + 1, n)), np.empty((K + 1, n)), np.empty((K + 1, n))
+    U, D = np.empty((K, n)), np.zeros((K, n))
+    Q[0], DQ[0], Z[0] = q, dq, z
+    signals: dict[str, np.ndarray] = {}
+    controller.reset()
+    zero = [0.0] * n
+    stop_reason, done = None, K
+    isfinite = math.isfinite
+    step, control = plant.step, controller.control
+    ql, dql, zl = q.tolist(), dq.tolist(), z.tolist()
+    wall0 = time.perf_counter()
+    k = 0
+    try:
+        for k in range(K):
+            tk = t[k]
+            u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
+            if sig:
+                for name, val in sig.items():
+                    if name not in signals:
+                        signals[name] = np.full((K,) + np.shape(val), np.nan)
+                    signals[name][k] = val
+            ul = u.tolist()
+            if not isfinite(sum(ul)):
+                stop_reason, done = f"non-finite torque from the controller at t = {tk:.6g} s", k
+                break
+            d = zero if disturbance is None else np.asarray(disturbance(tk), dtype=float).tolist()
+            U[k] = ul
+            D[k] = d
+            ql, dql, zl = step(ql, dql, zl, ul, d, sample_period)
+            if not isfinite(ql[0] + ql[1] + dql[0] + dql[1] + zl[0] + zl[1]):
+                stop_reason, done = f"non-finite plant state at t = {t[k + 1]:.6g} s", k
+                break
+            Q[k + 1] = ql
+            DQ[k + 1] = dql
+            Z[k + 1] = zl
+            if progress is not None and (k + 1) % 500 == 0:
+                progress(k + 1, K)
+    except KeyboardInterrupt:
+        stop_reason, done = f"interrupted at t = {t[k]:.6g} s", k
+    wall = time.perf_counter() - wall0
+    cut = done  # samples 0..cut are valid states, u[0..cut-1] valid torques
+    meta = {
+        "schema_version": SCHEMA_VERSION,
+        "toolkit_version": __version__,
+        "complete": stop_reason is None,
+        "stop_reason": stop_reason,
+        "stop_time": None if stop_reason is None else float(t[cut]),
+        "duration": float(duration),
+        "sample_period": float(sample_period),
+        "steps": int(cut),
+        "wall_time": wall,
+        "controller": controller.describe(),
+        "plant": plant.describe(),
+        "reference": reference.as_dict(),
+        "initial_state": {
+            "q": Q[0].tolist(),
+            "dq": DQ[0].tolist(),
+            "z": Z[0].tolist(),
+            "units": ["rad", "rad/s", "rad"],
+        },
+        "disturbance": None if disturbance is None else repr(disturbance),
+        "integrator": {
+            "scheme": "exact mean bristle torque for a frozen rate + RK4 of (q, dq), "
+            "refined near low or reversing rates (toolkit.plant)",
+            **plant.settings.as_dict(),
+            "hold": "zero-order hold of u and F_d over each sample period",
+        },
+        "units": {"t": "s", "q": "rad", "dq": "rad/s", "z": "rad", "u": "N m", "tau_dist": "N m"},
+    }
+    return RunRecord(
+        t=t[: cut + 1],
+        q=Q[: cut + 1],
+        dq=DQ[: cut + 1],
+        z=Z[: cut + 1],
+        q_des=q_des[: cut + 1],
+        dq_des=dq_des[: cut + 1],
+        ddq_des=ddq_des[: cut + 1],
+        u=U[:cut],
+        tau_dist=D[:cut],
+        signals={k: v[:cut] for k, v in signals.items()},
+        meta=meta,
+    )
+
+
+def default_plant(robot, friction: bool = True, gravity: bool = True) -> Plant:
+    """The paper's plant: the model with LuGre friction of Table 1."""
+    return Plant(robot, LuGre() if friction else None, gravity=gravity)
