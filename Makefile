@@ -29,6 +29,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) analyses/bench_model.py
 	$(PY) analyses/bench_simulate.py
+	$(PY) analyses/bench_coupling.py
 
 clean:
 	rm -rf results

@@ -1,6 +1,6 @@
 """The main job (``make run``): every analysis on the bundled Scorbot model, into ``results/``.
 
-Currently: the model check (``results/model_check/``).
+Steps: the model check (``results/model_check/``), the coupling analysis (``results/coupling/``).
 """
 
 from __future__ import annotations
@@ -8,9 +8,13 @@ from __future__ import annotations
 import sys
 import time
 
+import coupling
 import model_check
 
-STEPS = [("model check (10^4 states)", lambda: model_check.main([]))]
+STEPS = [
+    ("model check (10^4 states)", lambda: model_check.main([])),
+    ("coupling: reference, 20 x 20 sweep, nominal configurations, bounds", lambda: coupling.main([])),
+]
 
 
 def main(argv=None) -> int:

@@ -26,3 +26,29 @@ def test_model_check_bad_input_exit_2(tmp_path, capsys):
     assert model_check.main(["--urdf", str(tmp_path / "missing.urdf"), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all("error" in line for line in err)
+
+
+import coupling  # noqa: E402
+
+
+def test_coupling_analysis_writes_outputs(tmp_path):
+    assert coupling.main(["--out", str(tmp_path), "--duration", "1", "--grid", "3"]) == 0
+    for name in (
+        "reference.csv",
+        "reference.json",
+        "splits.csv",
+        "coupling_joint1.png",
+        "coupling_joint2.svg",
+        "sweep.json",
+        "sweep.png",
+        "nominal.json",
+        "nominal.png",
+        "bounds.json",
+        "check.json",
+    ):
+        assert (tmp_path / name).stat().st_size > 0, f"{name} missing or empty"
+    check = json.loads((tmp_path / "check.json").read_text())["max_abs_difference_pinocchio_vs_closed_form"]
+    assert max(check.values()) < 1e-10, f"closed form vs Pinocchio on the reference: {check}"
+    bounds = json.loads((tmp_path / "bounds.json").read_text())
+    lam = bounds["eq4_inertia"]["M_ii_over_joint_range"]
+    assert all(0 < lo <= hi for lo, hi in zip(lam["lambda_l"], lam["lambda_h"], strict=True))

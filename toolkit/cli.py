@@ -239,6 +239,51 @@ def cmd_inspect(args) -> dict:
     return summary
 
 
+def cmd_coupling(args) -> dict:
+    from .consistency import closed_form_for
+    from .coupling import (
+        SWEEP_AMPLITUDES,
+        SWEEP_FREQUENCIES,
+        check_nominal,
+        coupling_on_reference,
+        coupling_sweep,
+    )
+    from .decentralized import Split
+    from .model import load_model
+
+    robot = load_model(geometry=False)
+    _, arm = closed_form_for(robot)  # equal to Pinocchio to ~1e-14 (tests, results/coupling/check.json)
+    split = Split(args.split, check_nominal(robot, args.nominal), args.coriolis)
+    if args.sweep:
+        sw = coupling_sweep(arm, split, SWEEP_AMPLITUDES, SWEEP_FREQUENCIES, lower=robot.lower, upper=robot.upper)
+        out = sw.as_dict()
+        out["joints"] = list(robot.joint_names)
+        if not args.json:
+            for i, name in enumerate(robot.joint_names):
+                r = sw.ratio[..., i]
+                print(
+                    f"{name}: peak|R|/peak|tau| from {r.min():.2e} to {r.max():.2e} over A in "
+                    f"[{sw.amplitudes[0]:g}, {sw.amplitudes[-1]:g}] rad, f in [{sw.frequencies[0]:g}, "
+                    f"{sw.frequencies[-1]:g}] Hz"
+                )
+        return out
+    for name in ("amplitude", "frequency"):
+        x = getattr(args, name)
+        if not (math.isfinite(x) and x > 0):
+            raise InputError(f"--{name} must be a positive finite number, got {x}")
+    rep = coupling_on_reference(arm, split, args.amplitude, args.frequency)
+    out = rep.as_dict(robot.joint_names)
+    if not args.json:
+        print(
+            f"q_d = {args.amplitude:g} sin(2 pi {args.frequency:.6g} t) rad on both joints, 10 s at 1 kHz; "
+            f"split {args.split}, nominal {list(split.nominal)} rad, {args.coriolis} C"
+        )
+        for j in out["joints"]:
+            peaks = ", ".join(f"{k} {v:.4g}" for k, v in j["peak"].items())
+            print(f"{j['name']}: peak [N m]: {peaks}; peak |R|/|tau| = {j['peak_ratio_R_tau']:.4g}")
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="scorbot", description="Model-based analysis of the two-link Scorbot (Han et al. 2013).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -268,6 +313,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")
     s.add_argument("--json", action="store_true", help="print a summary object")
     s.set_defaults(func=cmd_simulate)
+
+    c = sub.add_parser("coupling", help="the coupling term R_i of the decentralized split (eq. 3)")
+    c.add_argument("--amplitude", type=float, default=0.1, help="A of q_d = A sin(2 pi f t) [rad] (default 0.1, paper)")
+    c.add_argument(
+        "--frequency", type=float, default=2.5132 / (2 * math.pi), help="f [Hz] (default 2.5132/(2 pi) = 0.4, paper)"
+    )
+    c.add_argument(
+        "--nominal",
+        nargs=2,
+        type=float,
+        default=[0.0, 0.0],
+        metavar=("Q1", "Q2"),
+        help="nominal configuration of the frozen split [rad] (default 0 0)",
+    )
+    c.add_argument("--coriolis", choices=["christoffel", "printed"], default="christoffel")
+    c.add_argument("--split", choices=["frozen", "constant"], default="frozen")
+    c.add_argument("--sweep", action="store_true", help="the 20 x 20 sweep of A in [0.01, 1] rad, f in [0.05, 2] Hz")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=cmd_coupling)
 
     i = sub.add_parser("inspect", help="check and summarise a run record")
     i.add_argument("record", help="run record (.npz)")

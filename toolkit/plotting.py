@@ -13,7 +13,14 @@ import numpy as np  # noqa: E402
 
 from .io import atomic_write  # noqa: E402
 
-__all__ = ["plt", "save_figure", "model_check_figure"]
+__all__ = [
+    "plt",
+    "save_figure",
+    "model_check_figure",
+    "coupling_time_figure",
+    "coupling_sweep_figure",
+    "nominal_figure",
+]
 
 
 def save_figure(fig, stem: str | os.PathLike) -> list[Path]:
@@ -56,5 +63,79 @@ def model_check_figure(report, q2: np.ndarray, h: np.ndarray):
     ax2.set_ylabel("[kg m^2]")
     ax2.set_title("printed C of eq. 40 minus Pinocchio's (Christoffel) C")
     ax2.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def coupling_time_figure(report, joint: int, name: str):
+    """tau_i, R_i and R_i's four parts over time along one reference [N m]."""
+    res, t = report.result, report.t
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    ax1.plot(t, res.tau[:, joint], label="tau_i (inverse dynamics)")
+    ax1.plot(t, res.R[:, joint], label="R_i")
+    ax1.set_ylabel("[N m]")
+    ax1.legend(fontsize=8)
+    ax1.set_title(
+        f"{name}: torque and coupling term (split {report.split.kind}, q̄ = {tuple(report.split.nominal)} rad, "
+        f"{report.split.coriolis} C; q_d = {report.amplitude:g} sin(2π {report.frequency:.4g} t) rad)",
+        fontsize=9,
+    )
+    ax2.plot(t, res.R[:, joint], "k", lw=1.5, label="R_i")
+    for part in ("inertial", "mismatch", "velocity", "gravity"):
+        ax2.plot(t, res.parts[part][:, joint], lw=1, label=part)
+    ax2.set_xlabel("t [s]")
+    ax2.set_ylabel("[N m]")
+    ax2.legend(fontsize=8, ncol=5)
+    fig.tight_layout()
+    return fig
+
+
+def coupling_sweep_figure(sweep, joint_names):
+    """Per joint: peak |R_i| / peak |tau_i| (log colour) and the dominant part over (A, f)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm
+
+    parts = ("inertial", "mismatch", "velocity", "gravity")
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
+    f, A = sweep.frequencies, sweep.amplitudes
+    cmap = ListedColormap(["tab:blue", "tab:orange", "tab:green", "tab:red"])
+    for i, name in enumerate(joint_names):
+        ax = axes[0, i]
+        r = np.maximum(sweep.ratio[..., i], 1e-6)
+        m = ax.pcolormesh(f, A, r, norm=LogNorm(vmin=r.min(), vmax=r.max()), shading="nearest")
+        fig.colorbar(m, ax=ax, label="peak |R_i| / peak |tau_i|")
+        ax.set_title(f"{name}: coupling relative to torque")
+        ax = axes[1, i]
+        m = ax.pcolormesh(
+            f, A, sweep.dominant[..., i], cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], 4), shading="nearest"
+        )
+        cb = fig.colorbar(m, ax=ax, ticks=[0, 1, 2, 3])
+        cb.ax.set_yticklabels(parts)
+        ax.set_title(f"{name}: part of R_i with the largest peak")
+        for ax in axes[:, i]:
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("f [Hz]")
+            ax.set_ylabel("A [rad]")
+            ax.plot([0.4], [0.1], "w*", ms=12, mec="k", label="paper's reference")
+            ax.legend(fontsize=7, loc="lower right")
+    fig.suptitle(
+        f"q_d = A sin(2π f t) on both joints, {sweep.duration:g} s at {sweep.rate:g} Hz; "
+        f"split {sweep.split.kind}, q̄ = {tuple(sweep.split.nominal)} rad, {sweep.split.coriolis} C"
+    )
+    fig.tight_layout()
+    return fig
+
+
+def nominal_figure(ns, joint_names):
+    """Peak |R_i| [N m] on the paper's reference against the nominal configuration q̄."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for i, name in enumerate(joint_names):
+        ax = axes[i]
+        m = ax.pcolormesh(ns["grid2"], ns["grid1"], ns["peak_R"][..., i], shading="nearest")
+        fig.colorbar(m, ax=ax, label="peak |R_i| [N m]")
+        ax.plot([0], [0], "w*", ms=12, mec="k")
+        ax.set_xlabel("q̄2 [rad]")
+        ax.set_ylabel("q̄1 [rad]")
+        ax.set_title(f"{name}: coupling vs nominal configuration (frozen split)")
     fig.tight_layout()
     return fig
