@@ -207,7 +207,7 @@ def cmd_simulate(args) -> dict:
         if not (math.isfinite(x) and x > 0):
             raise InputError(f"--{name} must be a positive number of seconds, got {x}")
     robot = _load(args)
-    controller = CONTROLLERS[args.controller](robot)
+    controller = CONTROLLERS[args.controller](robot, args.reading)
     plant = Plant(robot, None if args.no_friction else LuGre())
     rec = simulate(plant, controller, duration=args.duration, sample_period=args.period)
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{args.controller}.npz"
@@ -308,6 +308,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
     s.add_argument("--duration", type=float, default=10.0, help="simulated time [s] (default 10, paper)")
     s.add_argument("--period", type=float, default=1e-3, help="control sample period [s] (default 1e-3, paper)")
+    s.add_argument(
+        "--reading",
+        choices=["printed", "consistent"],
+        default="printed",
+        help="BSMC: eqs. 27-28 as printed or Lyapunov-consistent (PAPER.md §7)",
+    )
     s.add_argument("--no-friction", action="store_true", help="plant without LuGre friction")
     s.add_argument("--urdf", help="URDF of a 2-DoF arm (default: the bundled Scorbot)")
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")

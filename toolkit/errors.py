@@ -5,7 +5,7 @@ The CLI turns any :class:`ToolkitError` into one line on stderr and exit status 
 
 from __future__ import annotations
 
-__all__ = ["ToolkitError", "UrdfError", "ModelStructureError", "InputError"]
+__all__ = ["ToolkitError", "UrdfError", "ModelStructureError", "InputError", "ControllerStop"]
 
 
 class ToolkitError(Exception):
@@ -22,3 +22,8 @@ class ModelStructureError(ToolkitError):
 
 class InputError(ToolkitError):
     """A numeric input has the wrong shape, is not finite, or is out of range."""
+
+
+class ControllerStop(ToolkitError):
+    """Raised by a controller to stop a run on purpose (e.g. |xi_i| reached 1); the simulator
+    keeps the record up to that sample and writes the reason into it."""

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import __version__
 from .controllers.base import Controller
-from .errors import InputError
+from .errors import ControllerStop, InputError
 from .friction import LuGre
 from .params import Param
 from .plant import Plant
@@ -72,6 +72,8 @@ def simulate(
     Q[0], DQ[0], Z[0] = q, dq, z
     signals: dict[str, np.ndarray] = {}
     controller.reset()
+    if hasattr(controller, "check_initial"):
+        controller.check_initial(t[0], q, q_des[0])  # e.g. BSMC refuses a start outside the funnel
     zero = [0.0] * n
     stop_reason, done = None, K
     isfinite = math.isfinite
@@ -82,7 +84,11 @@ def simulate(
     try:
         for k in range(K):
             tk = t[k]
-            u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
+            try:
+                u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
+            except ControllerStop as exc:
+                stop_reason, done = str(exc), k
+                break
             if sig:
                 for name, val in sig.items():
                     if name not in signals:

@@ -1,0 +1,161 @@
+"""The paper's controllers: eqs. 16-21 as oracles, BSMC's guarantee on the paper's scenario,
+and the faults of issue 5."""
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from numpy.testing import assert_allclose
+
+from toolkit import InputError
+from toolkit.controllers import BSMC, FTSMC, SMC, KnownModel
+from toolkit.decentralized import Split, decentralize
+from toolkit.friction import LuGre
+from toolkit.funnel import PAPER_FUNNEL, transform
+from toolkit.params import Param
+from toolkit.plant import Plant
+from toolkit.rbf import RBFDesign, RBFNetwork
+from toolkit.sampling import random_states
+from toolkit.scenario import PAPER_ADAPTIVE, PAPER_BSMC
+from toolkit.simulate import simulate
+
+C = np.array([70.0, 50.0])
+
+
+def _e(t):
+    """A smooth error trajectory and its first two derivatives [rad, rad/s, rad/s^2]."""
+    t = np.asarray(t, dtype=float)[:, None]
+    a, w = np.array([0.03, -0.02]), np.array([3.0, 7.0])
+    return (
+        a * np.sin(w * t) + 0.01 * np.cos(2 * t),
+        a * w * np.cos(w * t) - 0.02 * np.sin(2 * t),
+        -a * w * w * np.sin(w * t) - 0.04 * np.cos(2 * t),
+    )
+
+
+def test_surface_derivative_eq16_matches_finite_differences():
+    """s of eq. 9 differentiated numerically (central, h = 1e-5 s) equals eq. 16:
+    s' = (e'' + Theta + Lambda) / rho with Theta, Lambda of eqs. 17-18."""
+    t = np.linspace(0.0, 3.0, 301)
+    h = 1e-5
+
+    def s_of(tt):
+        e, de, _ = _e(tt)
+        return transform(e, de, *PAPER_FUNNEL(tt), C)[2]
+
+    fd = (s_of(t + h) - s_of(t - h)) / (2 * h)
+    e, de, dde = _e(t)
+    rho, drho, ddrho = PAPER_FUNNEL(t)
+    _, _, _, theta, lam = transform(e, de, rho, drho, ddrho, C)
+    formula = (dde + theta + lam) / rho
+    assert_allclose(fd, formula, rtol=0, atol=1e-6 * np.abs(formula).max(), err_msg="eq. 16 vs finite differences")
+
+
+def test_eq5_F_u_from_the_split(dyn, scorbot):
+    """q_i'' = F_ui + M_i^-1 u_i (eq. 5) with F_ui = -M_i^-1 [C_i q_i' + G_i + R_i + F_fi + F_di]
+    from the decentralized split, u from eq. 1; so eq. 19 follows from eq. 16 (F_Lambda = F_u + Lambda)."""
+    q, dq = random_states(scorbot, 1000, seed=8)
+    ddq = np.random.default_rng(9).uniform(-5, 5, q.shape)
+    Ff = np.full(q.shape, 0.05)
+    res = decentralize(dyn, Split(), q, dq, ddq, friction=Ff)
+    F_u = -(res.C_local * dq + res.G_local + res.R + res.friction) / res.M_local
+    assert_allclose(F_u + res.tau / res.M_local, ddq, rtol=0, atol=1e-10 * np.abs(ddq).max(), err_msg="eq. 5")
+
+
+def test_known_model_law_gives_eq21_at_every_sample(scorbot):
+    """Eq. 20 with the exact model (frictionless plant): right after each sample the simulated
+    s' equals -k s - g sgn(s) (eq. 21), s' from the plant's actual acceleration through eq. 16."""
+    oracle = KnownModel(scorbot, g=(0.5, 0.5))
+    rec = simulate(Plant(scorbot, None), oracle, duration=1.0)
+    m = scorbot.model
+    d = m.createData()
+    ddq = np.array([pin.aba(m, d, rec.q[k], rec.dq[k], rec.u[k]) for k in range(rec.steps)])
+    rho, drho, ddrho = PAPER_FUNNEL(rec.t[:-1])
+    e, de, dde = rec.q[:-1] - rec.q_des[:-1], rec.dq[:-1] - rec.dq_des[:-1], ddq - rec.ddq_des[:-1]
+    _, _, s, theta, lam = transform(e, de, rho, drho, ddrho, C)
+    ds = (dde + theta + lam) / rho
+    target = -C * s - 0.5 * np.sign(s)
+    assert_allclose(ds, target, rtol=0, atol=1e-8 * np.abs(target).max(), err_msg="eq. 21 at the samples")
+
+
+def test_known_model_s_follows_eq21_between_samples(scorbot):
+    """With u held over each sample T, s(t_k) follows the held-input discretisation of eq. 21,
+    s_k+1 = s_k + T (-k s_k - g sgn(s_k)), up to a one-step residual of second order: within a
+    sample s'' ~ c s' (Theta' = c e''), so the residual is O(c T) |T s'_k| (measured: 1.5 c T at
+    T = 1 ms; asserted: <= 2 c T), and it halves when T halves (s follows eq. 21 as T -> 0)."""
+    g = np.array([20.0, 20.0])
+
+    def residual(T):
+        rec = simulate(Plant(scorbot, None), KnownModel(scorbot, g=g), duration=0.1, sample_period=T)
+        s = rec.signals["s"]
+        step = T * (-C * s[:-1] - g * np.sign(s[:-1]))
+        moving = np.abs(s[:-1]) > 5 * g * T  # the reaching phase
+        assert moving.sum() > 20
+        rel = np.abs(s[1:] - (s[:-1] + step)) / np.abs(step)
+        return np.array([rel[moving[:, i], i].max() for i in range(2)]), s, T
+
+    r1, s1, T1 = residual(1e-3)
+    r2, _, _ = residual(5e-4)
+    assert np.all(r1 <= 2 * C * T1), f"one-step residual {r1} of the step, bound 2 c T = {2 * C * T1}"
+    assert np.all((1.6 <= r1 / r2) & (r1 / r2 <= 2.4)), f"residual should halve with T: {r1} -> {r2}"
+    assert np.abs(s1[-20:]).max() <= 2 * g.max() * T1, "s stays in the O(g T) layer after reaching"
+
+
+def test_rbf_network():
+    net = RBFNetwork(RBFDesign(q_scale=0.2, dq_scale=0.5, grid=5))
+    assert net.units == 25
+    q, dq = np.array([0.2, -0.2]), np.array([0.5, 0.0])  # corners/edges of the lattice
+    phi = net.phi(q, dq)
+    assert phi.shape == (2, 25) and np.all((phi > 0) & (phi <= 1))
+    assert_allclose(phi.max(axis=1), 1.0, rtol=1e-15, err_msg="a unit centred on X gives 1")
+    # neighbour one lattice spacing away: exp(-1/2)
+    assert_allclose(np.sort(phi[0])[-2], np.exp(-0.5), rtol=1e-12)
+
+
+@pytest.mark.parametrize("reading", ["printed", "consistent"])
+def test_bsmc_keeps_errors_inside_the_funnel(scorbot, reading):
+    """What must hold (issue 5): on the paper's scenario BSMC keeps |xi_i| < 1 for the whole 10 s,
+    with every signal bounded."""
+    rec = simulate(Plant(scorbot, LuGre()), BSMC(scorbot, reading=reading), duration=10.0)
+    assert rec.complete, rec.meta["stop_reason"]
+    rho = PAPER_FUNNEL(rec.t)[0]
+    xi = np.abs(rec.q - rec.q_des) / rho
+    assert xi.max() < 1.0, f"max |xi| = {xi.max():.3f}"
+    for name in ("u", "q", "dq"):
+        assert np.isfinite(getattr(rec, name)).all()
+    assert np.abs(rec.u).max() < 200, "torques stay bounded [N m]"
+    assert np.abs(rec.signals["W_norm"]).max() < 100 and np.abs(rec.signals["sigma_hat"]).max() < 100
+
+
+def test_bsmc_refuses_a_start_outside_the_funnel(scorbot):
+    with pytest.raises(InputError, match="not inside the funnel"):
+        simulate(Plant(scorbot, LuGre()), BSMC(scorbot), q0=[-0.25, 0.05])
+
+
+def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
+    """With a thin boundary layer (varsigma = 1/s instead of 10/s) the sampled loop goes unstable
+    once rho has narrowed (PAPER.md §9; results/audit/): the run stops at the sample where
+    |xi| >= 1, the torques recorded so far are finite, the record says when and why.
+    (A 40 N m step disturbance, by contrast, does not push the default BSMC out.)"""
+    thin = dataclasses.replace(PAPER_BSMC, varsigma=(Param(1.0, "1/s", "test"),) * 2)
+    rec = simulate(Plant(scorbot, LuGre()), BSMC(scorbot, thin), duration=3.0)
+    assert not rec.complete and "reached 1" in rec.meta["stop_reason"], rec.meta["stop_reason"]
+    assert 1.0 <= rec.meta["stop_time"] < 3.0
+    assert np.isfinite(rec.u).all() and np.isfinite(rec.signals["xi"]).all()
+    assert np.abs(rec.signals["xi"]).max() < 1.0, "recorded samples are those before the violation"
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda r: BSMC(r, dataclasses.replace(PAPER_BSMC, varsigma=(Param(0.0, "1/s", "t"),) * 2)),
+        lambda r: BSMC(r, dataclasses.replace(PAPER_BSMC, c=(Param(-1.0, "1/s", "t"),) * 2)),
+        lambda r: BSMC(r, reading="other"),
+        lambda r: SMC(r, adaptive=dataclasses.replace(PAPER_ADAPTIVE, design=RBFDesign(q_scale=0.0))),
+        lambda r: FTSMC(r, adaptive=dataclasses.replace(PAPER_ADAPTIVE, design=RBFDesign(grid=1))),
+    ],
+)
+def test_bad_gains_refused(scorbot, make):
+    with pytest.raises(InputError):
+        make(scorbot)

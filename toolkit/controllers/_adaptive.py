@@ -1,0 +1,60 @@
+"""Shared pieces of the RBF-adaptive sliding-mode controllers (BSMC, SMC, FTSMC)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..model import RobotModel
+from ..rbf import AdaptiveState, RBFNetwork
+from ..scenario import AdaptiveGains, describe_params, plain
+
+__all__ = ["AdaptiveRBF", "nominal_inertia"]
+
+
+def nominal_inertia(robot: RobotModel) -> tuple[np.ndarray, str]:
+    """(M_ii at q = 0 [kg m^2], provenance): the M^_i / M_ni of eqs. 27, 37, 39, which the paper
+    does not give; the frozen split's local inertia at q̄ = 0 (toolkit.decentralized)."""
+    m = robot.model
+    M = pin.crba(m, m.createData(), pin.neutral(m))
+    return np.diag(M).copy(), "choice: not in the paper; M_ii(q = 0) of the bundled model (frozen split at q̄ = 0)"
+
+
+class AdaptiveRBF:
+    """Per-joint RBF networks plus the W^, sigma^ estimates, advanced by explicit Euler between
+    samples: the regressors computed at sample k move the estimates to sample k+1."""
+
+    def __init__(self, gains: AdaptiveGains, n: int = 2):
+        self.gains = gains
+        self.net = RBFNetwork(gains.design, n)
+        self.state = AdaptiveState(
+            n, self.net.units, plain(gains.eta_f), plain(gains.eta_f_leak), plain(gains.eta_s), plain(gains.eta_s_leak)
+        )
+        self._pending = None
+
+    def reset(self):
+        self.state.reset()
+        self._pending = None
+
+    def advance(self, t: float) -> None:
+        """Apply the laws with the regressors of the previous sample over dt = t - t_prev."""
+        if self._pending is not None:
+            t_prev, phi, r_W, r_s = self._pending
+            self.state.step(phi, r_W, r_s, t - t_prev)
+
+    def estimate(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi (n, units), W^T Phi (n,)) at the current sample."""
+        phi = self.net.phi(q, dq)
+        return phi, self.state.output(phi)
+
+    def remember(self, t, phi, r_W, r_s) -> None:
+        self._pending = (t, phi, r_W, r_s)
+
+    def signals(self) -> dict:
+        return {"W_norm": np.linalg.norm(self.state.W, axis=1), "sigma_hat": self.state.sigma.copy()}
+
+    def describe(self) -> dict:
+        return describe_params(self.gains) | {
+            "units_per_joint": self.net.units,
+            "initial": "choice: W^(0) = 0, sigma^(0) = 0",
+        }

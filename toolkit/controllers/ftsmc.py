@@ -1,0 +1,74 @@
+"""Continuous finite-time terminal SMC with RBF compensation (paper: eqs. 36-39), in a
+sign-consistent form (PAPER.md §8).
+
+    S = e + beta sig(e')^gamma,   1 < gamma < 2                                (eq. 36)
+    reaching law S' = -K1 S - K2 sig(S)^zeta,   0 < zeta < 1                   (eq. 38; printed sig(e)^zeta)
+    u = M_n [ q_d'' - W^T Phi - (beta gamma)^-1 sig(e')^(2 - gamma) - K1 S - K2 sig(S)^zeta ]   (eq. 39, signs fixed)
+    W^' = Gamma (S Phi - eta' W^)   (the same adaptive law; no sigma^ term in eq. 39)
+
+With q'' = F_u + M^-1 u (eq. 5) this is the law whose sign realises the reaching law (up to
+the factor 1/(beta gamma |e'|^(gamma-1)) on the reaching terms, which eq. 39 also drops);
+eq. 39 as printed adds W^T Phi and subtracts q_d'', i.e. the opposite sign.
+sig(x)^a = |x|^a sign(x).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..model import RobotModel
+from ..scenario import PAPER_ADAPTIVE, PAPER_FTSMC, AdaptiveGains, FTSMCGains, describe_params, plain
+from ._adaptive import AdaptiveRBF, nominal_inertia
+
+__all__ = ["FTSMC"]
+
+
+def sig(x, a):
+    """|x|^a sign(x)."""
+    return np.abs(x) ** a * np.sign(x)
+
+
+class FTSMC:
+    name = "ftsmc"
+    signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
+
+    def __init__(self, robot: RobotModel, gains: FTSMCGains = PAPER_FTSMC, adaptive: AdaptiveGains = PAPER_ADAPTIVE):
+        self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
+        self.beta, self.gamma = plain(gains.beta), plain(gains.gamma)
+        self.K1, self.K2, self.zeta = plain(gains.K1), plain(gains.K2), plain(gains.zeta)
+        for name, v in (("beta", self.beta), ("K1", self.K1), ("K2", self.K2)):
+            if not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise InputError(f"FTSMC gain {name} must be positive, got {v.tolist()}")
+        if np.any(self.gamma <= 1) or np.any(self.gamma >= 2):
+            raise InputError(f"FTSMC gamma must lie in (1, 2), got {self.gamma.tolist()}")
+        if np.any(self.zeta <= 0) or np.any(self.zeta >= 1):
+            raise InputError(f"FTSMC zeta must lie in (0, 1), got {self.zeta.tolist()}")
+        self.M_n, self._M_src = nominal_inertia(robot)
+
+    def reset(self):
+        self.adaptive.reset()
+
+    def control(self, t, q, dq, q_des, dq_des, ddq_des):
+        self.adaptive.advance(t)
+        e, de = q - q_des, dq - dq_des
+        S = e + self.beta * sig(de, self.gamma)
+        phi, F_hat = self.adaptive.estimate(q, dq)
+        u = self.M_n * (
+            ddq_des
+            - F_hat
+            - sig(de, 2 - self.gamma) / (self.beta * self.gamma)
+            - self.K1 * S
+            - self.K2 * sig(S, self.zeta)
+        )
+        self.adaptive.remember(t, phi, S, np.zeros_like(S))
+        return u, {"e": e, "s": S, "F_hat": F_hat, **self.adaptive.signals()}
+
+    def describe(self) -> dict:
+        return {
+            "name": self.name,
+            "law": "eqs. 36, 39 in the sign-consistent form (PAPER.md §8); W^' = Gamma (S Phi - eta' W^)",
+            "parameters": describe_params(self.gains)
+            | {"M_n": {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}},
+            "adaptive": self.adaptive.describe(),
+        }

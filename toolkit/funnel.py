@@ -1,0 +1,72 @@
+"""The prescribed performance bound of eq. 8 and the error transformation of eqs. 7, 9, 16-18.
+
+    rho(t) = (rho_0 - rho_ss) exp(-alpha t) + rho_ss        (paper: eq. 8; eq. 41 for the scenario)
+    xi = e / rho                                            (eq. 7)
+    s  = c xi + xi',  xi' = (e' - xi rho') / rho            (eq. 9)
+    s' = (1/rho) [e'' + Theta + Lambda]                     (eq. 16)
+    Theta  = c (e' - xi rho')                               (eq. 17)
+    Lambda = -(xi' rho' + xi rho'') - (e' rho' - xi rho'^2) / rho   (eq. 18)
+
+e = q - q_d [rad]; rho [rad]; xi [-]; s [1/s]; Theta [rad/s^2]; Lambda [rad/s^2].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .params import Param
+
+__all__ = ["Funnel", "PAPER_FUNNEL", "transform"]
+
+
+@dataclass(frozen=True)
+class Funnel:
+    """rho_0, rho_ss [rad] and alpha [1/s] (per joint tuples of Param)."""
+
+    rho_0: tuple[Param, ...]
+    rho_ss: tuple[Param, ...]
+    alpha: tuple[Param, ...]
+
+    def __post_init__(self):
+        r0, rs, a = (np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
+        if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(rs)) and np.all(np.isfinite(a))):
+            raise InputError("funnel parameters must be finite")
+        if np.any(rs <= 0) or np.any(r0 < rs) or np.any(a <= 0):
+            raise InputError(f"funnel needs rho_0 >= rho_ss > 0 and alpha > 0 (eq. 8), got {r0}, {rs}, {a}")
+
+    def arrays(self):
+        return tuple(np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
+
+    def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rho, rho', rho'') at t [s] (scalar -> (n,), array (K,) -> (K, n)) [rad, rad/s, rad/s^2]."""
+        r0, rs, a = self.arrays()
+        t = np.asarray(t, dtype=float)[..., None]
+        ex = np.exp(-a * t)
+        return (r0 - rs) * ex + rs, -a * (r0 - rs) * ex, a * a * (r0 - rs) * ex
+
+    def as_dict(self) -> dict:
+        return {
+            k: [{"value": p.value, "unit": p.unit, "source": p.source} for p in getattr(self, k)]
+            for k in ("rho_0", "rho_ss", "alpha")
+        }
+
+
+_EQ41 = "paper: eq. 41, rho(t) = (0.2 - 0.005) exp(-4 t) + 0.005 on both joints"
+PAPER_FUNNEL = Funnel(
+    rho_0=(Param(0.2, "rad", _EQ41),) * 2,
+    rho_ss=(Param(0.005, "rad", _EQ41),) * 2,
+    alpha=(Param(4.0, "1/s", _EQ41),) * 2,
+)
+
+
+def transform(e, de, rho, drho, ddrho, c):
+    """(xi, xi', s, Theta, Lambda) of eqs. 7, 9, 17, 18 (element-wise; any matching shapes)."""
+    xi = e / rho
+    dxi = (de - xi * drho) / rho
+    s = c * xi + dxi
+    theta = c * (de - xi * drho)
+    lam = -(dxi * drho + xi * ddrho) - (de * drho - xi * drho * drho) / rho
+    return xi, dxi, s, theta, lam

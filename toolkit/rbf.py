@@ -1,0 +1,101 @@
+"""Gaussian RBF networks (paper: eqs. 11-15) and the adaptive laws (28)-(29), per joint.
+
+    phi_j(X) = exp(-||X - m_j||^2 / (2 sigma_j^2)),   y = W^T Phi(X)        (eqs. 11-12)
+    W'       = Gamma (r_W Phi - eta' W)                                    (eq. 28 form)
+    sigma^'  = eta_s (r_s - eta_s' sigma^)                                 (eq. 29 form)
+
+The regressors r_W, r_s depend on the controller (and, for BSMC, on the reading of §7 of
+PAPER.md). The paper gives neither the input X_i, nor the units, centres or widths: see
+:class:`RBFDesign` for the rule used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["RBFDesign", "RBFNetwork", "AdaptiveState"]
+
+
+@dataclass(frozen=True)
+class RBFDesign:
+    """Joint i's network takes its own X_i = (q_i / q_scale, dq_i / dq_scale) (decentralized:
+    only joint i's signals). Centres: a ``grid`` x ``grid`` lattice on [-1, 1]^2; width sigma =
+    the lattice spacing, so neighbouring units overlap at exp(-1/2).
+
+    Choice (not in the paper): q_scale = 0.2 rad (twice the reference amplitude), dq_scale =
+    0.5 rad/s (twice the reference's peak rate), grid = 5 (25 units per joint)."""
+
+    q_scale: float = 0.2
+    dq_scale: float = 0.5
+    grid: int = 5
+
+    def __post_init__(self):
+        if not (self.q_scale > 0 and self.dq_scale > 0 and np.isfinite(self.q_scale) and np.isfinite(self.dq_scale)):
+            raise InputError(f"RBF scales must be positive, got {self.q_scale}, {self.dq_scale}")
+        if not (isinstance(self.grid, int) and self.grid >= 2):
+            raise InputError(f"RBF grid must be an integer >= 2, got {self.grid}")
+
+    @property
+    def width(self) -> float:
+        return 2.0 / (self.grid - 1)
+
+    def as_dict(self) -> dict:
+        return {
+            "input": "X_i = (q_i / q_scale, dq_i / dq_scale), joint i's own signals",
+            "q_scale": {"value": self.q_scale, "unit": "rad", "source": "choice: twice the reference amplitude"},
+            "dq_scale": {"value": self.dq_scale, "unit": "rad/s", "source": "choice: twice the reference's peak rate"},
+            "grid": {
+                "value": self.grid,
+                "unit": "units per input axis",
+                "source": "choice: 5 x 5 lattice on [-1, 1]^2",
+            },
+            "width": {"value": self.width, "unit": "1 (scaled input)", "source": "choice: the lattice spacing"},
+        }
+
+
+class RBFNetwork:
+    """One Gaussian network per joint, all with the same design. phi(q, dq) -> (n, units)."""
+
+    def __init__(self, design: RBFDesign, n: int = 2):
+        g = np.linspace(-1.0, 1.0, design.grid)
+        c1, c2 = np.meshgrid(g, g, indexing="ij")
+        self.centres = np.stack([c1.ravel(), c2.ravel()], axis=1)  # (units, 2)
+        self.units = len(self.centres)
+        self.design = design
+        self.n = n
+        self._inv2s2 = 1.0 / (2.0 * design.width**2)
+        self._scale = np.array([design.q_scale, design.dq_scale])
+
+    def phi(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Phi_i(X_i) for every joint i: (n, units), entries in (0, 1]."""
+        X = np.stack([q, dq], axis=1) / self._scale  # (n, 2)
+        d2 = ((X[:, None, :] - self.centres[None, :, :]) ** 2).sum(axis=2)
+        return np.exp(-d2 * self._inv2s2)
+
+
+class AdaptiveState:
+    """W^ (n, units) and sigma^ (n,), advanced by explicit Euler at the control period (the laws
+    are implemented as a digital controller would)."""
+
+    def __init__(self, n: int, units: int, eta_f, eta_f_leak, eta_s, eta_s_leak):
+        self.n, self.units = n, units
+        self.eta_f, self.eta_f_leak = np.asarray(eta_f, float), np.asarray(eta_f_leak, float)
+        self.eta_s, self.eta_s_leak = np.asarray(eta_s, float), np.asarray(eta_s_leak, float)
+        self.reset()
+
+    def reset(self):
+        self.W = np.zeros((self.n, self.units))  # choice: W^(0) = 0 (not in the paper)
+        self.sigma = np.zeros(self.n)  # choice: sigma^(0) = 0 (not in the paper)
+
+    def output(self, phi: np.ndarray) -> np.ndarray:
+        """W^_i^T Phi_i per joint (n,)."""
+        return np.einsum("iu,iu->i", self.W, phi)
+
+    def step(self, phi: np.ndarray, r_W: np.ndarray, r_s: np.ndarray, dt: float) -> None:
+        """W^ += dt Gamma (r_W Phi - eta' W^); sigma^ += dt eta_s (r_s - eta_s' sigma^)."""
+        self.W += dt * self.eta_f[:, None] * (r_W[:, None] * phi - self.eta_f_leak[:, None] * self.W)
+        self.sigma += dt * self.eta_s * (r_s - self.eta_s_leak * self.sigma)
