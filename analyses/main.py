@@ -1,6 +1,7 @@
 """The main job (``make run``): every analysis on the bundled Scorbot model, into ``results/``.
 
-Steps: the model check (``results/model_check/``), the coupling analysis (``results/coupling/``).
+Steps: the model check (``results/model_check/``), the coupling analysis (``results/coupling/``),
+the reproduction of Figs. 3-6 (``results/reproduction/``) and the audit (``results/audit/``).
 """
 
 from __future__ import annotations
@@ -8,12 +9,16 @@ from __future__ import annotations
 import sys
 import time
 
+import audit
 import coupling
 import model_check
+import reproduce_paper
 
 STEPS = [
     ("model check (10^4 states)", lambda: model_check.main([])),
     ("coupling: reference, 20 x 20 sweep, nominal configurations, bounds", lambda: coupling.main([])),
+    ("reproduction of Figs. 3-6 (SMC, FTSMC, BSMC x 2 readings)", lambda: reproduce_paper.main([])),
+    ("audit of the paper (reads the reproduction's records)", lambda: audit.main([])),
 ]
 
 

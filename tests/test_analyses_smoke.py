@@ -52,3 +52,43 @@ def test_coupling_analysis_writes_outputs(tmp_path):
     bounds = json.loads((tmp_path / "bounds.json").read_text())
     lam = bounds["eq4_inertia"]["M_ii_over_joint_range"]
     assert all(0 < lo <= hi for lo, hi in zip(lam["lambda_l"], lam["lambda_h"], strict=True))
+
+
+import audit  # noqa: E402
+import reproduce_paper  # noqa: E402
+
+
+def test_reproduction_and_audit_short_horizon(tmp_path):
+    repro = tmp_path / "repro"
+    assert reproduce_paper.main(["--out", str(repro), "--duration", "0.3"]) == 0
+    metrics = json.loads((repro / "metrics.json").read_text())
+    assert set(metrics["controllers"]) >= {"smc", "ftsmc", "bsmc"}
+    keys = {
+        "max_abs_xi",
+        "violation_fraction",
+        "first_violation_time",
+        "rms_error_2_10",
+        "max_abs_u",
+        "total_variation_u",
+        "final_W_norm",
+        "final_sigma_hat",
+    }
+    for c in metrics["controllers"].values():
+        assert len(c["joints"]) == 2 and all(set(j) == keys for j in c["joints"])
+    for name in ("smc", "ftsmc", "bsmc"):
+        assert (repro / "runs" / f"{name}.npz").is_file()
+    for fig in (
+        "fig3_tracking_smc_ftsmc",
+        "fig4_tracking_bsmc",
+        "fig5a_errors",
+        "fig5_xi",
+        "fig5bc_adaptation",
+        "fig6_inputs",
+    ):
+        assert (repro / f"{fig}.png").stat().st_size > 0 and (repro / f"{fig}.svg").stat().st_size > 0
+    out = tmp_path / "audit"
+    assert audit.main(["--reproduction", str(repro), "--out", str(out), "--duration", "0.3"]) == 0
+    items = json.loads((out / "audit.json").read_text())["items"]
+    g = next(i for i in items if i["item"].startswith("10.2"))
+    assert abs(g["measured"]["G1_at_q0_N_m"] - 60.6) < 0.05
+    assert (out / "varsigma.png").is_file()

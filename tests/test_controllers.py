@@ -159,3 +159,18 @@ def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
 def test_bad_gains_refused(scorbot, make):
     with pytest.raises(InputError):
         make(scorbot)
+
+
+def test_printed_and_consistent_forms_differ_as_documented(scorbot):
+    """Guards the form switches at the first sample (W^ = 0): FTSMC printed - consistent = -2 M_n q_d''
+    (the feedback terms are identical); SMC consistent - printed = -M_n c e'."""
+    q, dq = np.array([0.01, -0.02]), np.array([0.1, 0.05])
+    qd, dqd, ddqd = np.array([0.0, 0.0]), np.array([0.2, 0.2]), np.array([-0.5, 0.3])
+    a, b = FTSMC(scorbot), FTSMC(scorbot, form="printed")
+    ua, _ = a.control(0.0, q, dq, qd, dqd, ddqd)
+    ub, _ = b.control(0.0, q, dq, qd, dqd, ddqd)
+    assert_allclose(ub - ua, -2 * a.M_n * ddqd, rtol=1e-12, err_msg="W^ = 0 at the first sample")
+    s1, s2 = SMC(scorbot), SMC(scorbot, form="printed")
+    u1, _ = s1.control(0.0, q, dq, qd, dqd, ddqd)
+    u2, _ = s2.control(0.0, q, dq, qd, dqd, ddqd)
+    assert_allclose(u1 - u2, -s1.M_n * s1.c * (dq - dqd), rtol=1e-12)

@@ -207,7 +207,9 @@ def cmd_simulate(args) -> dict:
         if not (math.isfinite(x) and x > 0):
             raise InputError(f"--{name} must be a positive number of seconds, got {x}")
     robot = _load(args)
-    controller = CONTROLLERS[args.controller](robot, args.reading)
+    controller = CONTROLLERS[args.controller](
+        robot, reading=args.reading, varsigma=args.varsigma, rbf_grid=args.rbf_grid
+    )
     plant = Plant(robot, None if args.no_friction else LuGre())
     rec = simulate(plant, controller, duration=args.duration, sample_period=args.period)
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{args.controller}.npz"
@@ -314,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="printed",
         help="BSMC: eqs. 27-28 as printed or Lyapunov-consistent (PAPER.md §7)",
     )
+    s.add_argument("--varsigma", type=float, help="BSMC [1/s] / SMC [rad/s] boundary layer of the sigma^ term")
+    s.add_argument("--rbf-grid", type=int, help="RBF lattice points per input axis (default 5: 25 units)")
     s.add_argument("--no-friction", action="store_true", help="plant without LuGre friction")
     s.add_argument("--urdf", help="URDF of a 2-DoF arm (default: the bundled Scorbot)")
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")

@@ -139,3 +139,96 @@ def nominal_figure(ns, joint_names):
         ax.set_title(f"{name}: coupling vs nominal configuration (frozen split)")
     fig.tight_layout()
     return fig
+
+
+COLORS = {"smc": "tab:blue", "ftsmc": "tab:green", "bsmc": "tab:red", "bsmc_consistent": "tab:purple"}
+
+
+def tracking_figure(runs: dict, title: str):
+    """q_i and q_di [rad] over t [s] for each run (Figs. 3-4)."""
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    first = next(iter(runs.values()))
+    for i, ax in enumerate(axes):
+        ax.plot(first.t, first.q_des[:, i], "k--", lw=1, label="q_d")
+        for name, rec in runs.items():
+            ax.plot(rec.t, rec.q[:, i], color=COLORS.get(name), lw=1, label=name.upper())
+        ax.set_ylabel(f"q{i + 1} [rad]")
+        ax.legend(fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def error_funnel_figure(runs: dict, funnel):
+    """e_i [rad] of every run against +-rho_i (Fig. 5a); a zoomed lower row for t >= 1 s."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex="col")
+    first = next(iter(runs.values()))
+    rho = funnel(first.t)[0]
+    for i in range(2):
+        for row, ylim in ((0, None), (1, 3 * funnel.arrays()[1][i])):
+            ax = axes[row, i]
+            ax.fill_between(first.t, -rho[:, i], rho[:, i], color="0.85", label="|e| < rho")
+            for name, rec in runs.items():
+                ax.plot(rec.t, rec.q[:, i] - rec.q_des[:, i], color=COLORS.get(name), lw=0.8, label=name.upper())
+            if ylim:
+                ax.set_ylim(-ylim, ylim)
+                ax.set_xlim(1.0, first.t[-1])
+            ax.set_ylabel(f"e{i + 1} [rad]")
+        axes[0, i].legend(fontsize=7)
+        axes[1, i].set_xlabel("t [s]")
+        axes[0, i].set_title(f"joint {i + 1}: tracking error and funnel (eq. 41)")
+    fig.tight_layout()
+    return fig
+
+
+def xi_figure(runs: dict, funnel):
+    """|xi_i| = |e_i| / rho_i [-] (log scale) with the barrier |xi| = 1."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for i, ax in enumerate(axes):
+        for name, rec in runs.items():
+            xi = np.abs(rec.q[:, i] - rec.q_des[:, i]) / funnel(rec.t)[0][:, i]
+            ax.semilogy(rec.t, np.maximum(xi, 1e-6), color=COLORS.get(name), lw=0.8, label=name.upper())
+        ax.axhline(1.0, color="k", lw=1, label="|xi| = 1")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"|xi{i + 1}|")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def adaptation_figure(runs: dict):
+    """||W^_i|| and sigma^_i over t (Fig. 5b, c)."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6), sharex=True)
+    for name, rec in runs.items():
+        t = rec.t[: len(rec.signals["W_norm"])]
+        for i in range(2):
+            axes[0, i].plot(t, rec.signals["W_norm"][:, i], color=COLORS.get(name), lw=1, label=name.upper())
+            if name != "ftsmc":
+                axes[1, i].plot(t, rec.signals["sigma_hat"][:, i], color=COLORS.get(name), lw=1, label=name.upper())
+    for i in range(2):
+        axes[0, i].set_ylabel(f"||W^_{i + 1}|| [-]")
+        axes[1, i].set_ylabel(f"sigma^_{i + 1}")
+        axes[1, i].set_xlabel("t [s]")
+        axes[0, i].legend(fontsize=7)
+        axes[1, i].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def input_figure(runs: dict):
+    """u_i [N m] of every run (Fig. 6), full range and around the steady level."""
+    fig, axes = plt.subplots(len(runs), 2, figsize=(12, 2.6 * len(runs)), sharex=True, squeeze=False)
+    for r, (name, rec) in enumerate(runs.items()):
+        for i in range(2):
+            ax = axes[r, i]
+            ax.plot(rec.t[:-1], rec.u[:, i], color=COLORS.get(name), lw=0.6)
+            late = rec.u[len(rec.u) // 5 :, i]
+            if len(late):
+                pad = max(1e-3, 0.2 * np.ptp(late))
+                ax.set_ylim(late.min() - pad, late.max() + pad)
+            ax.set_ylabel(f"{name.upper()} u{i + 1} [N m]", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s] (y range: t >= 2 s)")
+    fig.tight_layout()
+    return fig

@@ -33,7 +33,16 @@ class FTSMC:
     name = "ftsmc"
     signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
 
-    def __init__(self, robot: RobotModel, gains: FTSMCGains = PAPER_FTSMC, adaptive: AdaptiveGains = PAPER_ADAPTIVE):
+    def __init__(
+        self,
+        robot: RobotModel,
+        gains: FTSMCGains = PAPER_FTSMC,
+        adaptive: AdaptiveGains = PAPER_ADAPTIVE,
+        form: str = "consistent",
+    ):
+        if form not in ("consistent", "printed"):
+            raise InputError(f"FTSMC form must be 'consistent' or 'printed', got {form!r}")
+        self.form = form
         self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
         self.beta, self.gamma = plain(gains.beta), plain(gains.gamma)
         self.K1, self.K2, self.zeta = plain(gains.K1), plain(gains.K2), plain(gains.zeta)
@@ -54,20 +63,20 @@ class FTSMC:
         e, de = q - q_des, dq - dq_des
         S = e + self.beta * sig(de, self.gamma)
         phi, F_hat = self.adaptive.estimate(q, dq)
-        u = self.M_n * (
-            ddq_des
-            - F_hat
-            - sig(de, 2 - self.gamma) / (self.beta * self.gamma)
-            - self.K1 * S
-            - self.K2 * sig(S, self.zeta)
-        )
+        terms = sig(de, 2 - self.gamma) / (self.beta * self.gamma) + self.K1 * S + self.K2 * sig(S, self.zeta)
+        if self.form == "consistent":
+            u = self.M_n * (ddq_des - F_hat - terms)
+        else:  # eq. 39 as printed: u = W^T Phi - M_n [q_d'' + ...]
+            u = F_hat - self.M_n * (ddq_des + terms)
         self.adaptive.remember(t, phi, S, np.zeros_like(S))
         return u, {"e": e, "s": S, "F_hat": F_hat, **self.adaptive.signals()}
 
     def describe(self) -> dict:
         return {
             "name": self.name,
-            "law": "eqs. 36, 39 in the sign-consistent form (PAPER.md §8); W^' = Gamma (S Phi - eta' W^)",
+            "form": self.form,
+            "law": "eqs. 36, 39 (form 'consistent': signs fixed, PAPER.md §8; 'printed': as printed); "
+            "W^' = Gamma (S Phi - eta' W^)",
             "parameters": describe_params(self.gains)
             | {"M_n": {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}},
             "adaptive": self.adaptive.describe(),

@@ -26,7 +26,17 @@ class SMC:
     name = "smc"
     signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
 
-    def __init__(self, robot: RobotModel, gains: SMCGains = PAPER_SMC, adaptive: AdaptiveGains = PAPER_ADAPTIVE):
+    def __init__(
+        self,
+        robot: RobotModel,
+        gains: SMCGains = PAPER_SMC,
+        adaptive: AdaptiveGains = PAPER_ADAPTIVE,
+        form: str = "consistent",
+    ):
+        if form not in ("consistent", "printed"):
+            raise InputError(f"SMC form must be 'consistent' (with -c e') or 'printed', got {form!r}")
+        self.form = form
+        self._ce = 1.0 if form == "consistent" else 0.0
         self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
         self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
         for name, v in (("c", self.c), ("k", self.k), ("varsigma", self.vs)):
@@ -43,14 +53,16 @@ class SMC:
         s = de + self.c * e
         phi, F_hat = self.adaptive.estimate(q, dq)
         sig = self.adaptive.state.sigma
-        u = self.M_n * (-F_hat - self.k * s - self.c * de + ddq_des - sig * s / (np.abs(s) + self.vs))
+        u = self.M_n * (-F_hat - self.k * s - self._ce * self.c * de + ddq_des - sig * s / (np.abs(s) + self.vs))
         self.adaptive.remember(t, phi, s, s * s / (np.abs(s) + self.vs))
         return u, {"e": e, "s": s, "F_hat": F_hat, **self.adaptive.signals()}
 
     def describe(self) -> dict:
         return {
             "name": self.name,
-            "law": "eq. 37 with -c e' added (PAPER.md §8), surface eq. 10, laws eqs. 28-29 with rho = 1",
+            "form": self.form,
+            "law": "eq. 37 (form 'consistent': with -c e' added, PAPER.md §8; 'printed': without), surface eq. 10, "
+            "laws eqs. 28-29 with rho = 1",
             "parameters": describe_params(self.gains)
             | {"M_n": {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}},
             "adaptive": self.adaptive.describe(),

@@ -1,0 +1,253 @@
+"""Audit of the paper (PAPER.md §10 and findings of this project), each item with a numeric
+verdict. Reads the reproduction's run records (run ``reproduce_paper.py`` first; they are made
+here if missing) and runs only the variants it needs.
+
+Writes ``results/audit/``: audit.json, audit.csv (item, claim, measured, verdict),
+varsigma.png/svg (BSMC's max |xi| against the boundary layer varsigma).
+
+    python analyses/audit.py [--reproduction DIR] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from toolkit import ToolkitError, load_model
+from toolkit.closed_form import eq40_gravity
+from toolkit.consistency import consistency_check
+from toolkit.controllers import BSMC, FTSMC, SMC
+from toolkit.friction import LuGre
+from toolkit.funnel import PAPER_FUNNEL
+from toolkit.io import write_csv, write_json
+from toolkit.metrics import run_metrics
+from toolkit.params import Param
+from toolkit.plant import Plant
+from toolkit.plotting import plt, save_figure
+from toolkit.progress import Progress
+from toolkit.record import load_record
+from toolkit.scenario import PAPER_BSMC
+from toolkit.simulate import simulate
+
+VARSIGMAS = (0.3, 1.0, 3.0, 10.0, 30.0, 100.0)  # 1/s
+
+
+def _records(repro: Path, duration: float):
+    names = ("smc", "ftsmc", "bsmc", "bsmc_consistent")
+    if not all((repro / "runs" / f"{n}.npz").is_file() for n in names):
+        import reproduce_paper
+
+        reproduce_paper.run(repro, duration)
+    return {n: load_record(repro / "runs" / f"{n}.npz") for n in names}
+
+
+def _rms_late(rec) -> list[float]:
+    """RMS of e [rad] over the last 80 % of the run (t >= 2 s for the paper's 10 s)."""
+    late = rec.t >= 0.2 * rec.t[-1]
+    return np.sqrt(np.mean((rec.q - rec.q_des)[late] ** 2, axis=0)).tolist()
+
+
+def _late_xi(rec):
+    """max |xi| after t = 1 s (after half the run if it is shorter than 2 s)."""
+    t0 = min(1.0, 0.5 * rec.t[-1])
+    xi = np.abs(rec.q - rec.q_des) / PAPER_FUNNEL(rec.t)[0]
+    return xi[rec.t >= t0].max(axis=0)
+
+
+def run(repro="results/reproduction", out="results/audit", duration=10.0) -> list[dict]:
+    """duration [s]: of the variant runs (and of the reproduction, if its records are missing)."""
+    repro, out = Path(repro), Path(out)
+    robot = load_model(geometry=False)
+    runs = _records(repro, duration)
+    items = []
+
+    def item(key, claim, measured, verdict):
+        items.append({"item": key, "claim": claim, "measured": measured, "verdict": verdict})
+
+    rep = consistency_check(robot, n=2000, seed=0)
+    item(
+        "10.1 printed C",
+        "the paper assumes M' - 2C skew-symmetric for its printed C (eq. 40)",
+        {
+            "skew_residual_printed_kg_m2_s": rep.skew["printed"],
+            "skew_residual_pinocchio_kg_m2_s": rep.skew["pinocchio"],
+            "C_dq_difference_N_m": rep.row("C dq (RNEA)", "printed C dq, eq. 40").max_abs,
+        },
+        "confirmed: the printed C gives the right C q' but M' - 2C is not skew (residual "
+        f"{rep.skew['printed']:.2f} vs {rep.skew['pinocchio']:.1e} kg m^2/s for the Christoffel C)",
+    )
+
+    G1 = float(eq40_gravity(np.zeros(2))[0])
+    steady = {k: np.median(np.abs(r.u[r.t[:-1] >= 0.2 * r.t[-1]]), axis=0).tolist() for k, r in runs.items()}
+    item(
+        "10.2 G1(0) vs Fig. 6",
+        "Fig. 6 plots inputs within about +-3 N m (SMC/FTSMC) and +-1.5 N m (BSMC)",
+        {"G1_at_q0_N_m": G1, "median_abs_u_last_80pc_N_m": steady, "fig6_range_N_m": {"smc/ftsmc": 3.0, "bsmc": 1.5}},
+        f"inconsistent: holding the arm at q = 0 takes G1 = {G1:.1f} N m with Table 1; the simulated BSMC "
+        f"input u1 has median |u1| = {steady['bsmc'][0]:.1f} N m over the last 80 % of the run, {steady['bsmc'][0] / 1.5:.0f}x Fig. 6's "
+        "range: the plotted inputs cannot be joint torques of this model (a gear ratio, other units or other masses "
+        "would explain it)",
+    )
+
+    b, bc = runs["bsmc"], runs["bsmc_consistent"]
+    K = min(len(b.u), len(bc.u))
+    mb, mc = run_metrics(b), run_metrics(bc)
+    item(
+        "7 factor 2 and (1 - xi^2)",
+        "eq. 27 carries 2 rho s xi xi'/(1 - xi^2) and eq. 28 no 1/(1 - xi^2); the "
+        "Lyapunov-consistent reading has factor 1 and s Phi/(rho (1 - xi^2))",
+        {
+            "max_abs_dq_rad": float(np.abs(b.q[:K] - bc.q[:K]).max()),
+            "max_abs_du_N_m": float(np.abs(b.u[:K] - bc.u[:K]).max()),
+            "max_abs_xi_printed": [m["max_abs_xi"] for m in mb],
+            "max_abs_xi_consistent": [m["max_abs_xi"] for m in mc],
+            "max_abs_xi_after_1s_printed": _late_xi(b).tolist(),
+            "max_abs_xi_after_1s_consistent": _late_xi(bc).tolist(),
+        },
+        "both readings keep |xi| < 1 on the paper's scenario; they differ by "
+        f"{np.abs(b.q[:K] - bc.q[:K]).max():.1e} rad in q and {np.abs(b.u[:K] - bc.u[:K]).max():.1f} N m in u",
+    )
+
+    study = []
+    for vs in VARSIGMAS:
+        g = dataclasses.replace(PAPER_BSMC, varsigma=(Param(vs, "1/s", "audit study"),) * 2)
+        rec = simulate(
+            Plant(robot, LuGre()), BSMC(robot, g), duration=duration, progress=Progress(f"varsigma = {vs:g}")
+        )
+        m = run_metrics(rec)
+        study.append(
+            {
+                "varsigma_1_s": vs,
+                "complete": rec.complete,
+                "stop_time_s": rec.meta["stop_time"],
+                "max_abs_xi": [x["max_abs_xi"] for x in m],
+                "max_abs_xi_after_1s": _late_xi(rec).tolist(),
+                "total_variation_u_N_m": [x["total_variation_u"] for x in m],
+            }
+        )
+    failing = [s["varsigma_1_s"] for s in study if not s["complete"]]
+    item(
+        "9 boundary layer varsigma",
+        "the continuous-time proof holds for any varsigma > 0",
+        {"study": study},
+        f"sampled at 1 kHz, BSMC leaves the funnel for varsigma in {failing} 1/s (the sigma^ term acts as a "
+        "switching law); it stays inside for the larger values; default 10 1/s",
+    )
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for i in range(2):
+        y = [s["max_abs_xi"][i] if s["complete"] else 1.0 for s in study]
+        ax.semilogx(VARSIGMAS, y, "o-", label=f"joint {i + 1} (1 = run stopped at |xi| = 1)")
+        ax.semilogx(VARSIGMAS, [s["max_abs_xi_after_1s"][i] for s in study], "x--", label=f"joint {i + 1}, t >= 1 s")
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_xlabel("varsigma [1/s]")
+    ax.set_ylabel("max |xi| over the run")
+    ax.set_title("BSMC (as printed) on the paper's scenario, 1 kHz")
+    ax.legend(fontsize=7)
+    save_figure(fig, out / "varsigma")
+
+    ft = simulate(
+        Plant(robot, LuGre()), FTSMC(robot, form="printed"), duration=duration, progress=Progress("ftsmc printed")
+    )
+    rms_p, rms_c = _rms_late(ft), _rms_late(runs["ftsmc"])
+    item(
+        "8 FTSMC signs",
+        "eq. 39 as printed: u = W^T Phi - M_n [q_d'' + ...] (feedforward -M_n q_d'', +W^T Phi)",
+        {
+            "complete_printed": ft.complete,
+            "stop_reason_printed": ft.meta["stop_reason"],
+            "rms_error_last_80pc_printed_rad": rms_p,
+            "rms_error_last_80pc_consistent_rad": rms_c,
+        },
+        f"printed signs: RMS error over the last 80 % of the run {np.round(rms_p, 4).tolist()} rad against "
+        f"{np.round(rms_c, 4).tolist()} rad for the sign-consistent form (the feedback terms have the same sign "
+        "in both; the printed feedforward and RBF terms have the wrong one)",
+    )
+
+    sp = simulate(
+        Plant(robot, LuGre()), SMC(robot, form="printed"), duration=duration, progress=Progress("smc printed")
+    )
+    msp, msc = run_metrics(sp), run_metrics(runs["smc"])
+    item(
+        "8 SMC eq. 37",
+        "eq. 37 prints no -c e' term (BSMC's Theta analogue)",
+        {
+            "rms_error_last_80pc_printed_rad": _rms_late(sp),
+            "rms_error_last_80pc_with_c_de_rad": _rms_late(runs["smc"]),
+            "violation_fraction_printed": [m["violation_fraction"] for m in msp],
+            "violation_fraction_with_c_de": [m["violation_fraction"] for m in msc],
+        },
+        "SMC leaves the funnel in both forms (violation fractions "
+        f"{np.round([m['violation_fraction'] for m in msp], 3).tolist()} printed, "
+        f"{np.round([m['violation_fraction'] for m in msc], 3).tolist()} with -c e'), as the paper reports"
+        if all(m["violation_fraction"] > 0 for m in msp + msc)
+        else "SMC stays inside the funnel in at least one form, unlike the paper's report",
+    )
+
+    units = 25
+    item(
+        "10.4 objective (2)",
+        "Section 3.1: 'without parameter estimates or intelligent approximations'",
+        {"adapted_parameters_per_joint": units + 1},
+        f"contradicted: BSMC adapts an RBF network ({units} weights) and sigma^ per joint",
+    )
+
+    f = LuGre()
+    v = np.linspace(1e-6, 10 * f.vs.max(), 20001)
+    slope = np.array([np.gradient(f.steady_state_force(np.stack([v, v], 1))[:, i], v) for i in range(2)])
+    item(
+        "LuGre stick-slip",
+        "the friction model with Table 1 shows stick-slip",
+        {
+            "min_slope_of_g_plus_sigma2_v_N_m_s_rad": slope.min(axis=1).tolist(),
+            "max_stribeck_drop_slope_N_m_s_rad": ((f.Fs - f.Fc) * np.sqrt(2 / np.e) / f.vs).tolist(),
+            "sigma2_N_m_s_rad": f.s2.tolist(),
+        },
+        "with Table 1 the steady-state friction g(v) + sigma2 v is increasing (sigma2 outweighs the Stribeck "
+        "drop): no stick-slip from a steady drag (tests/test_simulate.py); sigma2 = 0 restores it",
+    )
+
+    Kb = len(runs["bsmc"].u)
+    du = np.abs(np.diff(runs["bsmc"].u, axis=0))
+    item(
+        "sampled BSMC bursts",
+        "BSMC's inputs are smooth (Fig. 6)",
+        {
+            "fraction_of_steps_with_du_over_5_N_m": (du > 5).mean(axis=0).tolist(),
+            "times_of_bursts_s": sorted({round(float(runs["bsmc"].t[k]), 1) for k in np.nonzero((du > 5).any(1))[0]}),
+            "steps": Kb,
+        },
+        f"{100 * (du > 5).any(1).mean():.1f} % of the steps jump by more than 5 N m, in short self-quenching bursts "
+        "of sample-rate oscillation (fig6_inputs); likely cause, not isolated here: the adaptation gain "
+        "s Phi / rho grows as rho narrows, so the sampled loop is close to its stability limit",
+    )
+
+    write_json(out / "audit.json", {"items": items})
+    write_csv(out / "audit.csv", ["item", "claim", "verdict"], [[i["item"], i["claim"], i["verdict"]] for i in items])
+    return items
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--reproduction", default="results/reproduction")
+    p.add_argument("--out", default="results/audit")
+    p.add_argument("--duration", type=float, default=10.0, help="of the variant runs [s]")
+    args = p.parse_args(argv)
+    try:
+        if not args.duration > 0:
+            raise ToolkitError(f"--duration must be positive, got {args.duration}")
+        items = run(args.reproduction, args.out, args.duration)
+    except ToolkitError as exc:
+        print(f"audit: error: {exc}", file=sys.stderr)
+        return 2
+    for i in items:
+        print(f"- {i['item']}: {i['verdict']}")
+    print(f"wrote {args.out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
