@@ -20,6 +20,7 @@ run: $(STAMP)
 	$(PY) analyses/main.py
 
 test: $(STAMP)
+	bash .ci/ensure_browser.sh
 	$(PY) -m pytest
 
 lint: $(STAMP)
@@ -30,6 +31,7 @@ bench: $(STAMP)
 	$(PY) analyses/bench_model.py
 	$(PY) analyses/bench_simulate.py
 	$(PY) analyses/bench_coupling.py
+	$(PY) analyses/bench_replay.py
 
 clean:
 	rm -rf results

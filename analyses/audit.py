@@ -88,7 +88,8 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
         "Fig. 6 plots inputs within about +-3 N m (SMC/FTSMC) and +-1.5 N m (BSMC)",
         {"G1_at_q0_N_m": G1, "median_abs_u_last_80pc_N_m": steady, "fig6_range_N_m": {"smc/ftsmc": 3.0, "bsmc": 1.5}},
         f"inconsistent: holding the arm at q = 0 takes G1 = {G1:.1f} N m with Table 1; the simulated BSMC "
-        f"input u1 has median |u1| = {steady['bsmc'][0]:.1f} N m over the last 80 % of the run, {steady['bsmc'][0] / 1.5:.0f}x Fig. 6's "
+        f"input u1 has median |u1| = {steady['bsmc'][0]:.1f} N m over the last 80 % of the run, "
+        f"{steady['bsmc'][0] / 1.5:.0f}x Fig. 6's "
         "range: the plotted inputs cannot be joint torques of this model (a gear ratio, other units or other masses "
         "would explain it)",
     )

@@ -41,6 +41,7 @@ from toolkit.dynamics import Dynamics
 from toolkit.friction import LuGre
 from toolkit.io import write_csv, write_json
 from toolkit.plotting import coupling_sweep_figure, coupling_time_figure, nominal_figure, save_figure
+from toolkit.progress import Progress
 
 ENVELOPES = {
     "paper reference": {
@@ -123,7 +124,16 @@ def run(out="results/coupling", duration=10.0, grid=20, quiet=False) -> dict:
     t0 = time.perf_counter()
     A = SWEEP_AMPLITUDES if grid == 20 else np.geomspace(0.01, 1.0, grid)
     f = SWEEP_FREQUENCIES if grid == 20 else np.geomspace(0.05, 2.0, grid)
-    sw = coupling_sweep(arm, split, A, f, duration=duration, lower=robot.lower, upper=robot.upper)
+    sw = coupling_sweep(
+        arm,
+        split,
+        A,
+        f,
+        duration=duration,
+        lower=robot.lower,
+        upper=robot.upper,
+        progress=None if quiet else Progress("coupling sweep"),
+    )
     sweep_s = time.perf_counter() - t0
     write_json(out / "sweep.json", {**sw.as_dict(), "wall_time_s": sweep_s})
     save_figure(coupling_sweep_figure(sw, names), out / "sweep")

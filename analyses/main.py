@@ -1,7 +1,9 @@
 """The main job (``make run``): every analysis on the bundled Scorbot model, into ``results/``.
 
 Steps: the model check (``results/model_check/``), the coupling analysis (``results/coupling/``),
-the reproduction of Figs. 3-6 (``results/reproduction/``) and the audit (``results/audit/``).
+the reproduction of Figs. 3-6 (``results/reproduction/``), the audit (``results/audit/``), the
+replay (``results/replay/replay.html``) and the one-page report ``results/index.html``. Re-runnable:
+every file is overwritten atomically.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import time
 import audit
 import coupling
 import model_check
+import report
 import reproduce_paper
 
 STEPS = [
@@ -19,6 +22,7 @@ STEPS = [
     ("coupling: reference, 20 x 20 sweep, nominal configurations, bounds", lambda: coupling.main([])),
     ("reproduction of Figs. 3-6 (SMC, FTSMC, BSMC x 2 readings)", lambda: reproduce_paper.main([])),
     ("audit of the paper (reads the reproduction's records)", lambda: audit.main([])),
+    ("replay of the three controllers and results/index.html", lambda: report.main([])),
 ]
 
 

@@ -101,3 +101,46 @@ def test_cli_simulate_bad_input(args, needle):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     assert needle in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("bad,needle", [("missing", "not found"), ("text", "not an .npz"), ("fps", "--fps")])
+def test_cli_replay_bad_input(record, tmp_path, bad, needle):
+    good = record.save(tmp_path / "good.npz")
+    (tmp_path / "text.npz").write_text("x")
+    args = {
+        "missing": [str(tmp_path / "none.npz")],
+        "text": [str(tmp_path / "text.npz")],
+        "fps": [str(good), "--fps", "0"],
+    }[bad]
+    res = _cli("replay", *args, "--html", str(tmp_path / "r.html"))
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert needle in res.stderr
+
+
+def test_cli_replay_different_models_refused(record, tmp_path):
+    a = record.save(tmp_path / "a.npz")
+    other = load_record(a)
+    other.meta["plant"]["urdf_sha256"] = "0" * 64
+    b = other.save(tmp_path / "b.npz")
+    res = _cli("replay", str(a), str(b), "--html", str(tmp_path / "r.html"))
+    assert res.returncode == 2 and "different" in res.stderr, res.stderr
+
+
+def test_serve_listens_on_loopback_and_handles_a_busy_port():
+    import socket
+    import urllib.request
+
+    from toolkit.replay import serve
+
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    port = busy.getsockname()[1]
+    server = serve("<html>ok</html>", port)
+    try:
+        host, got = server.server_address[:2]
+        assert host == "127.0.0.1" and got != port, (host, got)
+        assert urllib.request.urlopen(f"http://127.0.0.1:{got}/", timeout=5).read() == b"<html>ok</html>"
+    finally:
+        server.shutdown()
+        busy.close()

@@ -286,6 +286,49 @@ def cmd_coupling(args) -> dict:
     return out
 
 
+def cmd_replay(args) -> dict:
+    from .io import write_text
+    from .record import load_record
+    from .replay import replay_html, serve
+
+    if not (math.isfinite(args.fps) and args.fps > 0):
+        raise InputError(f"--fps must be a positive number, got {args.fps}")
+    records = {}
+    for path in args.records:
+        name = Path(path).stem
+        while name in records:
+            name += "_"
+        records[name] = load_record(path)
+    page, info = replay_html(records, fps=args.fps)
+    out = {
+        "runs": info.runs,
+        "duration": info.duration,
+        "fps": info.fps,
+        "size_bytes": len(page.encode("utf-8")),
+        "units": {"duration": "s", "fps": "1/s"},
+    }
+    if args.html or not args.open:
+        path = Path(args.html or "results/replay/replay.html")
+        write_text(path, page)
+        out["html"] = str(path)
+        if not args.json:
+            print(f"wrote {path} ({out['size_bytes'] / 1e6:.2f} MB, {info.duration:.3f} s at {info.fps:g} fps)")
+    if args.open:
+        server = serve(page, args.port)
+        host, port = server.server_address[:2]
+        url = f"http://{host}:{port}/"
+        print(f"serving the replay at {url} (127.0.0.1 only); Ctrl-C stops", flush=True)
+        try:
+            import time
+
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            server.shutdown()
+        out["url"] = url
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="scorbot", description="Model-based analysis of the two-link Scorbot (Han et al. 2013).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -342,6 +385,15 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--sweep", action="store_true", help="the 20 x 20 sweep of A in [0.01, 1] rad, f in [0.05, 2] Hz")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_coupling)
+
+    r = sub.add_parser("replay", help="3-D replay of run records in the browser (Meshcat)")
+    r.add_argument("records", nargs="+", help="run records (.npz) of the same model")
+    r.add_argument("--html", help="write a self-contained offline HTML file (default results/replay/replay.html)")
+    r.add_argument("--open", action="store_true", help="serve the replay on 127.0.0.1 and print its URL")
+    r.add_argument("--port", type=int, default=7000, help="first port tried by --open (default 7000)")
+    r.add_argument("--fps", type=float, default=30.0, help="animation frames per second (default 30)")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_replay)
 
     i = sub.add_parser("inspect", help="check and summarise a run record")
     i.add_argument("record", help="run record (.npz)")

@@ -17,7 +17,7 @@ METRIC_UNITS = {
     "max_abs_u": "N m",
     "total_variation_u": "N m (sum of |u_k+1 - u_k|)",
     "final_W_norm": "1 (||W^_i|| at the last sample)",
-    "final_sigma_hat": "rad/s^2 (BSMC) or rad/s^2 (SMC)",
+    "final_sigma_hat": "rad/s^2 (sigma^ at the last sample; None for FTSMC, which has none)",
 }
 
 
