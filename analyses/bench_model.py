@@ -77,6 +77,9 @@ def run(n: int = 100_000, repeat: int = 5) -> dict:
         t = _median_time(fn, repeat)
         rates[name] = {"states": count, "median_s": t, "states_per_s": count / t}
     check_cf = _median_time(lambda: consistency_check(robot, n=n, mdot="closed_form", dyn=dyn), max(1, repeat // 2))
+    check_cf2 = _median_time(
+        lambda: consistency_check(robot, n=n, mdot="closed_form", dyn=dyn, workers=2), max(1, repeat // 2)
+    )
     check_pin = _median_time(lambda: consistency_check(robot, n=n, mdot="pinocchio", dyn=dyn), 1)
     return {
         "n_states": n,
@@ -85,6 +88,7 @@ def run(n: int = 100_000, repeat: int = 5) -> dict:
         "rates": rates,
         "consistency_check_s": {
             "dM/dt from the closed form": check_cf,
+            "dM/dt from the closed form, loops over 2 forked processes": check_cf2,
             "dM/dt from Pinocchio RNEA derivatives": check_pin,
         },
         "goal": "consistency check over 1e5 states <= 1 s on 2 cores",

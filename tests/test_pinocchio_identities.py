@@ -55,3 +55,12 @@ def test_energy_rate_equals_power_without_friction(dyn, states):
     dEdt = (E(q + h * dq + 0.5 * h**2 * ddq, dq + h * ddq) - E(q - h * dq + 0.5 * h**2 * ddq, dq - h * ddq)) / (2 * h)
     power = np.sum(dq * tau, axis=1)
     assert_allclose(dEdt, power, rtol=0, atol=1e-7 * np.abs(power).max(), err_msg="dE/dt vs dq^T tau")
+
+
+def test_loop_quantities_over_forked_workers_are_identical(dyn, states):
+    """The benchmark's 2-process path returns exactly the single-process arrays."""
+    q, dq = states
+    one = dyn.loop_quantities(q[:4000], dq[:4000], workers=1)
+    two = dyn.loop_quantities(q[:4000], dq[:4000], workers=2)
+    for a, b, name in zip(one, two, ("M", "C", "tip"), strict=True):
+        np.testing.assert_array_equal(a, b, err_msg=name)

@@ -92,13 +92,20 @@ def closed_form_for(robot: RobotModel) -> tuple[str, cf.Planar2R]:
 
 
 def consistency_check(
-    robot: RobotModel, n: int = 10_000, seed: int = 0, *, mdot: str = "pinocchio", dyn: Dynamics | None = None
+    robot: RobotModel,
+    n: int = 10_000,
+    seed: int = 0,
+    *,
+    mdot: str = "pinocchio",
+    dyn: Dynamics | None = None,
+    workers: int = 1,
 ) -> ConsistencyReport:
     """Run every comparison over ``n`` seeded random states inside the joint limits,
     |dq| <= 3 rad/s.
 
     mdot: "pinocchio" (dM/dt from Pinocchio's RNEA derivatives, an independent algorithm; a
     Python loop) or "closed_form" (dM/dt of the closed form, once shown equal; fast).
+    workers: processes for the Python-loop quantities (CRBA, C matrix, tip position).
     """
     dyn = dyn or Dynamics(robot)
     kind, arm = closed_form_for(robot)
@@ -106,10 +113,9 @@ def consistency_check(
     rng = np.random.default_rng(seed + 1)
     tau = rng.uniform(-20, 20, size=q.shape)
 
-    M = dyn.mass_matrix(q)
+    M, C, tip = dyn.loop_quantities(q, dq, workers=workers)
     G = dyn.gravity(q)
-    C = dyn.coriolis(q, dq)
-    Cdq = dyn.coriolis_times_dq(q, dq)
+    Cdq = dyn.rnea(q, dq, np.zeros_like(q)) - G
     if kind == "eq40":
         M_ref, G_ref, ref_name = cf.eq40_mass_matrix(q), cf.eq40_gravity(q), "eq. 40 (Table 1)"
     else:
@@ -125,7 +131,7 @@ def consistency_check(
         _row("C dq (RNEA)", "Christoffel C dq of the closed form", "N m", Cdq, np.einsum("nij,nj->ni", C_chr, dq)),
         _row("C dq (RNEA)", "C dq from Pinocchio's C matrix", "N m", Cdq, np.einsum("nij,nj->ni", C, dq)),
         _row("dM/dt", "closed form", "kg m^2/s", Md, Md_cf),
-        _row("M (CRBA)", "RNEA columns", "kg m^2", M, dyn.mass_matrix_from_rnea(q)),
+        _row("M (CRBA)", "RNEA columns", "kg m^2", M, dyn.mass_matrix_from_rnea(q, G=G)),
     ]
     ddq = dyn.aba(q, dq, tau)
     rows.append(
@@ -147,7 +153,6 @@ def consistency_check(
             )
         )
         skew["printed"] = skew_residual(Md, C_pr)
-    tip = dyn.frame_position(q)
     base = dyn.model.jointPlacements[1].translation
     plane = _plane_basis(dyn)
     tip_cf = base + arm.tip_position(q) @ plane

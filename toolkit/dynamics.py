@@ -93,11 +93,12 @@ class Dynamics:
         z = np.zeros_like(q)
         return self._ret(self.rnea(q, dq, z) - self.rnea(q, z, z), single)
 
-    def mass_matrix_from_rnea(self, q) -> np.ndarray:
-        """M(q) column by column, M e_j = RNEA(q, 0, e_j) - G(q) [kg m^2] (*batched*)."""
+    def mass_matrix_from_rnea(self, q, G=None) -> np.ndarray:
+        """M(q) column by column, M e_j = RNEA(q, 0, e_j) - G(q) [kg m^2] (*batched*); G (N, nq)
+        [N m] may be passed if already computed."""
         q, single = self._states(q, "q")
         z = np.zeros_like(q)
-        G = self.rnea(q, z, z)
+        G = self.rnea(q, z, z) if G is None else np.atleast_2d(G)
         M = np.empty((q.shape[0], self.nq, self.nq))
         for j in range(self.nq):
             e = np.zeros_like(q)
@@ -142,6 +143,21 @@ class Dynamics:
                 Md[k, :, j] = (dtau_dq - dG) @ dq[k]
         return self._ret(Md, single)
 
+    def loop_quantities(self, q, dq, frame: str = TIP_FRAME, workers: int = 1):
+        """(M (N, nq, nq), C (N, nq, nq), frame position (N, 3)) by the Python-loop paths above,
+        split over ``workers`` forked processes (each gets a pickled copy of the model)."""
+        (q, dq), _ = self._many(q=q, dq=dq)
+        if workers <= 1 or len(q) < 2000:
+            return self.mass_matrix(q), self.coriolis(q, dq), self.frame_position(q, frame)
+        import multiprocessing as mp
+        import pickle
+
+        blob = pickle.dumps(self.robot.model)
+        chunks = np.array_split(np.arange(len(q)), workers)
+        with mp.get_context("fork").Pool(workers) as pool:
+            parts = pool.starmap(_loop_chunk, [(blob, q[c], dq[c], frame) for c in chunks])
+        return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+
     def energy(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
         """(kinetic, potential) energy [J] from Pinocchio; potential zero at the world origin."""
         (q, dq), single = self._many(q=q, dq=dq)
@@ -165,3 +181,15 @@ class Dynamics:
             fk(model, data, q[k])
             x[k] = oMf[fid].translation
         return self._ret(x, single)
+
+
+def _loop_chunk(model_blob: bytes, q: np.ndarray, dq: np.ndarray, frame: str):
+    """Worker of :meth:`Dynamics.loop_quantities` (a forked process)."""
+    import pickle
+
+    from .model import RobotModel
+
+    model = pickle.loads(model_blob)
+    robot = RobotModel(model, None, None, None, "", (), model.lowerPositionLimit, model.upperPositionLimit)
+    d = Dynamics(robot, threads=1)
+    return d.mass_matrix(q), d.coriolis(q, dq), d.frame_position(q, frame)

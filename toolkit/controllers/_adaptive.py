@@ -5,11 +5,26 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InputError
 from ..model import RobotModel
 from ..rbf import AdaptiveState, RBFNetwork
 from ..scenario import AdaptiveGains, describe_params, plain
 
-__all__ = ["AdaptiveRBF", "nominal_inertia"]
+__all__ = ["AdaptiveRBF", "nominal_inertia", "check_positive", "check_choice"]
+
+
+def check_positive(law: str, **gains) -> None:
+    """Raise InputError unless every gain array is finite and positive."""
+    for name, v in gains.items():
+        if not np.all(np.isfinite(v)) or np.any(np.asarray(v) <= 0):
+            raise InputError(f"{law} gain {name} must be positive, got {np.asarray(v).tolist()}")
+
+
+def check_choice(what: str, value: str, options: tuple[str, ...]) -> str:
+    """Return value if it is one of options, else raise InputError."""
+    if value not in options:
+        raise InputError(f"{what} must be one of {', '.join(repr(o) for o in options)}, got {value!r}")
+    return value
 
 
 def nominal_inertia(robot: RobotModel) -> tuple[np.ndarray, str]:

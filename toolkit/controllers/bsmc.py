@@ -26,7 +26,7 @@ from ..errors import ControllerStop, InputError
 from ..funnel import transform
 from ..model import RobotModel
 from ..scenario import PAPER_ADAPTIVE, PAPER_BSMC, AdaptiveGains, BSMCGains, describe_params, plain
-from ._adaptive import AdaptiveRBF, nominal_inertia
+from ._adaptive import AdaptiveRBF, check_choice, check_positive, nominal_inertia
 
 __all__ = ["BSMC"]
 
@@ -43,14 +43,10 @@ class BSMC:
         reading: str = "printed",
         M_hat=None,
     ):
-        if reading not in ("printed", "consistent"):
-            raise InputError(f"BSMC reading must be 'printed' or 'consistent', got {reading!r}")
-        self.reading = reading
+        self.reading = check_choice("BSMC reading", reading, ("printed", "consistent"))
         self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
         self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
-        for name, v in (("c", self.c), ("k", self.k), ("varsigma", self.vs)):
-            if not np.all(np.isfinite(v)) or np.any(v <= 0):
-                raise InputError(f"BSMC gain {name} must be positive, got {v.tolist()}")
+        check_positive("BSMC", c=self.c, k=self.k, varsigma=self.vs)
         self.funnel = gains.funnel
         if M_hat is None:
             self.M_hat, self._M_src = nominal_inertia(robot)

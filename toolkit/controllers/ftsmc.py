@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import InputError
 from ..model import RobotModel
 from ..scenario import PAPER_ADAPTIVE, PAPER_FTSMC, AdaptiveGains, FTSMCGains, describe_params, plain
-from ._adaptive import AdaptiveRBF, nominal_inertia
+from ._adaptive import AdaptiveRBF, check_choice, check_positive, nominal_inertia
 
 __all__ = ["FTSMC"]
 
@@ -40,15 +40,11 @@ class FTSMC:
         adaptive: AdaptiveGains = PAPER_ADAPTIVE,
         form: str = "consistent",
     ):
-        if form not in ("consistent", "printed"):
-            raise InputError(f"FTSMC form must be 'consistent' or 'printed', got {form!r}")
-        self.form = form
+        self.form = check_choice("FTSMC form", form, ("consistent", "printed"))
         self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
         self.beta, self.gamma = plain(gains.beta), plain(gains.gamma)
         self.K1, self.K2, self.zeta = plain(gains.K1), plain(gains.K2), plain(gains.zeta)
-        for name, v in (("beta", self.beta), ("K1", self.K1), ("K2", self.K2)):
-            if not np.all(np.isfinite(v)) or np.any(v <= 0):
-                raise InputError(f"FTSMC gain {name} must be positive, got {v.tolist()}")
+        check_positive("FTSMC", beta=self.beta, K1=self.K1, K2=self.K2)
         if np.any(self.gamma <= 1) or np.any(self.gamma >= 2):
             raise InputError(f"FTSMC gamma must lie in (1, 2), got {self.gamma.tolist()}")
         if np.any(self.zeta <= 0) or np.any(self.zeta >= 1):

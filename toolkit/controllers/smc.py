@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
 from ..model import RobotModel
 from ..scenario import PAPER_ADAPTIVE, PAPER_SMC, AdaptiveGains, SMCGains, describe_params, plain
-from ._adaptive import AdaptiveRBF, nominal_inertia
+from ._adaptive import AdaptiveRBF, check_choice, check_positive, nominal_inertia
 
 __all__ = ["SMC"]
 
@@ -33,15 +32,11 @@ class SMC:
         adaptive: AdaptiveGains = PAPER_ADAPTIVE,
         form: str = "consistent",
     ):
-        if form not in ("consistent", "printed"):
-            raise InputError(f"SMC form must be 'consistent' (with -c e') or 'printed', got {form!r}")
-        self.form = form
+        self.form = check_choice("SMC form", form, ("consistent", "printed"))
         self._ce = 1.0 if form == "consistent" else 0.0
         self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
         self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
-        for name, v in (("c", self.c), ("k", self.k), ("varsigma", self.vs)):
-            if not np.all(np.isfinite(v)) or np.any(v <= 0):
-                raise InputError(f"SMC gain {name} must be positive, got {v.tolist()}")
+        check_positive("SMC", c=self.c, k=self.k, varsigma=self.vs)
         self.M_n, self._M_src = nominal_inertia(robot)
 
     def reset(self):
