@@ -77,8 +77,12 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
             "skew_residual_pinocchio_kg_m2_s": rep.skew["pinocchio"],
             "C_dq_difference_N_m": rep.row("C dq (RNEA)", "printed C dq, eq. 40").max_abs,
         },
-        "confirmed: the printed C gives the right C q' but M' - 2C is not skew (residual "
-        f"{rep.skew['printed']:.2f} vs {rep.skew['pinocchio']:.1e} kg m^2/s for the Christoffel C)",
+        (
+            "confirmed: the printed C gives the right C q' but M' - 2C is not skew"
+            if rep.skew["printed"] > 1e-6
+            else "not confirmed: the printed C is skew-consistent"
+        )
+        + f" (residual {rep.skew['printed']:.2f} vs {rep.skew['pinocchio']:.1e} kg m^2/s for the Christoffel C)",
     )
 
     G1 = float(eq40_gravity(np.zeros(2))[0])
@@ -109,8 +113,13 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
             "max_abs_xi_after_1s_printed": _late_xi(b).tolist(),
             "max_abs_xi_after_1s_consistent": _late_xi(bc).tolist(),
         },
-        "both readings keep |xi| < 1 on the paper's scenario; they differ by "
-        f"{np.abs(b.q[:K] - bc.q[:K]).max():.1e} rad in q and {np.abs(b.u[:K] - bc.u[:K]).max():.1f} N m in u",
+        (
+            "both readings keep |xi| < 1"
+            if b.complete and bc.complete and max(m["max_abs_xi"] for m in mb + mc) < 1
+            else "at least one reading leaves the funnel"
+        )
+        + f" on the paper's scenario; they differ by {np.abs(b.q[:K] - bc.q[:K]).max():.1e} rad in q and "
+        f"{np.abs(b.u[:K] - bc.u[:K]).max():.1f} N m in u",
     )
 
     study = []
@@ -131,12 +140,14 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
             }
         )
     failing = [s["varsigma_1_s"] for s in study if not s["complete"]]
+    holding = [s["varsigma_1_s"] for s in study if s["complete"]]
     item(
         "9 boundary layer varsigma",
         "the continuous-time proof holds for any varsigma > 0",
         {"study": study},
-        f"sampled at 1 kHz, BSMC leaves the funnel for varsigma in {failing} 1/s (the sigma^ term acts as a "
-        "switching law); it stays inside for the larger values; default 10 1/s",
+        f"sampled at 1 kHz, BSMC leaves the funnel for varsigma in {failing} 1/s (a thin boundary layer makes the "
+        f"sigma^ term a switching law) and stays inside for {holding} 1/s; default "
+        f"{float(PAPER_BSMC.varsigma[0]):g} 1/s",
     )
     fig, ax = plt.subplots(figsize=(7, 4))
     for i in range(2):
@@ -201,14 +212,19 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
     slope = np.array([np.gradient(f.steady_state_force(np.stack([v, v], 1))[:, i], v) for i in range(2)])
     item(
         "LuGre stick-slip",
-        "the friction model with Table 1 shows stick-slip",
+        "question (not the paper's claim): can LuGre with Table 1 produce stick-slip from a steady drag?",
         {
             "min_slope_of_g_plus_sigma2_v_N_m_s_rad": slope.min(axis=1).tolist(),
             "max_stribeck_drop_slope_N_m_s_rad": ((f.Fs - f.Fc) * np.sqrt(2 / np.e) / f.vs).tolist(),
             "sigma2_N_m_s_rad": f.s2.tolist(),
         },
-        "with Table 1 the steady-state friction g(v) + sigma2 v is increasing (sigma2 outweighs the Stribeck "
-        "drop): no stick-slip from a steady drag (tests/test_simulate.py); sigma2 = 0 restores it",
+        (
+            f"no: the steady-state friction g(v) + sigma2 v is increasing (min slope {slope.min():.2f} N m s/rad; "
+            "sigma2 outweighs the Stribeck drop), so a steady drag slides (tests/test_simulate.py; sigma2 = 0 "
+            "restores stick-slip)"
+            if slope.min() > 0
+            else f"yes: the steady-state friction has a negative slope ({slope.min():.2f} N m s/rad) at low rates"
+        ),
     )
 
     Kb = len(runs["bsmc"].u)

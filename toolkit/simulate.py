@@ -16,16 +16,18 @@ import numpy as np
 from . import __version__
 from .controllers.base import Controller
 from .errors import ControllerStop, InputError
-from .friction import LuGre
 from .params import Param
 from .plant import Plant
 from .record import SCHEMA_VERSION, RunRecord
 from .reference import PAPER_INITIAL_Q, PAPER_REFERENCE, SineReference
 
-__all__ = ["simulate", "DEFAULT_PERIOD", "default_plant"]
+__all__ = ["simulate", "DEFAULT_PERIOD", "DEFAULT_DURATION"]
 
 DEFAULT_PERIOD = Param(1e-3, "s", "paper: Section 4 (1 kHz sampling)")
 DEFAULT_DURATION = Param(10.0, "s", "paper: Figs. 3-6 (10 s runs)")
+
+
+MAX_STEPS = 50_000_000  # choice: ~2.4 GB of arrays; beyond it a run is refused rather than exhausting memory
 
 
 def _check_positive(name, x):
@@ -57,6 +59,8 @@ def simulate(
     K = int(round(duration / sample_period))
     if K < 1:
         raise InputError(f"duration {duration} s is shorter than one sample period {sample_period} s")
+    if K > MAX_STEPS:
+        raise InputError(f"{K} steps ({duration} s at {sample_period} s) exceed the limit of {MAX_STEPS:.0e} per run")
     n = plant.n
     q = np.array([float(p) for p in PAPER_INITIAL_Q] if q0 is None else q0, dtype=float).reshape(-1)
     dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
@@ -155,8 +159,3 @@ def simulate(
         signals={k: v[:cut] for k, v in signals.items()},
         meta=meta,
     )
-
-
-def default_plant(robot, friction: bool = True, gravity: bool = True) -> Plant:
-    """The paper's plant: the model with LuGre friction of Table 1."""
-    return Plant(robot, LuGre() if friction else None, gravity=gravity)
