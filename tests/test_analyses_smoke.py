@@ -92,3 +92,14 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
     g = next(i for i in items if i["item"].startswith("10.2"))
     assert abs(g["measured"]["G1_at_q0_N_m"] - 60.6) < 0.05
     assert (out / "varsigma.png").is_file()
+
+
+def test_csv_tables_parse_with_the_header_width(tmp_path):
+    """Fields holding commas (e.g. 'printed C dq, eq. 40') are quoted: every row has the header's width."""
+    import csv
+
+    assert model_check.main(["--states", "200", "--out", str(tmp_path)]) == 0
+    with open(tmp_path / "consistency.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    assert all(len(r) == len(rows[0]) for r in rows), [len(r) for r in rows]
+    assert any(r[1] == "printed C dq, eq. 40" for r in rows)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import tempfile
@@ -41,10 +43,11 @@ def write_json(path: str | os.PathLike, obj) -> Path:
 
 
 def write_csv(path: str | os.PathLike, header: list[str], rows: list[list]) -> Path:
-    """Write a CSV table (header + rows; floats with 17 significant digits) atomically."""
-
-    def fmt(x):
-        return f"{x:.17g}" if isinstance(x, float) else str(x)
-
-    lines = [",".join(header)] + [",".join(fmt(x) for x in row) for row in rows]
-    return write_text(path, "\n".join(lines) + "\n")
+    """Write a CSV table (header + rows; floats with 17 significant digits; fields quoted where
+    needed) atomically."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([f"{x:.17g}" if isinstance(x, float) else x for x in row])
+    return write_text(path, buf.getvalue())
