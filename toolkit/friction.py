@@ -76,9 +76,9 @@ class LuGre:
             if not np.all(np.isfinite(a)) or np.any(a < 0):
                 raise InputError(f"LuGre {name} must be non-negative and finite, got {a.tolist()}")
         self.n = len(self.Fs)
-        # per-joint parameter tuples (Fs, Fc, vs, sigma0, sigma1, sigma2) for the scalar hot path
+        # joint_params[i] = (Fs, Fc, vs, sigma0, sigma1, sigma2) of joint i, plain floats (hot path of the plant)
         arrays = (self.Fs, self.Fc, self.vs, self.s0, self.s1, self.s2)
-        self._p = list(zip(*(x.tolist() for x in arrays), strict=True))
+        self.joint_params = list(zip(*(x.tolist() for x in arrays), strict=True))
 
     def g(self, v) -> np.ndarray:
         """Stribeck curve g(v) [N m]."""
@@ -103,7 +103,7 @@ class LuGre:
     def step_z(self, v, z, h: float) -> np.ndarray:
         """z after a step h [s] at frozen v: exact solution of dz/dt = v - a z, a = sigma0|v|/g(v):
         z(h) = z_ss + (z - z_ss) exp(-a h), z_ss = v / a; z(h) = z + v h when v = 0."""
-        return np.array([bristle_step(p, vi, zi, h)[1] for p, vi, zi in zip(self._p, v, z, strict=True)])
+        return np.array([bristle_step(p, vi, zi, h)[1] for p, vi, zi in zip(self.joint_params, v, z, strict=True)])
 
 
 def bristle_step(p: tuple, v: float, z0: float, h: float) -> tuple[float, float]:

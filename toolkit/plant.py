@@ -74,7 +74,7 @@ class Plant:
         if self.n != 2:
             raise ModelStructureError(f"the plant integrates 2-DoF arms; {robot.urdf_path.name} has {self.n} DoF")
         self._qb, self._vb, self._tb = np.zeros(self.n), np.zeros(self.n), np.zeros(self.n)
-        self._fp = friction._p if friction is not None else None
+        self._fp = friction.joint_params if friction is not None else None
         self._s2 = [p[5] for p in self._fp] if friction is not None else [0.0] * self.n
         self.refined_steps = 0
 

@@ -159,15 +159,15 @@ def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotMo
         times = np.minimum(frame_idx / fps, t_end)  # an incomplete run holds its last state
         q = _resample(rec.t - rec.t[0], rec.q, times)
         qd = _resample(rec.t - rec.t[0], rec.q_des, times)
-        tips = []
         for f, (qf, qdf) in enumerate(zip(q, qd, strict=True)):
             with anim.at_frame(vis, frame_idx[f]) as frame:
                 arm.viewer, ghost.viewer = frame, frame
                 arm.display(qf)
                 ghost.display(qdf)
-            if times[f] < t_end or f == 0 or (f > 0 and times[f - 1] < t_end):
-                pin.framesForwardKinematics(robot.model, data, qf)
-                tips.append(data.oMf[tip_id].translation.copy())
+        tips = []
+        for qf in q[: np.searchsorted(times, t_end) + 1]:  # the run's own span (a stopped run holds)
+            pin.framesForwardKinematics(robot.model, data, qf)
+            tips.append(data.oMf[tip_id].translation.copy())
         arm.viewer, ghost.viewer = vis, vis
         arm.display(q[0])
         ghost.display(qd[0])
