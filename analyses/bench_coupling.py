@@ -8,10 +8,10 @@ Pinocchio and through the closed form for comparison. Goal (issue 3): sweep <= 1
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
+
+from _timing import median_time
 
 from toolkit import load_model
 from toolkit.closed_form import planar2r_point_masses
@@ -19,15 +19,6 @@ from toolkit.coupling import SWEEP_AMPLITUDES, SWEEP_FREQUENCIES, coupling_sweep
 from toolkit.decentralized import Split, decentralize
 from toolkit.dynamics import Dynamics
 from toolkit.io import write_json
-
-
-def _median(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def main(argv=None) -> int:
@@ -39,11 +30,11 @@ def main(argv=None) -> int:
         print("bench_coupling: error: --repeat must be positive", file=sys.stderr)
         return 2
     arm, split = planar2r_point_masses(), Split()
-    sweep = _median(lambda: coupling_sweep(arm, split, SWEEP_AMPLITUDES, SWEEP_FREQUENCIES), args.repeat)
+    sweep = median_time(lambda: coupling_sweep(arm, split, SWEEP_AMPLITUDES, SWEEP_FREQUENCIES), args.repeat)
     _, q, dq, ddq = sine_trajectory(0.1, 0.4, 10.0)
     dyn = Dynamics(load_model(geometry=False))
-    one_pin = _median(lambda: decentralize(dyn, split, q, dq, ddq), args.repeat)
-    one_cf = _median(lambda: decentralize(arm, split, q, dq, ddq), args.repeat)
+    one_pin = median_time(lambda: decentralize(dyn, split, q, dq, ddq), args.repeat)
+    one_cf = median_time(lambda: decentralize(arm, split, q, dq, ddq), args.repeat)
     res = {
         "sweep_20x20_s": sweep,
         "states": 400 * len(q),

@@ -12,12 +12,11 @@ Writes ``results/bench/bench_model.json``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import pinocchio as pin
+from _timing import median_time
 
 from toolkit import closed_form as cf
 from toolkit import load_model
@@ -25,15 +24,6 @@ from toolkit.consistency import consistency_check
 from toolkit.dynamics import Dynamics
 from toolkit.io import write_json
 from toolkit.sampling import random_states
-
-
-def _median_time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def run(n: int = 100_000, repeat: int = 5) -> dict:
@@ -74,13 +64,13 @@ def run(n: int = 100_000, repeat: int = 5) -> dict:
     rates = {}
     for name, (fn, count) in cases.items():
         fn()  # warm-up (pool creation, caches)
-        t = _median_time(fn, repeat)
+        t = median_time(fn, repeat)
         rates[name] = {"states": count, "median_s": t, "states_per_s": count / t}
-    check_cf = _median_time(lambda: consistency_check(robot, n=n, mdot="closed_form", dyn=dyn), max(1, repeat // 2))
-    check_cf2 = _median_time(
+    check_cf = median_time(lambda: consistency_check(robot, n=n, mdot="closed_form", dyn=dyn), max(1, repeat // 2))
+    check_cf2 = median_time(
         lambda: consistency_check(robot, n=n, mdot="closed_form", dyn=dyn, workers=2), max(1, repeat // 2)
     )
-    check_pin = _median_time(lambda: consistency_check(robot, n=n, mdot="pinocchio", dyn=dyn), 1)
+    check_pin = median_time(lambda: consistency_check(robot, n=n, mdot="pinocchio", dyn=dyn), 1)
     return {
         "n_states": n,
         "repeat": repeat,

@@ -10,7 +10,7 @@ from ..model import RobotModel
 from ..rbf import AdaptiveState, RBFNetwork
 from ..scenario import AdaptiveGains, describe_params, plain
 
-__all__ = ["AdaptiveRBF", "nominal_inertia", "check_positive", "check_choice"]
+__all__ = ["AdaptiveRBF", "RBFSlidingMode", "nominal_inertia", "check_positive", "check_choice"]
 
 
 def check_positive(law: str, **gains) -> None:
@@ -72,4 +72,35 @@ class AdaptiveRBF:
         return describe_params(self.gains) | {
             "units_per_joint": self.net.units,
             "initial": "choice: W^(0) = 0, sigma^(0) = 0",
+        }
+
+
+class RBFSlidingMode:
+    """What BSMC, SMC and FTSMC share: the adaptive RBF part, the nominal inertia M_n (the paper's
+    M^_i / M_ni, a choice), ``reset`` and the ``describe`` layout. ``inertia_key`` names M_n in the
+    record's parameters ("M_hat" for BSMC, as in eq. 27)."""
+
+    name = "rbf-smc"
+    inertia_key = "M_n"
+
+    def _setup(self, robot: RobotModel, gains, adaptive: AdaptiveGains, M=None) -> None:
+        self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
+        if M is None:
+            self.M_n, self._M_src = nominal_inertia(robot)
+        else:
+            self.M_n, self._M_src = np.asarray(M, dtype=float), "choice: user"
+        if self.M_n.shape != (2,) or not np.all(np.isfinite(self.M_n)) or np.any(self.M_n <= 0):
+            raise InputError(f"{self.inertia_key} must be 2 positive inertias [kg m^2], got {self.M_n}")
+
+    def reset(self) -> None:
+        self.adaptive.reset()
+
+    def _describe(self, law: str, **extra) -> dict:
+        inertia = {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}
+        return {
+            "name": self.name,
+            **extra,
+            "law": law,
+            "parameters": describe_params(self.gains) | {self.inertia_key: inertia},
+            "adaptive": self.adaptive.describe(),
         }

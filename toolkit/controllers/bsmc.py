@@ -25,14 +25,15 @@ import numpy as np
 from ..errors import ControllerStop, InputError
 from ..funnel import transform
 from ..model import RobotModel
-from ..scenario import PAPER_ADAPTIVE, PAPER_BSMC, AdaptiveGains, BSMCGains, describe_params, plain
-from ._adaptive import AdaptiveRBF, check_choice, check_positive, nominal_inertia
+from ..scenario import PAPER_ADAPTIVE, PAPER_BSMC, AdaptiveGains, BSMCGains, plain
+from ._adaptive import RBFSlidingMode, check_choice, check_positive
 
 __all__ = ["BSMC"]
 
 
-class BSMC:
+class BSMC(RBFSlidingMode):
     name = "bsmc"
+    inertia_key = "M_hat"
     signal_names = ("e", "xi", "s", "rho", "W_norm", "sigma_hat", "F_hat")
 
     def __init__(
@@ -44,20 +45,11 @@ class BSMC:
         M_hat=None,
     ):
         self.reading = check_choice("BSMC reading", reading, ("printed", "consistent"))
-        self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
+        self._setup(robot, gains, adaptive, M_hat)
         self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
         check_positive("BSMC", c=self.c, k=self.k, varsigma=self.vs)
         self.funnel = gains.funnel
-        if M_hat is None:
-            self.M_hat, self._M_src = nominal_inertia(robot)
-        else:
-            self.M_hat, self._M_src = np.asarray(M_hat, dtype=float), "choice: user"
-        if self.M_hat.shape != (2,) or np.any(self.M_hat <= 0):
-            raise InputError(f"M_hat must be 2 positive inertias [kg m^2], got {self.M_hat}")
         self.b = 2.0 if reading == "printed" else 1.0
-
-    def reset(self):
-        self.adaptive.reset()
 
     def check_initial(self, t0, q, q_des):
         """Refuse a start outside the funnel: |e_i(0)| < rho_i(0) is required (eq. 8)."""
@@ -86,20 +78,16 @@ class BSMC:
         sig = self.adaptive.state.sigma
         robust = sig * s / (bar * (np.abs(s) + self.vs))
         barrier = self.b * rho * s * xi * dxi / bar
-        u = self.M_hat * (-F_hat - self.k * rho * s + ddq_des - theta - robust - barrier)
+        u = self.M_n * (-F_hat - self.k * rho * s + ddq_des - theta - robust - barrier)
         r_W = s / rho if self.reading == "printed" else s / (rho * bar)
         r_s = s * s / (rho * bar * (np.abs(s) + self.vs))
         self.adaptive.remember(t, phi, r_W, r_s)
         return u, {"e": e, "xi": xi, "s": s, "rho": rho, "F_hat": F_hat, **self.adaptive.signals()}
 
     def describe(self) -> dict:
-        return {
-            "name": self.name,
-            "reading": self.reading,
-            "law": "eq. 27 (barrier term factor b = 2 printed / 1 consistent), eq. 28 (s Phi / rho printed, "
+        return self._describe(
+            "eq. 27 (barrier term factor b = 2 printed / 1 consistent), eq. 28 (s Phi / rho printed, "
             "s Phi / (rho (1 - xi^2)) consistent), eq. 29",
-            "on_violation": "stop the run when |xi_i| >= 1 at a sample (ControllerStop)",
-            "parameters": describe_params(self.gains)
-            | {"M_hat": {"value": self.M_hat.tolist(), "unit": "kg m^2", "source": self._M_src}},
-            "adaptive": self.adaptive.describe(),
-        }
+            reading=self.reading,
+            on_violation="stop the run when |xi_i| >= 1 at a sample (ControllerStop)",
+        )

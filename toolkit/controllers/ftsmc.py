@@ -18,8 +18,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import RobotModel
-from ..scenario import PAPER_ADAPTIVE, PAPER_FTSMC, AdaptiveGains, FTSMCGains, describe_params, plain
-from ._adaptive import AdaptiveRBF, check_choice, check_positive, nominal_inertia
+from ..scenario import PAPER_ADAPTIVE, PAPER_FTSMC, AdaptiveGains, FTSMCGains, plain
+from ._adaptive import RBFSlidingMode, check_choice, check_positive
 
 __all__ = ["FTSMC"]
 
@@ -29,7 +29,7 @@ def sig(x, a):
     return np.abs(x) ** a * np.sign(x)
 
 
-class FTSMC:
+class FTSMC(RBFSlidingMode):
     name = "ftsmc"
     signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
 
@@ -41,7 +41,7 @@ class FTSMC:
         form: str = "consistent",
     ):
         self.form = check_choice("FTSMC form", form, ("consistent", "printed"))
-        self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
+        self._setup(robot, gains, adaptive)
         self.beta, self.gamma = plain(gains.beta), plain(gains.gamma)
         self.K1, self.K2, self.zeta = plain(gains.K1), plain(gains.K2), plain(gains.zeta)
         check_positive("FTSMC", beta=self.beta, K1=self.K1, K2=self.K2)
@@ -49,10 +49,6 @@ class FTSMC:
             raise InputError(f"FTSMC gamma must lie in (1, 2), got {self.gamma.tolist()}")
         if np.any(self.zeta <= 0) or np.any(self.zeta >= 1):
             raise InputError(f"FTSMC zeta must lie in (0, 1), got {self.zeta.tolist()}")
-        self.M_n, self._M_src = nominal_inertia(robot)
-
-    def reset(self):
-        self.adaptive.reset()
 
     def control(self, t, q, dq, q_des, dq_des, ddq_des):
         self.adaptive.advance(t)
@@ -68,12 +64,8 @@ class FTSMC:
         return u, {"e": e, "s": S, "F_hat": F_hat, **self.adaptive.signals()}
 
     def describe(self) -> dict:
-        return {
-            "name": self.name,
-            "form": self.form,
-            "law": "eqs. 36, 39 (form 'consistent': signs fixed, PAPER.md §8; 'printed': as printed); "
+        return self._describe(
+            "eqs. 36, 39 (form 'consistent': signs fixed, PAPER.md §8; 'printed': as printed); "
             "W^' = Gamma (S Phi - eta' W^)",
-            "parameters": describe_params(self.gains)
-            | {"M_n": {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}},
-            "adaptive": self.adaptive.describe(),
-        }
+            form=self.form,
+        )

@@ -15,13 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import RobotModel
-from ..scenario import PAPER_ADAPTIVE, PAPER_SMC, AdaptiveGains, SMCGains, describe_params, plain
-from ._adaptive import AdaptiveRBF, check_choice, check_positive, nominal_inertia
+from ..scenario import PAPER_ADAPTIVE, PAPER_SMC, AdaptiveGains, SMCGains, plain
+from ._adaptive import RBFSlidingMode, check_choice, check_positive
 
 __all__ = ["SMC"]
 
 
-class SMC:
+class SMC(RBFSlidingMode):
     name = "smc"
     signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
 
@@ -34,13 +34,9 @@ class SMC:
     ):
         self.form = check_choice("SMC form", form, ("consistent", "printed"))
         self._ce = 1.0 if form == "consistent" else 0.0
-        self.gains, self.adaptive = gains, AdaptiveRBF(adaptive)
+        self._setup(robot, gains, adaptive)
         self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
         check_positive("SMC", c=self.c, k=self.k, varsigma=self.vs)
-        self.M_n, self._M_src = nominal_inertia(robot)
-
-    def reset(self):
-        self.adaptive.reset()
 
     def control(self, t, q, dq, q_des, dq_des, ddq_des):
         self.adaptive.advance(t)
@@ -53,12 +49,8 @@ class SMC:
         return u, {"e": e, "s": s, "F_hat": F_hat, **self.adaptive.signals()}
 
     def describe(self) -> dict:
-        return {
-            "name": self.name,
-            "form": self.form,
-            "law": "eq. 37 (form 'consistent': with -c e' added, PAPER.md §8; 'printed': without), surface eq. 10, "
+        return self._describe(
+            "eq. 37 (form 'consistent': with -c e' added, PAPER.md §8; 'printed': without), surface eq. 10, "
             "laws eqs. 28-29 with rho = 1",
-            "parameters": describe_params(self.gains)
-            | {"M_n": {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}},
-            "adaptive": self.adaptive.describe(),
-        }
+            form=self.form,
+        )
