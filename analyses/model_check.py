@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit import ToolkitError, load_model
-from toolkit.cli import format_report
+from toolkit.commands import format_report
 from toolkit.consistency import consistency_check
 from toolkit.io import write_csv, write_json
 from toolkit.params import PAPER_ARM
