@@ -117,7 +117,7 @@ def _resample(t, x, times):
 @dataclass(frozen=True)
 class ReplayInfo:
     """duration [s]: of the animation; fps; runs: [{"name", "duration", "complete", "stop_reason",
-    "colour"}]; size [bytes] of the HTML."""
+    "colour"}]. The HTML size is reported by the caller (scorbot replay --json: size_bytes)."""
 
     duration: float
     fps: float
