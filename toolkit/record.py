@@ -8,14 +8,19 @@ Arrays (SI units, joints in model order, K control steps):
     meta: JSON string (schema version, controller and parameters with provenance, friction and
           plant parameters, URDF SHA-256, integrator settings, toolkit version, completeness)
 
-Saving is atomic (temporary file + rename); loading checks the schema and every shape.
+Saving is atomic (:func:`toolkit.io.atomic_write`); loading (:func:`load_record`) checks the meta
+against the JSON Schema ``toolkit/schemas/run_record.schema.json`` and every array's header
+against the meta before reading any data, so a hostile file is refused in bounded time and memory.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
+import stat
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,9 +29,22 @@ import numpy as np
 from .errors import ToolkitError
 from .io import atomic_write
 
-__all__ = ["SCHEMA_VERSION", "RecordError", "RunRecord", "load_record"]
+__all__ = [
+    "MAX_META_BYTES",
+    "MAX_META_DEPTH",
+    "MAX_RECORD_BYTES",
+    "MAX_RECORD_STEPS",
+    "SCHEMA_VERSION",
+    "RecordError",
+    "RunRecord",
+    "load_record",
+]
 
 SCHEMA_VERSION = 1
+MAX_META_BYTES = 4 * 2**20  # choice: 4 MiB of meta JSON (a paper run's meta is ~10 kB)
+MAX_META_DEPTH = 64  # choice: nesting depth of the meta JSON (a run's meta has ~5)
+MAX_RECORD_STEPS = 50_000_000  # choice: as toolkit.simulate.MAX_STEPS (the longest run it makes)
+MAX_RECORD_BYTES = 2**32  # choice: 4 GiB of arrays in memory (a 10 s run at 1 kHz: ~2 MB)
 STATE_KEYS = ("q", "dq", "z", "q_des", "dq_des", "ddq_des")
 INPUT_KEYS = ("u", "tau_dist")
 SIGNAL_PREFIX = "sig__"
@@ -105,31 +123,203 @@ def _json_default(x):
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
 
 
+def _schema_validator():
+    global _VALIDATOR
+    if _VALIDATOR is None:
+        import jsonschema
+
+        schema = json.loads((Path(__file__).parent / "schemas" / "run_record.schema.json").read_text(encoding="utf-8"))
+        _VALIDATOR = jsonschema.Draft202012Validator(schema)
+    return _VALIDATOR
+
+
+_VALIDATOR = None
+
+
+def _json_depth(text: str) -> int:
+    """Deepest nesting of [ and { in a JSON text (strings skipped), without parsing it."""
+    stripped = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)
+    b = np.frombuffer(stripped.encode("utf-8", "surrogatepass"), dtype=np.uint8)
+    step = np.zeros(b.shape, dtype=np.int64)
+    step[(b == ord("[")) | (b == ord("{"))] = 1
+    step[(b == ord("]")) | (b == ord("}"))] = -1
+    return int(np.cumsum(step).max(initial=0))
+
+
+def _no_constants(name):
+    raise ValueError(f"non-finite number {name} in 'meta'")
+
+
+def _parse_meta(text: str, where: str) -> dict:
+    depth = _json_depth(text)
+    if depth > MAX_META_DEPTH:
+        raise RecordError(f"{where}: 'meta' is nested {depth} levels deep, more than the limit of {MAX_META_DEPTH}")
+    try:
+        meta = json.loads(text, parse_constant=_no_constants)
+    except (ValueError, RecursionError) as exc:
+        raise RecordError(f"{where}: 'meta' is not valid JSON ({_one_line(exc)})") from None
+    if not isinstance(meta, dict):
+        raise RecordError(f"{where}: 'meta' is not a JSON object")
+    v = meta.get("schema_version")
+    if type(v) is not int or v != SCHEMA_VERSION:  # type(): True == 1 in Python
+        raise RecordError(f"{where}: schema version {v!r}, expected {SCHEMA_VERSION}")
+    errors = sorted(_schema_validator().iter_errors(meta), key=lambda e: (list(e.absolute_path), e.message))
+    if errors:
+        e = errors[0]
+        at = "/".join(str(x) for x in e.absolute_path) or "(top level)"
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise RecordError(f"{where}: 'meta' does not match the run record schema at {at}: {_one_line(e.message)}{more}")
+    return meta
+
+
+def _one_line(x, limit: int = 200) -> str:
+    s = " ".join(str(x).split())
+    return s if len(s) <= limit else s[:limit] + "..."
+
+
+def _member_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, where: str):
+    """(shape, dtype, data offset) of an .npy member, read from its first bytes only."""
+    key = info.filename[:-4]
+    with zf.open(info) as f:
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+        elif version == (2, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(f)
+        else:
+            raise RecordError(f"{where}: member '{key}' has .npy format version {version}, expected 1.0 or 2.0")
+        offset = f.tell()
+    if dtype.hasobject:
+        raise RecordError(f"{where}: member '{key}' holds Python objects; refused")
+    return shape, fortran, dtype, offset
+
+
+def _read_member(zf, info, shape, fortran, dtype, offset, where) -> np.ndarray:
+    key = info.filename[:-4]
+    nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    with zf.open(info) as f:
+        f.read(offset)
+        data = f.read(nbytes)
+        if len(data) != nbytes or f.read(1):  # the last read also makes zipfile check the CRC
+            raise RecordError(f"{where}: member '{key}' is truncated or longer than its header says")
+    a = np.frombuffer(data, dtype=dtype)
+    return a.reshape(shape, order="F" if fortran else "C")
+
+
 def load_record(path: str | os.PathLike) -> RunRecord:
-    """Load and validate a run record; raises :class:`RecordError` saying what is wrong."""
+    """Load and validate a run record; raises :class:`RecordError` (one line) saying what is wrong.
+
+    Nothing is inflated before it is checked: the meta (at most :data:`MAX_META_BYTES`, nesting at
+    most :data:`MAX_META_DEPTH`) is read first and validated against the JSON Schema
+    ``toolkit/schemas/run_record.schema.json``; then each array member's .npy header (dtype,
+    shape) and the zip's declared size are checked against the meta's step count, the joint count
+    and :data:`MAX_RECORD_BYTES`, before its data is read. Duplicate members, non-finite times or
+    states, and a record that says complete but does not span its duration are refused.
+    """
     path = Path(path)
-    if not path.is_file():
-        raise RecordError(f"run record not found: {path}")
-    with open(path, "rb") as f:
-        magic = f.read(4)
+    where = str(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise RecordError(f"run record not found: {path}") from None
+    except OSError as exc:
+        raise RecordError(f"{where}: cannot read the run record: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise RecordError(f"{where}: not a run record (not a regular file)")
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as exc:
+        raise RecordError(f"{where}: cannot read the run record: {exc.strerror}") from None
     if magic != b"PK\x03\x04":
         raise RecordError(f"{path}: not a run record (not an .npz archive)")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
-        raise RecordError(f"{path}: not a readable run record (corrupt or truncated .npz: {exc})") from None
-    if "meta" not in data:
-        raise RecordError(f"{path}: no 'meta' entry; not a run record")
-    try:
-        meta = json.loads(str(data.pop("meta")))
-    except json.JSONDecodeError as exc:
-        raise RecordError(f"{path}: 'meta' is not valid JSON ({exc})") from None
-    if not isinstance(meta, dict):
-        raise RecordError(f"{path}: 'meta' is not a JSON object")
-    missing = [k for k in ("t", *STATE_KEYS, *INPUT_KEYS) if k not in data]
+        with zipfile.ZipFile(path) as zf:
+            return _load_zip(zf, where)
+    except RecordError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, ValueError, OSError, EOFError, KeyError, NotImplementedError) as exc:
+        msg = _one_line(exc.strerror if isinstance(exc, OSError) and exc.strerror else exc)
+        raise RecordError(f"{where}: not a readable run record (corrupt or truncated .npz: {msg})") from None
+
+
+def _load_zip(zf: zipfile.ZipFile, where: str) -> RunRecord:
+    infos = zf.infolist()
+    names = [i.filename for i in infos]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise RecordError(f"{where}: duplicate members {dup}; refused (which one is meant is ambiguous)")
+    members = {i.filename[:-4]: i for i in infos if i.filename.endswith(".npy")}
+    if "meta" not in members:
+        raise RecordError(f"{where}: no 'meta' entry; not a run record")
+    mi = members["meta"]
+    if mi.file_size > MAX_META_BYTES + 1024:
+        raise RecordError(f"{where}: 'meta' is {mi.file_size} bytes, more than the limit of {MAX_META_BYTES}")
+    shape, fortran, dtype, offset = _member_header(zf, mi, where)
+    if shape != () or dtype.kind not in "US" or dtype.itemsize > 4 * MAX_META_BYTES:
+        raise RecordError(f"{where}: 'meta' must be one string of at most {MAX_META_BYTES} bytes, got {dtype} {shape}")
+    text = str(_read_member(zf, mi, shape, fortran, dtype, offset, where)[()])
+    if len(text) > MAX_META_BYTES:
+        raise RecordError(f"{where}: 'meta' is {len(text)} characters, more than the limit of {MAX_META_BYTES}")
+    meta = _parse_meta(text, where)
+
+    K = meta["steps"]
+    if K > MAX_RECORD_STEPS:
+        raise RecordError(f"{where}: {K} steps, more than the limit of {MAX_RECORD_STEPS} per record")
+    n0 = meta.get("initial_state", {}).get("q")
+    missing = [k for k in ("t", *STATE_KEYS, *INPUT_KEYS) if k not in members]
     if missing:
-        raise RecordError(f"{path}: missing arrays {missing}")
+        raise RecordError(f"{where}: missing arrays {missing}")
+    headers, total = {}, 0
+    for key, info in members.items():
+        if key == "meta" or not (key in ("t", *STATE_KEYS, *INPUT_KEYS) or key.startswith(SIGNAL_PREFIX)):
+            continue  # unknown members are never read
+        shape, fortran, dtype, offset = _member_header(zf, info, where)
+        headers[key] = (info, shape, fortran, dtype, offset)
+        nbytes = int(np.prod(shape, dtype=np.float64) * dtype.itemsize)
+        if info.file_size != offset + nbytes:
+            raise RecordError(
+                f"{where}: member '{key}' declares {info.file_size} bytes in the archive, its header {offset + nbytes}"
+            )
+        total += nbytes
+    n = headers["q"][1][1] if len(headers["q"][1]) == 2 else -1
+    if n < 1:
+        raise RecordError(f"{where}: 'q' must have shape (K+1, n), got {headers['q'][1]}")
+    if n0 is not None and len(n0) != n:
+        raise RecordError(f"{where}: 'q' has {n} joints, the meta's initial state {len(n0)}")
+    expect = {"t": (K + 1,), **{k: (K + 1, n) for k in STATE_KEYS}, **{k: (K, n) for k in INPUT_KEYS}}
+    for key, (_info, shape, _f, dtype, _o) in headers.items():
+        if key in expect:
+            if shape != expect[key]:
+                raise RecordError(
+                    f"{where}: '{key}' has shape {shape}, expected {expect[key]} ({K} steps, {n} joints per the meta)"
+                )
+            if dtype.kind != "f":
+                raise RecordError(f"{where}: '{key}' has dtype {dtype}, expected real floating point numbers")
+        else:
+            name = key[len(SIGNAL_PREFIX) :]
+            if len(shape) < 1 or shape[0] not in (K, K + 1):
+                raise RecordError(f"{where}: signal '{name}' has shape {shape}, expected (K or K+1, ...) with K = {K}")
+            if dtype.kind not in "biuf":
+                raise RecordError(f"{where}: signal '{name}' has dtype {dtype}, expected real numbers")
+    if total > MAX_RECORD_BYTES:
+        raise RecordError(f"{where}: the arrays would take {total} bytes, more than the limit of {MAX_RECORD_BYTES}")
+    data = {key: _read_member(zf, *h, where) for key, h in headers.items()}
+    for key in ("t", *STATE_KEYS, *INPUT_KEYS):
+        if not np.all(np.isfinite(data[key])):
+            raise RecordError(f"{where}: '{key}' holds non-finite values")
     signals = {k[len(SIGNAL_PREFIX) :]: data.pop(k) for k in list(data) if k.startswith(SIGNAL_PREFIX)}
-    rec = RunRecord(**{k: data[k] for k in ("t", *STATE_KEYS, *INPUT_KEYS)}, signals=signals, meta=meta)
-    return rec.validate(str(path))
+    rec = RunRecord(
+        **{k: data[k].astype(float, copy=False) for k in ("t", *STATE_KEYS, *INPUT_KEYS)}, signals=signals, meta=meta
+    )
+    rec.validate(where)
+    t = rec.t
+    span = float(t[-1] - t[0])
+    T = meta["sample_period"]
+    if K and span > K * T * (1 + 1e-9) + 1e-12:
+        raise RecordError(f"{where}: 't' spans {span:.6g} s, more than {K} steps of {T:g} s")
+    if rec.complete and abs(span - meta["duration"]) > 1e-9 * max(1.0, meta["duration"]) + 1e-6 * T:
+        raise RecordError(
+            f"{where}: says complete but spans {span:.6g} s of its {meta['duration']:.6g} s ({K} steps of {T:g} s)"
+        )
+    return rec
