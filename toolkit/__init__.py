@@ -5,9 +5,19 @@ Pinocchio model of the bundled URDF, the paper's closed form (eq. 40) and a gene
 """
 
 from .errors import InputError, ModelStructureError, ToolkitError, UrdfError
-from .model import RobotModel, bundled_urdf, load_model, require_planar_2r
 
 __version__ = "0.1.0"
+
+_LAZY = {"RobotModel", "bundled_urdf", "load_model", "require_planar_2r"}  # from .model (imports Pinocchio)
+
+
+def __getattr__(name):  # PEP 562: ``import toolkit`` stays light (``scorbot --version``, Ctrl-C at start-up)
+    if name in _LAZY:
+        from . import model
+
+        return getattr(model, name)
+    raise AttributeError(f"module 'toolkit' has no attribute {name!r}")
+
 
 __all__ = [
     "__version__",

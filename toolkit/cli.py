@@ -1,7 +1,16 @@
 """The ``scorbot`` command: thin over the toolkit.
 
-Every :class:`~toolkit.errors.ToolkitError` and every usage error becomes one line on stderr
-and exit status 2.
+Every :class:`~toolkit.errors.ToolkitError`, every usage error and every OS error becomes one
+line on stderr, never a traceback. Exit statuses (also in README.md, "Bad input"):
+
+    0    success
+    2    bad input or a refused operation (one line on stderr: what and why); also ``scorbot``
+         alone (usage and the subcommands on stderr)
+    3    EXIT_INCOMPLETE: a run stopped before its end (non-finite value, |xi| reaching 1,
+         Ctrl-C or SIGTERM during the run); its record was saved, marked incomplete
+    130  EXIT_INTERRUPTED: Ctrl-C (SIGINT) before any record was written, or during a save (the
+         file being saved is written completely first); 143 for SIGTERM
+    141  EXIT_BROKEN_PIPE: stdout was closed early (``scorbot ... | head``), as a SIGPIPE'd tool
 """
 
 from __future__ import annotations
@@ -9,23 +18,53 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
+import signal
 import sys
 
+from . import __version__
 from .commands import cmd_coupling, cmd_dynamics, cmd_inspect, cmd_model, cmd_replay, cmd_simulate
 from .errors import ToolkitError
 
-__all__ = ["main"]
+__all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_INCOMPLETE = 3
+EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130; 128 + SIGTERM = 143 after SIGTERM
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE  # 141
+
+# argparse takes only '-1' and '-1.5' for negative numbers; '-1e3', '-inf' and '-nan' would be
+# read as options. Numbers in every spelling float() accepts are values; anything else that
+# starts with '-' (a file name '-7.npz' included) stays an option, as argparse intends
+# (write '--out=-7.npz' or './-7.npz'). No argument is ever rewritten.
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(?:(?:\d[\d_]*\.?[\d_]*|\.\d[\d_]*)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE
+)
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER  # argparse's own hook (see _NEGATIVE_NUMBER)
+
     def error(self, message):  # one line, exit 2 (argparse prints usage + message otherwise)
         sys.stderr.write(f"{self.prog}: error: {message}\n")
-        sys.exit(2)
+        sys.exit(EXIT_BAD_INPUT)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="scorbot", description="Model-based analysis of the two-link Scorbot (Han et al. 2013).")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    from .commands import MAX_CHECK_STATES, MAX_FPS, MAX_REPLAY_FRAMES, REPLAY_DEFAULT_HTML
+
+    p = _Parser(
+        prog="scorbot",
+        description="Model-based analysis of the two-link Scorbot (Han et al. 2013); the equations and every "
+        "reading of the paper: toolkit/PAPER.md. Exit status: 0 ok, 2 bad input, 3 run incomplete (record "
+        "saved), 130/143 interrupted (SIGINT/SIGTERM), 141 output pipe closed.",
+    )
+    p.add_argument("--version", action="version", version=f"scorbot {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
 
     d = sub.add_parser("dynamics", help="M, C, G from Pinocchio and from the closed form at one state")
     d.add_argument("--q", nargs=2, type=float, required=True, metavar=("Q1", "Q2"), help="joint angles [rad]")
@@ -36,8 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     m = sub.add_parser("model", help="links, joints, masses, limits and the consistency table")
     m.add_argument("--urdf", help="URDF (default: the bundled Scorbot)")
-    m.add_argument("--states", type=int, default=10_000, help="random states of the check (default 10000)")
-    m.add_argument("--seed", type=int, default=0)
+    m.add_argument(
+        "--states",
+        type=int,
+        default=10_000,
+        help=f"random states of the check, 1 to {MAX_CHECK_STATES} (default 10000; 10^6 take ~30 s and 0.7 GB)",
+    )
+    m.add_argument("--seed", type=int, default=0, help="seed of the random states, an integer >= 0 (default 0)")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_model)
 
@@ -62,9 +106,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_simulate)
 
     c = sub.add_parser("coupling", help="the coupling term R_i of the decentralized split (eq. 3)")
-    c.add_argument("--amplitude", type=float, default=0.1, help="A of q_d = A sin(2 pi f t) [rad] (default 0.1, paper)")
     c.add_argument(
-        "--frequency", type=float, default=2.5132 / (2 * math.pi), help="f [Hz] (default 2.5132/(2 pi) = 0.4, paper)"
+        "--amplitude",
+        type=float,
+        help="A of q_d = A sin(2 pi f t) [rad], > 0 and keeping q_d inside both joints' limits (default 0.1, paper)",
+    )
+    c.add_argument(
+        "--frequency",
+        type=float,
+        help="f [Hz], > 0 and below 500 Hz, the Nyquist frequency of the 1 kHz grid (default 2.5132/(2 pi) = 0.4, "
+        "paper)",
     )
     c.add_argument(
         "--nominal",
@@ -72,21 +123,45 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=[0.0, 0.0],
         metavar=("Q1", "Q2"),
-        help="nominal configuration of the frozen split [rad] (default 0 0)",
+        help="nominal configuration of the frozen split [rad], inside the joint limits (default 0 0)",
     )
-    c.add_argument("--coriolis", choices=["christoffel", "printed"], default="christoffel")
-    c.add_argument("--split", choices=["frozen", "constant"], default="frozen")
-    c.add_argument("--sweep", action="store_true", help="the 20 x 20 sweep of A in [0.01, 1] rad, f in [0.05, 2] Hz")
-    c.add_argument("--json", action="store_true")
+    c.add_argument(
+        "--coriolis", choices=["christoffel", "printed"], default="christoffel", help="C matrix (default christoffel)"
+    )
+    c.add_argument("--split", choices=["frozen", "constant"], default="frozen", help="local parts (default frozen)")
+    c.add_argument(
+        "--sweep",
+        action="store_true",
+        help="the 20 x 20 sweep of A in [0.01, 1] rad, f in [0.05, 2] Hz (not with --amplitude or --frequency)",
+    )
+    c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=cmd_coupling)
 
     r = sub.add_parser("replay", help="3-D replay of run records in the browser (Meshcat)")
     r.add_argument("records", nargs="+", help="run records (.npz) of the same model")
-    r.add_argument("--html", help="write a self-contained offline HTML file (default results/replay/replay.html)")
-    r.add_argument("--open", action="store_true", help="serve the replay on 127.0.0.1 and print its URL")
-    r.add_argument("--port", type=int, default=7000, help="first port tried by --open (default 7000)")
-    r.add_argument("--fps", type=float, default=30.0, help="animation frames per second (default 30)")
-    r.add_argument("--json", action="store_true")
+    r.add_argument(
+        "--html",
+        help=f"write a self-contained offline HTML file here (replaced if it is a regular file); default "
+        f"{REPLAY_DEFAULT_HTML} in the current folder, which is never replaced (nor written with --open/--serve)",
+    )
+    r.add_argument(
+        "--open", action="store_true", help="serve the replay on 127.0.0.1 and open it in the web browser; Ctrl-C stops"
+    )
+    r.add_argument("--serve", action="store_true", help="serve the replay on 127.0.0.1 and print its URL; Ctrl-C stops")
+    r.add_argument(
+        "--port",
+        type=int,
+        default=7000,
+        help="first port tried by --open/--serve, 1-65535, or 0 for any (default 7000)",
+    )
+    r.add_argument(
+        "--fps",
+        type=float,
+        default=30.0,
+        help=f"animation frames per second, > 0 and at most {MAX_FPS:g} (default 30); frames x runs at most "
+        f"{MAX_REPLAY_FRAMES}",
+    )
+    r.add_argument("--json", action="store_true", help="print one JSON object")
     r.set_defaults(func=cmd_replay)
 
     i = sub.add_parser("inspect", help="check and summarise a run record")
@@ -96,30 +171,65 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _protect_numbers(argv: list[str]) -> list[str]:
-    """argparse takes '-inf', '-nan' or '-1e3' for options; a leading space keeps them values
-    (float() ignores it), so that non-finite input reaches our own finite-ness check."""
-    out = []
-    for a in argv:
-        try:
-            float(a)
-            out.append(" " + a if a.startswith("-") else a)
-        except ValueError:
-            out.append(a)
-    return out
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM (timeout, kill, job schedulers) stops a run like Ctrl-C
+
+
+def _one_line(x) -> str:
+    return " ".join(str(x).split())
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser().parse_args(_protect_numbers(argv))
+    """Run ``scorbot`` with ``argv`` (default: the command line); returns the exit status
+    (module docstring: 0, 2, EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE)."""
+    caught = {"signal": signal.SIGINT}
+
+    def on_sigterm(signum, frame):
+        caught["signal"] = signal.SIGTERM
+        _sigterm(signum, frame)
+
     try:
+        signal.signal(signal.SIGTERM, on_sigterm)
+    except ValueError:  # not the main thread (main() called from a thread): leave signals alone
+        pass
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = "scorbot"
+    try:
+        parser = build_parser()
+        if not argv:
+            parser.print_help(sys.stderr)
+            return EXIT_BAD_INPUT
+        args = parser.parse_args(argv)
+        command = f"scorbot {args.command}"
         out = args.func(args)
+        if getattr(args, "json", False):
+            try:
+                text = json.dumps(out, indent=2, allow_nan=False, default=_json_default)
+            except ValueError as exc:  # a non-finite number: never print invalid JSON
+                raise ToolkitError(f"the result holds a non-finite number ({exc}); refused") from None
+            print(text)
+        sys.stdout.flush()  # a closed pipe is reported here, not at exit
     except ToolkitError as exc:
-        sys.stderr.write(f"scorbot {args.command}: error: {exc}\n")
-        return 2
-    if getattr(args, "json", False):
-        print(json.dumps(out, indent=2, allow_nan=False, default=_json_default))
-    return 0
+        sys.stderr.write(f"{command}: error: {_one_line(exc)}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        name = "SIGTERM" if caught["signal"] == signal.SIGTERM else "Ctrl-C"
+        sys.stderr.write(f"{command}: interrupted ({name})\n")
+        return 128 + caught["signal"]
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)  # Python flushes stdout at exit: let it go nowhere
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except MemoryError:
+        sys.stderr.write(f"{command}: error: out of memory\n")
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # an OS error not turned into a ToolkitError by the command
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"{command}: error: {where}{_one_line(exc.strerror or exc)}\n")
+        return EXIT_BAD_INPUT
+    if isinstance(out, dict) and out.get("complete") is False and args.command != "inspect":
+        return EXIT_INCOMPLETE  # a run stopped early; its record was saved (inspect only reports one)
+    return EXIT_OK
 
 
 def _json_default(x):

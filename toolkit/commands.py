@@ -5,6 +5,8 @@ object it prints with ``--json``). Thin over the toolkit; :mod:`toolkit.cli` par
 from __future__ import annotations
 
 import math
+import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +38,13 @@ UNITS = {
 }
 
 
+MAX_CHECK_STATES = 1_000_000  # choice: scorbot model --states; 10^6 states take ~30 s and ~0.7 GB
+MAX_FPS = 240.0  # choice: scorbot replay --fps [1/s] (a fast display's refresh rate)
+MAX_REPLAY_FRAMES = 20_000  # choice: frames x runs of one replay (~1.7 kB and ~1.3 ms each: <= ~35 MB, ~30 s)
+REPLAY_DEFAULT_HTML = "replay.html"  # scorbot replay without --html: in the current folder, never replaced
+COUPLING_RATE = 1000.0  # Hz: the grid of scorbot coupling (toolkit.coupling's default rate)
+
+
 def _finite_pair(values, name) -> np.ndarray:
     a = np.asarray(values, dtype=float)
     if a.shape != (2,):
@@ -51,6 +60,7 @@ def _load(args, geometry=False):
     return load_model(args.urdf, geometry=geometry)
 
 
+@np.errstate(over="ignore", invalid="ignore", divide="ignore")  # an overflow is refused below, not warned about
 def cmd_dynamics(args) -> dict:
     from .closed_form import eq40_coriolis_printed, eq40_gravity, eq40_mass_matrix
     from .consistency import closed_form_for
@@ -82,9 +92,27 @@ def cmd_dynamics(args) -> dict:
         },
         "units": {k: UNITS[k] for k in ("q", "dq", "M", "C", "G")},
     }
+    _refuse_non_finite(out, "M, C, G", f"q = {q.tolist()} rad, dq = {dq.tolist()} rad/s")
     if not args.json:
         _print_dynamics(out)
     return out
+
+
+def _refuse_non_finite(out: dict, what: str, where: str) -> None:
+    """InputError unless every number in ``out`` is finite (JSON cannot hold NaN; a NaN is no answer)."""
+
+    def numbers(x):
+        if isinstance(x, dict):
+            for v in x.values():
+                yield from numbers(v)
+        elif isinstance(x, (list, tuple)):
+            for v in x:
+                yield from numbers(v)
+        elif isinstance(x, float):
+            yield x
+
+    if not all(math.isfinite(x) for x in numbers(out)):
+        raise InputError(f"{what} at {where} are not finite (overflow); refused")
 
 
 def _fmt_mat(a) -> str:
@@ -145,8 +173,12 @@ def model_summary(robot) -> dict:
 def cmd_model(args) -> dict:
     from .consistency import consistency_check
 
-    if args.states < 1:
-        raise InputError(f"--states must be positive, got {args.states}")
+    if not 1 <= args.states <= MAX_CHECK_STATES:
+        raise InputError(
+            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit MAX_CHECK_STATES), got {args.states}"
+        )
+    if args.seed < 0:
+        raise InputError(f"--seed must be an integer >= 0, got {args.seed}")
     robot = _load(args)
     out = model_summary(robot)
     report = consistency_check(robot, n=args.states, seed=args.seed)
@@ -243,6 +275,8 @@ def cmd_inspect(args) -> dict:
 def cmd_coupling(args) -> dict:
     from .consistency import closed_form_for
     from .coupling import (
+        PAPER_AMPLITUDE,
+        PAPER_FREQUENCY,
         SWEEP_AMPLITUDES,
         SWEEP_FREQUENCIES,
         check_nominal,
@@ -252,7 +286,35 @@ def cmd_coupling(args) -> dict:
     from .decentralized import Split
     from .model import load_model
 
+    if args.sweep:
+        given = [f"--{n}" for n in ("amplitude", "frequency") if getattr(args, n) is not None]
+        if given:
+            verb = "does" if len(given) == 1 else "do"
+            raise InputError(f"{' and '.join(given)} {verb} not apply to --sweep (its grid is fixed); drop it")
+    else:
+        if args.amplitude is None:
+            args.amplitude = float(PAPER_AMPLITUDE)
+        if args.frequency is None:
+            args.frequency = float(PAPER_FREQUENCY)
+        for name in ("amplitude", "frequency"):
+            x = getattr(args, name)
+            if not (math.isfinite(x) and x > 0):
+                raise InputError(f"--{name} must be a positive finite number, got {x}")
+        nyquist = COUPLING_RATE / 2
+        if args.frequency >= nyquist:
+            raise InputError(
+                f"--frequency {args.frequency:g} Hz is at or above {nyquist:g} Hz, the Nyquist frequency of the "
+                f"{COUPLING_RATE:g} Hz grid (the peak would be aliased)"
+            )
     robot = load_model(geometry=False)
+    if not args.sweep:
+        lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+        a_max = float(np.min(np.minimum(-lo, hi)))
+        if args.amplitude > a_max:
+            raise InputError(
+                f"--amplitude {args.amplitude:g} rad takes q_d = A sin(2 pi f t) outside the joint limits "
+                f"[{lo.tolist()}, {hi.tolist()}] rad (at most {a_max:.6g} rad), as --nominal must stay inside them"
+            )
     _, arm = closed_form_for(robot)  # equal to Pinocchio to ~1e-14 (tests, results/coupling/check.json)
     split = Split(args.split, check_nominal(robot, args.nominal), args.coriolis)
     if args.sweep:
@@ -268,10 +330,6 @@ def cmd_coupling(args) -> dict:
                     f"{sw.frequencies[-1]:g}] Hz"
                 )
         return out
-    for name in ("amplitude", "frequency"):
-        x = getattr(args, name)
-        if not (math.isfinite(x) and x > 0):
-            raise InputError(f"--{name} must be a positive finite number, got {x}")
     rep = coupling_on_reference(arm, split, args.amplitude, args.frequency)
     out = rep.as_dict(robot.joint_names)
     if not args.json:
@@ -290,14 +348,32 @@ def cmd_replay(args) -> dict:
     from .record import load_record
     from .replay import replay_html, serve
 
-    if not (math.isfinite(args.fps) and args.fps > 0):
-        raise InputError(f"--fps must be a positive number, got {args.fps}")
+    serving = args.open or args.serve
+    if not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
+        raise InputError(f"--fps must be a positive number of at most {MAX_FPS:g} (the limit MAX_FPS), got {args.fps}")
+    if not 0 <= args.port <= 65535:
+        raise InputError(f"--port must be from 1 to 65535 (0: any free port), got {args.port}")
+    html_path = Path(args.html) if args.html else None
+    if html_path is None and not serving:
+        html_path = Path(REPLAY_DEFAULT_HTML)
+        if os.path.lexists(html_path):
+            raise InputError(
+                f"{html_path} exists in the current folder and is not replaced by default; "
+                f"name the output with --html (a regular file there is replaced)"
+            )
     records = {}
     for path in args.records:
         name = Path(path).stem
         while name in records:
             name += "_"
         records[name] = load_record(path)
+    longest = max(float(r.t[-1] - r.t[0]) for r in records.values())
+    frames = (math.floor(longest * args.fps + 1e-9) + 2) * len(records)
+    if frames > MAX_REPLAY_FRAMES:
+        raise InputError(
+            f"{len(records)} run(s) of up to {longest:.6g} s at {args.fps:g} fps need {frames} frames, more than the "
+            f"limit of {MAX_REPLAY_FRAMES} (MAX_REPLAY_FRAMES); lower --fps or replay fewer runs"
+        )
     page, info = replay_html(records, fps=args.fps)
     out = {
         "runs": info.runs,
@@ -306,23 +382,26 @@ def cmd_replay(args) -> dict:
         "size_bytes": len(page.encode("utf-8")),
         "units": {"duration": "s", "fps": "1/s"},
     }
-    if args.html or not args.open:
-        path = Path(args.html or "results/replay/replay.html")
-        write_text(path, page)
-        out["html"] = str(path)
+    if html_path is not None:
+        write_text(html_path, page)
+        out["html"] = str(html_path)
         if not args.json:
-            print(f"wrote {path} ({out['size_bytes'] / 1e6:.2f} MB, {info.duration:.3f} s at {info.fps:g} fps)")
-    if args.open:
+            print(f"wrote {html_path} ({out['size_bytes'] / 1e6:.2f} MB, {info.duration:.3f} s at {info.fps:g} fps)")
+    if serving:
+        import time
+        import webbrowser
+
         server = serve(page, args.port)
         host, port = server.server_address[:2]
         url = f"http://{host}:{port}/"
-        print(f"serving the replay at {url} (127.0.0.1 only); Ctrl-C stops", flush=True)
+        out["url"] = url
+        print(f"serving the replay at {url} (127.0.0.1 only); Ctrl-C stops", file=sys.stderr, flush=True)
+        if args.open and not webbrowser.open(url):
+            print(f"no web browser found: open {url} yourself", file=sys.stderr, flush=True)
         try:
-            import time
-
             while True:
                 time.sleep(3600)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the normal way to stop serving (exit 0)
             server.shutdown()
-        out["url"] = url
+            server.server_close()
     return out

@@ -266,21 +266,55 @@ def replay_html(
 
 def serve(page: str, port: int = 7000, tries: int = 20) -> http.server.ThreadingHTTPServer:
     """Serve ``page`` at http://127.0.0.1:<port>/ from a background thread; if the port is in use,
-    the next ones are tried, then any free port. Returns the running server (``.server_address``)."""
+    the next ones (up to 65535) are tried, then any free port. ``port``: 1-65535, or 0 for any
+    free port. Returns the running server (``.server_address``; stop it with ``.shutdown()``).
+
+    Only requests whose Host header names this server by a loopback name and its port
+    (``127.0.0.1:P``, ``localhost:P``, ``[::1]:P``) are answered; any other Host gets 421, no Host
+    400 (a page on another site that rebinds its DNS name to 127.0.0.1 cannot read the replay).
+    Only ``/`` (GET, HEAD) exists; other paths get 404.
+    """
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise InputError(f"--port must be an integer from 1 to 65535 (0: any free port), got {port!r}")
     body = page.encode("utf-8")
 
     class Handler(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):  # noqa: N802 (http.server API)
-            self.send_response(200)
-            self.send_header("Content-Type", "text/html; charset=utf-8")
-            self.send_header("Content-Length", str(len(body)))
+        def _host_ok(self) -> int:
+            host = self.headers.get_all("Host") or []
+            if len(host) != 1:
+                return 400
+            actual = self.server.server_address[1]
+            allowed = {f"{name}:{actual}" for name in ("127.0.0.1", "localhost", "[::1]")}
+            if actual == 80:
+                allowed |= {"127.0.0.1", "localhost", "[::1]"}
+            return 200 if host[0].strip().lower() in allowed else 421
+
+        def _answer(self, with_body: bool):
+            status = self._host_ok()
+            if status == 200 and self.path.split("?", 1)[0] not in ("/", "/index.html"):
+                status = 404
+            data = body if status == 200 else f"{status} {http.HTTPStatus(status).phrase}\n".encode()
+            self.send_response(status)
+            self.send_header("Content-Type", "text/html; charset=utf-8" if status == 200 else "text/plain")
+            self.send_header("Content-Length", str(len(data)))
+            self.send_header("Cache-Control", "no-store")
+            self.send_header("X-Content-Type-Options", "nosniff")
+            self.send_header("Referrer-Policy", "no-referrer")
             self.end_headers()
-            self.wfile.write(body)
+            if with_body:
+                self.wfile.write(data)
+
+        def do_GET(self):  # noqa: N802 (http.server API)
+            self._answer(True)
+
+        def do_HEAD(self):  # noqa: N802 (http.server API)
+            self._answer(False)
 
         def log_message(self, *args):
             pass
 
-    for p in [*range(port, port + tries), 0]:
+    candidates = [*range(port, min(port + tries, 65536)), 0] if port else [0]
+    for p in candidates:
         try:
             server = http.server.ThreadingHTTPServer(("127.0.0.1", p), Handler)
             break
@@ -288,5 +322,6 @@ def serve(page: str, port: int = 7000, tries: int = 20) -> http.server.Threading
             continue
     else:  # pragma: no cover
         raise ToolkitError("no free port on 127.0.0.1")
+    server.daemon_threads = True
     threading.Thread(target=server.serve_forever, daemon=True).start()
     return server
