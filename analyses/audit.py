@@ -11,33 +11,30 @@ varsigma.png/svg (BSMC's max |xi| against the boundary layer varsigma).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from toolkit import ToolkitError, load_model
+from toolkit import ToolkitError
 from toolkit.closed_form import eq40_gravity
 from toolkit.consistency import consistency_check
-from toolkit.controllers import BSMC, FTSMC, SMC
+from toolkit.controllers import PAPER_BSMC
 from toolkit.friction import LuGre
-from toolkit.funnel import PAPER_FUNNEL
 from toolkit.io import write_csv, write_json
-from toolkit.metrics import run_metrics
-from toolkit.params import Param
-from toolkit.plant import Plant
+from toolkit.metrics import record_funnel, run_metrics
 from toolkit.plotting import plt, save_figure
 from toolkit.progress import Progress
 from toolkit.record import load_record
-from toolkit.scenario import PAPER_BSMC
-from toolkit.simulate import simulate
+from toolkit.runner import load_robot
+from toolkit.runner import run as run_scenario
+from toolkit.scenario import paper_scenario
 
 VARSIGMAS = (0.3, 1.0, 3.0, 10.0, 30.0, 100.0)  # 1/s
 
 
 def _records(repro: Path, duration: float):
-    names = ("smc", "ftsmc", "bsmc", "bsmc_consistent")
+    names = ("smc", "ftsmc", "bsmc", "bsmc_consistent", "logblf")
     if not all((repro / "runs" / f"{n}.npz").is_file() for n in names):
         import reproduce_paper
 
@@ -54,15 +51,20 @@ def _rms_late(rec) -> list[float]:
 def _late_xi(rec):
     """max |xi| after t = 1 s (after half the run if it is shorter than 2 s)."""
     t0 = min(1.0, 0.5 * rec.t[-1])
-    xi = np.abs(rec.q - rec.q_des) / PAPER_FUNNEL(rec.t)[0]
+    xi = np.abs(rec.q - rec.q_des) / record_funnel(rec)(rec.t)[0]
     return xi[rec.t >= t0].max(axis=0)
 
 
 def run(repro="results/reproduction", out="results/audit", duration=10.0) -> list[dict]:
     """duration [s]: of the variant runs (and of the reproduction, if its records are missing)."""
     repro, out = Path(repro), Path(out)
-    robot = load_model(geometry=False)
+    robot = load_robot(paper_scenario("bsmc"))
     runs = _records(repro, duration)
+
+    def variant(controller, *changes, label):
+        sc = paper_scenario(controller).with_changes([f"duration={duration}", *changes])
+        return run_scenario(sc, progress=Progress(label), robot=robot)
+
     items = []
 
     def item(key, claim, measured, verdict):
@@ -124,10 +126,7 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
 
     study = []
     for vs in VARSIGMAS:
-        g = dataclasses.replace(PAPER_BSMC, varsigma=(Param(vs, "1/s", "audit study"),) * 2)
-        rec = simulate(
-            Plant(robot, LuGre()), BSMC(robot, g), duration=duration, progress=Progress(f"varsigma = {vs:g}")
-        )
+        rec = variant("bsmc", f"controller.varsigma={vs}", label=f"varsigma = {vs:g}")
         m = run_metrics(rec)
         study.append(
             {
@@ -161,9 +160,7 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
     ax.legend(fontsize=7)
     save_figure(fig, out / "varsigma")
 
-    ft = simulate(
-        Plant(robot, LuGre()), FTSMC(robot, form="printed"), duration=duration, progress=Progress("ftsmc printed")
-    )
+    ft = variant("ftsmc", "controller.form=printed", label="ftsmc printed")
     rms_p, rms_c = _rms_late(ft), _rms_late(runs["ftsmc"])
     item(
         "8 FTSMC signs",
@@ -179,9 +176,7 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
         "in both; the printed feedforward and RBF terms have the wrong one)",
     )
 
-    sp = simulate(
-        Plant(robot, LuGre()), SMC(robot, form="printed"), duration=duration, progress=Progress("smc printed")
-    )
+    sp = variant("smc", "controller.form=printed", label="smc printed")
     msp, msc = run_metrics(sp), run_metrics(runs["smc"])
     item(
         "8 SMC eq. 37",
@@ -240,6 +235,32 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
         f"{100 * (du > 5).any(1).mean():.1f} % of the steps jump by more than 5 N m, in short self-quenching bursts "
         "of sample-rate oscillation (fig6_inputs); likely cause, not isolated here: the adaptation gain "
         "s Phi / rho grows as rho narrows, so the sampled loop is close to its stability limit",
+    )
+
+    lb, mlb = runs["logblf"], run_metrics(runs["logblf"])
+    mb = run_metrics(runs["bsmc"])
+    item(
+        "Remark 1 log-type BLF",
+        "Remark 1: the paper's BLF (eq. 24) is contrasted with the log-type BLF of eq. 25 (its ref. [13], [16])",
+        {
+            "complete_logblf": lb.complete,
+            "max_abs_xi_logblf": [m["max_abs_xi"] for m in mlb],
+            "max_abs_xi_bsmc": [m["max_abs_xi"] for m in mb],
+            "rms_error_logblf_rad": [m["rms_error"] for m in mlb],
+            "rms_error_bsmc_rad": [m["rms_error"] for m in mb],
+            "max_abs_u_logblf_N_m": [m["max_abs_u"] for m in mlb],
+            "max_abs_u_bsmc_N_m": [m["max_abs_u"] for m in mb],
+            "rms_window_s": mb[0]["rms_window"],
+        },
+        (
+            "both barriers keep |xi| < 1 on the paper's scenario"
+            if lb.complete and max(m["max_abs_xi"] for m in mlb + mb) < 1
+            else "at least one barrier controller leaves the funnel"
+        )
+        + f"; RMS error log-BLF {np.round([m['rms_error'] for m in mlb], 6).tolist()} rad against BSMC "
+        f"{np.round([m['rms_error'] for m in mb], 6).tolist()} rad, peak |u| "
+        f"{np.round([m['max_abs_u'] for m in mlb], 1).tolist()} against "
+        f"{np.round([m['max_abs_u'] for m in mb], 1).tolist()} N m",
     )
 
     write_json(out / "audit.json", {"items": items})

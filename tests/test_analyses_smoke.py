@@ -1,6 +1,8 @@
 """Smoke tests of the analysis scripts on a short sample: they run and write what they promise."""
 
 import json
+
+import pytest
 import sys
 from pathlib import Path
 
@@ -67,7 +69,8 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
         "max_abs_xi",
         "violation_fraction",
         "first_violation_time",
-        "rms_error_2_10",
+        "rms_error",
+        "rms_window",
         "max_abs_u",
         "total_variation_u",
         "final_W_norm",
@@ -75,6 +78,8 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
     }
     for c in metrics["controllers"].values():
         assert len(c["joints"]) == 2 and all(set(j) == keys for j in c["joints"])
+        for j in c["joints"]:  # the window follows the run's duration: [0.2 T, T]
+            assert j["rms_window"] == pytest.approx([0.06, 0.3], abs=1e-12), j["rms_window"]
     for name in ("smc", "ftsmc", "bsmc"):
         assert (repro / "runs" / f"{name}.npz").is_file()
     for fig in (

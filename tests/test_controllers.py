@@ -1,24 +1,22 @@
 """The paper's controllers: eqs. 16-21 as oracles, BSMC's guarantee on the paper's scenario,
 and the faults of issue 5."""
 
-import dataclasses
-
 import numpy as np
 import pinocchio as pin
 import pytest
 from numpy.testing import assert_allclose
 
 from toolkit import InputError
-from toolkit.controllers import BSMC, FTSMC, SMC, KnownModel
+from toolkit.controllers import BSMC, FTSMC, PAPER_BSMC, PAPER_FTSMC, PAPER_SMC, SMC, KnownModel
+from toolkit.controllers.known_model import KnownModelParams
 from toolkit.decentralized import Split, decentralize
 from toolkit.friction import LuGre
 from toolkit.funnel import PAPER_FUNNEL, transform
-from toolkit.params import Param
 from toolkit.plant import Plant
 from toolkit.rbf import RBFDesign, RBFNetwork
 from toolkit.sampling import random_states
-from toolkit.scenario import PAPER_ADAPTIVE, PAPER_BSMC
 from toolkit.simulate import simulate
+from toolkit.spec import set_key
 
 C = np.array([70.0, 50.0])
 
@@ -66,7 +64,7 @@ def test_eq5_F_u_from_the_split(dyn, scorbot):
 def test_known_model_law_gives_eq21_at_every_sample(scorbot):
     """Eq. 20 with the exact model (frictionless plant): right after each sample the simulated
     s' equals -k s - g sgn(s) (eq. 21), s' from the plant's actual acceleration through eq. 16."""
-    oracle = KnownModel(scorbot, g=(0.5, 0.5))
+    oracle = KnownModel(scorbot, set_key(KnownModelParams(), "g", 0.5))
     rec = simulate(Plant(scorbot, None), oracle, duration=1.0)
     m = scorbot.model
     d = m.createData()
@@ -87,7 +85,12 @@ def test_known_model_s_follows_eq21_between_samples(scorbot):
     g = np.array([20.0, 20.0])
 
     def residual(T):
-        rec = simulate(Plant(scorbot, None), KnownModel(scorbot, g=g), duration=0.1, sample_period=T)
+        rec = simulate(
+            Plant(scorbot, None),
+            KnownModel(scorbot, set_key(KnownModelParams(), "g", list(g))),
+            duration=0.1,
+            sample_period=T,
+        )
         s = rec.signals["s"]
         step = T * (-C * s[:-1] - g * np.sign(s[:-1]))
         moving = np.abs(s[:-1]) > 5 * g * T  # the reaching phase
@@ -103,7 +106,7 @@ def test_known_model_s_follows_eq21_between_samples(scorbot):
 
 
 def test_rbf_network():
-    net = RBFNetwork(RBFDesign(q_scale=0.2, dq_scale=0.5, grid=5))
+    net = RBFNetwork(RBFDesign())
     assert net.units == 25
     q, dq = np.array([0.2, -0.2]), np.array([0.5, 0.0])  # corners/edges of the lattice
     phi = net.phi(q, dq)
@@ -138,7 +141,7 @@ def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
     once rho has narrowed (PAPER.md §9; results/audit/): the run stops at the sample where
     |xi| >= 1, the torques recorded so far are finite, the record says when and why.
     (A 40 N m step disturbance, by contrast, does not push the default BSMC out.)"""
-    thin = dataclasses.replace(PAPER_BSMC, varsigma=(Param(1.0, "1/s", "test"),) * 2)
+    thin = set_key(PAPER_BSMC, "varsigma", 1.0, "test")
     rec = simulate(Plant(scorbot, LuGre()), BSMC(scorbot, thin), duration=3.0)
     assert not rec.complete and "reached 1" in rec.meta["stop_reason"], rec.meta["stop_reason"]
     assert 1.0 <= rec.meta["stop_time"] < 3.0
@@ -149,11 +152,12 @@ def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
 @pytest.mark.parametrize(
     "make",
     [
-        lambda r: BSMC(r, dataclasses.replace(PAPER_BSMC, varsigma=(Param(0.0, "1/s", "t"),) * 2)),
-        lambda r: BSMC(r, dataclasses.replace(PAPER_BSMC, c=(Param(-1.0, "1/s", "t"),) * 2)),
+        lambda r: BSMC(r, set_key(PAPER_BSMC, "varsigma", 0.0)),
+        lambda r: BSMC(r, set_key(PAPER_BSMC, "c", -1.0)),
         lambda r: BSMC(r, reading="other"),
-        lambda r: SMC(r, adaptive=dataclasses.replace(PAPER_ADAPTIVE, design=RBFDesign(q_scale=0.0))),
-        lambda r: FTSMC(r, adaptive=dataclasses.replace(PAPER_ADAPTIVE, design=RBFDesign(grid=1))),
+        lambda r: SMC(r, set_key(PAPER_SMC, "rbf.q_scale", 0.0)),
+        lambda r: FTSMC(r, set_key(PAPER_FTSMC, "rbf.grid", 1)),
+        lambda r: FTSMC(r, set_key(PAPER_FTSMC, "gamma", 2.0)),
     ],
 )
 def test_bad_gains_refused(scorbot, make):

@@ -88,10 +88,10 @@ def test_cli_simulate_json_and_inspect(tmp_path):
     "args,needle",
     [
         (["simulate", "--controller", "nope"], "invalid choice"),
-        (["simulate", "--controller", "pd", "--duration", "0"], "--duration must be a positive number"),
-        (["simulate", "--controller", "pd", "--duration", "-2"], "--duration must be a positive number"),
-        (["simulate", "--controller", "pd", "--period", "-1e-3"], "--period must be a positive number"),
-        (["simulate", "--controller", "pd", "--period", "nan"], "--period must be a positive number"),
+        (["simulate", "--controller", "pd", "--duration", "0"], "duration must be positive [s]"),
+        (["simulate", "--controller", "pd", "--duration", "-2"], "duration must be positive [s]"),
+        (["simulate", "--controller", "pd", "--period", "-1e-3"], "period must be positive [s]"),
+        (["simulate", "--controller", "pd", "--period", "nan"], "period must be positive [s]"),
         (["inspect", "/nonexistent/run.npz"], "not found"),
     ],
 )

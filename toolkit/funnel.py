@@ -18,24 +18,31 @@ import numpy as np
 
 from .errors import InputError
 from .params import Param
+from .spec import leaf, to_dict
 
 __all__ = ["Funnel", "PAPER_FUNNEL", "transform"]
 
 
+_EQ41 = "paper: eq. 41, rho(t) = (0.2 - 0.005) exp(-4 t) + 0.005 on both joints"
+
+
 @dataclass(frozen=True)
 class Funnel:
-    """rho_0, rho_ss [rad] and alpha [1/s] (per joint tuples of Param)."""
+    """rho_0, rho_ss [rad] and alpha [1/s] (per joint tuples of Param); defaults: eq. 41."""
 
-    rho_0: tuple[Param, ...]
-    rho_ss: tuple[Param, ...]
-    alpha: tuple[Param, ...]
+    rho_0: tuple = leaf((Param(0.2, "rad", _EQ41),) * 2, "rad", check="positive", doc="rho(0) of eq. 8")
+    rho_ss: tuple = leaf((Param(0.005, "rad", _EQ41),) * 2, "rad", check="positive", doc="rho(inf) of eq. 8")
+    alpha: tuple = leaf((Param(4.0, "1/s", _EQ41),) * 2, "1/s", check="positive", doc="decay rate of eq. 8")
 
     def __post_init__(self):
-        r0, rs, a = (np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
+        r0, rs, a = self.arrays()
         if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(rs)) and np.all(np.isfinite(a))):
             raise InputError("funnel parameters must be finite")
         if np.any(rs <= 0) or np.any(r0 < rs) or np.any(a <= 0):
-            raise InputError(f"funnel needs rho_0 >= rho_ss > 0 and alpha > 0 (eq. 8), got {r0}, {rs}, {a}")
+            raise InputError(
+                f"funnel needs rho_0 >= rho_ss > 0 and alpha > 0 (eq. 8), got rho_0 {r0.tolist()}, "
+                f"rho_ss {rs.tolist()}, alpha {a.tolist()}"
+            )
 
     def arrays(self):
         return tuple(np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
@@ -48,18 +55,10 @@ class Funnel:
         return (r0 - rs) * ex + rs, -a * (r0 - rs) * ex, a * a * (r0 - rs) * ex
 
     def as_dict(self) -> dict:
-        return {
-            k: [{"value": p.value, "unit": p.unit, "source": p.source} for p in getattr(self, k)]
-            for k in ("rho_0", "rho_ss", "alpha")
-        }
+        return to_dict(self)
 
 
-_EQ41 = "paper: eq. 41, rho(t) = (0.2 - 0.005) exp(-4 t) + 0.005 on both joints"
-PAPER_FUNNEL = Funnel(
-    rho_0=(Param(0.2, "rad", _EQ41),) * 2,
-    rho_ss=(Param(0.005, "rad", _EQ41),) * 2,
-    alpha=(Param(4.0, "1/s", _EQ41),) * 2,
-)
+PAPER_FUNNEL = Funnel()
 
 
 def transform(e, de, rho, drho, ddrho, c):

@@ -16,12 +16,13 @@ __all__ = ["Param", "ArmParams", "PAPER_ARM"]
 class Param:
     """One scalar parameter.
 
-    value: the number, in SI units given by ``unit``.
+    value: the number, in SI units given by ``unit`` (or, for a choice, a string or a bool;
+        None where the value is derived when a run is built, e.g. M_n from the loaded model).
     unit: SI unit string, e.g. ``"kg"``, ``"m"``, ``"m/s^2"``.
     source: provenance, ``"paper: ..."``, ``"reading: ..."`` or ``"choice: ..."``.
     """
 
-    value: float
+    value: float | int | str | bool | None
     unit: str
     source: str
 

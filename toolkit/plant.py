@@ -62,6 +62,7 @@ class Plant:
         friction: LuGre | None = None,
         gravity: bool = True,
         settings: IntegratorSettings | None = None,
+        substeps_rule: str = "choice: default IntegratorSettings",
     ):
         self.robot = robot
         self.model = pin.Model(robot.model)
@@ -70,6 +71,7 @@ class Plant:
         self.data = self.model.createData()
         self.friction = friction
         self.settings = settings or IntegratorSettings()
+        self.substeps_rule = substeps_rule
         self.n = self.model.nv
         if self.n != 2:
             raise ModelStructureError(f"the plant integrates 2-DoF arms; {robot.urdf_path.name} has {self.n} DoF")
@@ -169,5 +171,6 @@ class Plant:
             "gravity": [float(x) for x in self.model.gravity.linear],
             "gravity_unit": "m/s^2",
             "friction": self.friction.params.as_dict() if self.friction is not None else None,
+            "substeps_rule": self.substeps_rule,
             "equation": "M q'' + C q' + G + F_f + F_d = u (paper: eq. 1)",
         }

@@ -16,8 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
+from .params import Param
+from .spec import leaf, to_dict
+
+MAX_GRID = 30  # choice: 900 units per joint; a larger lattice costs minutes per run
 
 __all__ = ["RBFDesign", "RBFNetwork", "AdaptiveState"]
+
+
+_RBF = "choice: not in the paper; "
 
 
 @dataclass(frozen=True)
@@ -29,30 +36,39 @@ class RBFDesign:
     Choice (not in the paper): q_scale = 0.2 rad (twice the reference amplitude), dq_scale =
     0.5 rad/s (twice the reference's peak rate), grid = 5 (25 units per joint)."""
 
-    q_scale: float = 0.2
-    dq_scale: float = 0.5
-    grid: int = 5
+    q_scale: Param = leaf(
+        Param(0.2, "rad", _RBF + "twice the reference amplitude"), "rad", "scalar", "positive", "input scale of q_i"
+    )
+    dq_scale: Param = leaf(
+        Param(0.5, "rad/s", _RBF + "twice the reference's peak rate"),
+        "rad/s",
+        "scalar",
+        "positive",
+        "input scale of dq_i",
+    )
+    grid: Param = leaf(
+        Param(5, "1", _RBF + "5 x 5 lattice on [-1, 1]^2"),
+        "1",
+        "int",
+        lo=2,
+        hi=MAX_GRID,
+        doc=f"lattice points per input axis (grid^2 units per joint; at most {MAX_GRID})",
+    )
 
     def __post_init__(self):
-        if not (self.q_scale > 0 and self.dq_scale > 0 and np.isfinite(self.q_scale) and np.isfinite(self.dq_scale)):
-            raise InputError(f"RBF scales must be positive, got {self.q_scale}, {self.dq_scale}")
-        if not (isinstance(self.grid, int) and self.grid >= 2):
-            raise InputError(f"RBF grid must be an integer >= 2, got {self.grid}")
+        if not (float(self.q_scale) > 0 and float(self.dq_scale) > 0):
+            raise InputError(f"RBF scales must be positive, got {self.q_scale.value}, {self.dq_scale.value}")
+        g = self.grid.value
+        if not (isinstance(g, int) and 2 <= g <= MAX_GRID):
+            raise InputError(f"RBF grid must be an integer in [2, {MAX_GRID}], got {g!r}")
 
     @property
     def width(self) -> float:
-        return 2.0 / (self.grid - 1)
+        return 2.0 / (self.grid.value - 1)
 
     def as_dict(self) -> dict:
-        return {
+        return to_dict(self) | {
             "input": "X_i = (q_i / q_scale, dq_i / dq_scale), joint i's own signals",
-            "q_scale": {"value": self.q_scale, "unit": "rad", "source": "choice: twice the reference amplitude"},
-            "dq_scale": {"value": self.dq_scale, "unit": "rad/s", "source": "choice: twice the reference's peak rate"},
-            "grid": {
-                "value": self.grid,
-                "unit": "units per input axis",
-                "source": "choice: 5 x 5 lattice on [-1, 1]^2",
-            },
             "width": {"value": self.width, "unit": "1 (scaled input)", "source": "choice: the lattice spacing"},
         }
 
@@ -61,14 +77,14 @@ class RBFNetwork:
     """One Gaussian network per joint, all with the same design. phi(q, dq) -> (n, units)."""
 
     def __init__(self, design: RBFDesign, n: int = 2):
-        g = np.linspace(-1.0, 1.0, design.grid)
+        g = np.linspace(-1.0, 1.0, design.grid.value)
         c1, c2 = np.meshgrid(g, g, indexing="ij")
         self.centres = np.stack([c1.ravel(), c2.ravel()], axis=1)  # (units, 2)
         self.units = len(self.centres)
         self.design = design
         self.n = n
         self._inv2s2 = 1.0 / (2.0 * design.width**2)
-        self._scale = np.array([design.q_scale, design.dq_scale])
+        self._scale = np.array([float(design.q_scale), float(design.dq_scale)])
 
     def phi(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Phi_i(X_i) for every joint i: (n, units), entries in (0, 1]."""

@@ -1,154 +1,414 @@
-"""The paper's experiment (Section 4) as data: every number with its provenance.
+"""A scenario: everything that decides a run, and nothing else, as frozen data.
 
-Reading of the garbled gain list (PAPER.md §9): first index = joint; c_i1 is the surface slope
-c_i of eq. 9, c_i2 the reaching gain of the -c_i rho_i s_i term of eq. 27; eta_f, eta_f' the W^
-gains of eq. 28; eta_rho, eta_rho' (the paper's names) the sigma^ gains of eq. 29.
+Sections (every leaf a :class:`~toolkit.params.Param` with unit and provenance):
+
+* ``robot``: the URDF (``"bundled"``: the Scorbot of Section 4), its SHA-256 (filled in when a
+  run is made; a rerun refuses another file) and per-link mass overrides ``robot.link_mass.<link>``;
+* ``plant``: gravity [m/s^2], joint friction (``plant.friction.model`` lugre | none and the LuGre
+  parameters of Table 1), a disturbance F_d(t) = constant + amplitude sin(2 pi frequency t), and
+  the integrator settings;
+* ``reference``: q_d(t) = offset + amplitude sin(omega t) (Section 4);
+* ``initial``: q(0), q'(0), z(0);
+* ``funnel``: rho(t) of eq. 8 (eq. 41);
+* ``period``, ``duration`` [s];
+* ``controller``: ``name`` (a registered law), its reading or form, and every parameter of the law
+  (the law's own parameter dataclass, :data:`toolkit.controllers.LAWS`).
+
+A change is a dotted key (``controller.varsigma=3``, ``initial.q=[0.1,-0.1]``,
+``plant.friction.sigma2=[5,5]``, ``robot.link_mass.forearm=4.0``), refused with one clear error
+when the key does not exist or the value has the wrong shape, unit or sign. A scenario
+round-trips through JSON (:meth:`Scenario.to_dict` / :meth:`Scenario.from_dict`, with a schema
+version). :func:`toolkit.runner.run` turns it into a run record.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from .funnel import PAPER_FUNNEL, Funnel
+from . import spec
+from .errors import InputError
+from .friction import PAPER_LUGRE
+from .funnel import Funnel
 from .params import Param
-from .rbf import RBFDesign
+from .spec import joint, leaf
 
-__all__ = [
-    "AdaptiveGains",
-    "PAPER_ADAPTIVE",
-    "BSMCGains",
-    "PAPER_BSMC",
-    "SMCGains",
-    "PAPER_SMC",
-    "FTSMCGains",
-    "PAPER_FTSMC",
-    "plain",
-    "describe_params",
-]
+__all__ = ["Scenario", "SCENARIO_SCHEMA", "paper_scenario", "keys_markdown"]
 
-_S4 = "reading: gains of Section 4 (PAPER.md §9)"
-
-
-def _p(values, unit, source):
-    return tuple(Param(float(v), unit, source) for v in values)
-
-
-def plain(params) -> np.ndarray:
-    """Values of a tuple of Param as an array."""
-    return np.array([float(p) for p in params])
-
-
-def describe_params(obj) -> dict:
-    """{field: {"value": [..], "unit", "source"}} of a dataclass whose fields are tuples of Param."""
-    out = {}
-    for name in obj.__dataclass_fields__:
-        v = getattr(obj, name)
-        if isinstance(v, tuple) and v and isinstance(v[0], Param):
-            out[name] = {"value": [p.value for p in v], "unit": v[0].unit, "source": v[0].source}
-        elif hasattr(v, "as_dict"):
-            out[name] = v.as_dict()
-        else:
-            out[name] = v
-    return out
+SCENARIO_SCHEMA = 1
+BUNDLED = "bundled"
+_S4 = "paper: Section 4"
 
 
 @dataclass(frozen=True)
-class AdaptiveGains:
-    """eta_f: Gamma_f = diag(eta_f) of eq. 28 [-]; eta_f_leak: eta'_f [-]; eta_s, eta_s_leak:
-    eta_sigma, eta'_sigma of eq. 29 [-]; design: the RBF networks."""
+class RobotSpec:
+    """urdf: path of the URDF, or "bundled"; sha256: of its bytes (hex; set by run());
+    link_mass: per-link mass overrides [kg] (the link's inertia tensor is scaled with it)."""
 
-    eta_f: tuple[Param, ...]
-    eta_f_leak: tuple[Param, ...]
-    eta_s: tuple[Param, ...]
-    eta_s_leak: tuple[Param, ...]
-    design: RBFDesign = field(default_factory=RBFDesign)
-
-
-PAPER_ADAPTIVE = AdaptiveGains(
-    eta_f=_p((1.0, 1.0), "1", f"{_S4}: eta_f12 = eta_f22 = 1"),
-    eta_f_leak=_p((0.01, 0.1), "1", f"{_S4}: eta'_f12 = 0.01, eta'_f22 = 0.1"),
-    eta_s=_p((0.1, 0.1), "1", f"{_S4}: eta_rho12 = eta_rho22 = 0.1"),
-    eta_s_leak=_p((0.001, 0.001), "1", f"{_S4}: eta'_rho12 = eta'_rho22 = 0.001"),
-)
-
-
-@dataclass(frozen=True)
-class BSMCGains:
-    """c: surface slope of eq. 9 [1/s]; k: reaching gain of the -k rho s term of eq. 27 [1/s];
-    varsigma: boundary layer of the sigma^ term [1/s]; funnel: rho(t) of eq. 8."""
-
-    c: tuple[Param, ...]
-    k: tuple[Param, ...]
-    varsigma: tuple[Param, ...]
-    funnel: Funnel = PAPER_FUNNEL
-
-
-PAPER_BSMC = BSMCGains(
-    c=_p((70.0, 50.0), "1/s", f"{_S4}: c11 = 70, c21 = 50"),
-    k=_p((2.0, 2.0), "1/s", f"{_S4}: c12 = c22 = 2"),
-    varsigma=_p(
-        (10.0, 10.0),
-        "1/s",
-        "choice: not in the paper; rule: the linear-region gain of the sigma^ term, "
-        "sigma^ / (rho_ss varsigma), times the 1 ms period at most 0.1 for sigma^ ~ 5 rad/s^2 (the level "
-        "it settles at): varsigma = 10 * 5 * 1e-3 / 0.005 = 10; max |xi| against varsigma: results/audit/",
-    ),
-)
-
-
-@dataclass(frozen=True)
-class SMCGains:
-    """Conventional SMC of eq. 37 with the surface s = e' + c e of eq. 10. c: slope [1/s];
-    k: reaching gain [1/s]; varsigma: boundary layer of the sigma^ term [rad/s]."""
-
-    c: tuple[Param, ...]
-    k: tuple[Param, ...]
-    varsigma: tuple[Param, ...]
-
-
-_SAME = "choice: not in the paper; equal to BSMC's {} so that SMC and BSMC differ only by the error transformation"
-PAPER_SMC = SMCGains(
-    c=_p((70.0, 50.0), "1/s", _SAME.format("c_i1 (surface slope)")),
-    k=_p((2.0, 2.0), "1/s", _SAME.format("c_i2 (reaching gain; -k rho s_BSMC = -k s_SMC since s_SMC ~ rho s_BSMC)")),
-    varsigma=_p((0.05, 0.05), "rad/s", "choice: BSMC's varsigma scaled by rho_ss (s_SMC ~ rho s_BSMC): 10 * 0.005"),
-)
-
-
-@dataclass(frozen=True)
-class FTSMCGains:
-    """Continuous finite-time terminal SMC of eqs. 36-39: S = e + beta sig(e')^gamma, reaching
-    law S' = -K1 S - K2 sig(S)^zeta. beta [s^gamma rad^(1-gamma)]; gamma, zeta [-]; K1 [1/s^2];
-    K2 [rad^(1-zeta)/s^2]."""
-
-    beta: tuple[Param, ...]
-    gamma: tuple[Param, ...]
-    K1: tuple[Param, ...]
-    K2: tuple[Param, ...]
-    zeta: tuple[Param, ...]
-
-
-def _ftsmc_defaults() -> FTSMCGains:
-    c = np.array([70.0, 50.0])  # BSMC's slopes
-    k = np.array([2.0, 2.0])  # BSMC's reaching gains
-    e_star = 0.005  # rho_ss of eq. 41 [rad]
-    gamma, zeta = 1.5, 0.5
-    beta = e_star ** (1 - gamma) / c**gamma
-    K1 = k * c
-    K2 = K1 * e_star ** (1 - zeta)
-    rule = "choice: not in the paper; "
-    return FTSMCGains(
-        beta=_p(
-            beta,
-            "s^gamma rad^(1-gamma)",
-            rule + "S = 0 gives e' = -c e (BSMC's c_i1) at |e| = rho_ss = 5 mrad: beta = rho_ss^(1-gamma) / c^gamma",
-        ),
-        gamma=_p((gamma, gamma), "1", rule + "the middle of 1 < gamma < 2"),
-        K1=_p(K1, "1/s^2", rule + "K1 = k c, the stiffness -k s - c e' gives SMC (k = c_i2, c = c_i1)"),
-        K2=_p(K2, "rad^(1-zeta)/s^2", rule + "K2 sig(S)^zeta = K1 S at |S| = rho_ss: K2 = K1 rho_ss^(1-zeta)"),
-        zeta=_p((zeta, zeta), "1", rule + "the middle of 0 < zeta < 1"),
+    urdf: Param = leaf(
+        Param(BUNDLED, "path", "paper: the Scorbot ER-II of Section 4 (bundled urdf/scorbot_er2_2dof.urdf, eq. 40)"),
+        "path",
+        "str",
+        doc='URDF file, or "bundled" (the Scorbot of the paper)',
+    )
+    sha256: Param | None = leaf(
+        None, "hex", "str", optional=True, doc="SHA-256 of the URDF; filled in by a run, checked by a rerun"
+    )
+    link_mass: tuple = leaf(
+        (), "kg", "map", "positive", doc="robot.link_mass.<link>: mass of a link [kg], its inertia scaled with it"
     )
 
 
-PAPER_FTSMC = _ftsmc_defaults()
+def _lugre(name):
+    p = getattr(PAPER_LUGRE, name)
+    return tuple(p)
+
+
+@dataclass(frozen=True)
+class FrictionSpec:
+    """model: "lugre" or "none"; the LuGre parameters per joint (toolkit.friction): Fs, Fc [N m],
+    vs [rad/s], sigma0 [N m/rad], sigma1, sigma2 [N m s/rad]."""
+
+    model: Param = leaf(
+        Param("lugre", "1", "paper: eq. 40 with ref. [26] (LuGre, Table 1)"),
+        "1",
+        "str",
+        choices=("lugre", "none"),
+        doc="joint friction model",
+    )
+    Fs: tuple = leaf(_lugre("Fs"), "N m", check="positive", doc="stiction level")
+    Fc: tuple = leaf(_lugre("Fc"), "N m", check="positive", doc="Coulomb level")
+    vs: tuple = leaf(_lugre("vs"), "rad/s", check="positive", doc="Stribeck velocity")
+    sigma0: tuple = leaf(_lugre("sigma0"), "N m/rad", check="positive", doc="bristle stiffness")
+    sigma1: tuple = leaf(_lugre("sigma1"), "N m s/rad", check="nonnegative", doc="bristle damping")
+    sigma2: tuple = leaf(_lugre("sigma2"), "N m s/rad", check="nonnegative", doc="viscous damping")
+
+
+_FD = "reading: F_d appears in eq. 1 but Section 4 gives none; zero"
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """F_d(t) = constant + amplitude sin(2 pi frequency t) per joint [N m], sampled and held."""
+
+    constant: tuple = leaf(joint(0.0, "N m", _FD), "N m", doc="constant part of F_d")
+    amplitude: tuple = leaf(joint(0.0, "N m", _FD), "N m", doc="amplitude of the sinusoidal part of F_d")
+    frequency: tuple = leaf(joint(0.0, "Hz", _FD), "Hz", check="nonnegative", doc="frequency of the sinusoidal part")
+
+
+_INT = "choice: measured against the Radau reference (analyses/bench_simulate.py)"
+
+
+@dataclass(frozen=True)
+class IntegratorSpec:
+    """substeps: plain substeps per period (unset: chosen from the model and the friction so that
+    the explicit stages are stable, toolkit.runner.auto_substeps); refine: substeps of a refined
+    step; v_small [rad/s], dv_rel [1]: when a step is refined (toolkit.plant)."""
+
+    substeps: Param | None = leaf(
+        None, "1", "int", lo=1, hi=1000, optional=True, doc="RK4 substeps per period; unset: the stability rule"
+    )
+    refine: Param = leaf(Param(2, "1", _INT), "1", "int", lo=1, hi=100, doc="substeps of a refined step")
+    v_small: Param = leaf(Param(0.02, "rad/s", _INT), "rad/s", "scalar", "nonnegative", doc="refine below this rate")
+    dv_rel: Param = leaf(Param(0.25, "1", _INT), "1", "scalar", "positive", doc="refine above this relative change")
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """gravity: magnitude of g along -z of the world [m/s^2] (0: the arm in a horizontal plane)."""
+
+    gravity: Param = leaf(
+        Param(9.81, "m/s^2", "reading: g is not given in the paper; standard gravity"),
+        "m/s^2",
+        "scalar",
+        "nonnegative",
+        doc="gravity along -z of the world",
+    )
+    friction: FrictionSpec = field(default_factory=FrictionSpec)
+    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    integrator: IntegratorSpec = field(default_factory=IntegratorSpec)
+
+
+_REF = "paper: Section 4, q_d(t) = 0.1 sin(2.5132 t) rad on both joints"
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """q_d(t) = offset + amplitude sin(omega t) per joint."""
+
+    amplitude: tuple = leaf(joint(0.1, "rad", _REF), "rad", doc="amplitude of q_d")
+    omega: tuple = leaf(joint(2.5132, "rad/s", _REF), "rad/s", doc="angular frequency of q_d")
+    offset: tuple = leaf(joint(0.0, "rad", _REF), "rad", doc="offset of q_d")
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """q(0) [rad], q'(0) [rad/s], z(0) [rad] (LuGre bristle deflection)."""
+
+    q: tuple = leaf(
+        (Param(-0.05, "rad", f"{_S4}, q1(0)"), Param(0.05, "rad", f"{_S4}, q2(0)")), "rad", doc="initial angles"
+    )
+    dq: tuple = leaf(joint(0.0, "rad/s", "reading: Section 4 gives no q'(0); at rest"), "rad/s", doc="initial rates")
+    z: tuple = leaf(
+        joint(0.0, "rad", "reading: the paper gives no z(0); relaxed bristles"), "rad", doc="initial bristle state"
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything that decides a run. Build with :func:`paper_scenario`, change with
+    :meth:`set` (dotted keys), serialise with :meth:`to_dict` / :meth:`to_json`."""
+
+    controller_name: Param = Param("bsmc", "1", "paper: the proposed BSMC (eqs. 27-29)")
+    variant: Param | None = None
+    controller: object = None
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    plant: PlantSpec = field(default_factory=PlantSpec)
+    reference: ReferenceSpec = field(default_factory=ReferenceSpec)
+    initial: InitialSpec = field(default_factory=InitialSpec)
+    funnel: Funnel = field(default_factory=Funnel)
+    period: Param = Param(1e-3, "s", "paper: Section 4 (1 kHz sampling)")
+    duration: Param = Param(10.0, "s", "paper: Figs. 3-6 (10 s runs)")
+
+    # -- the law --------------------------------------------------------------------------------
+    @property
+    def law(self):
+        from .controllers import LAWS
+
+        return LAWS[self.controller_name.value]
+
+    @property
+    def name(self) -> str:
+        """The law's name and variant, e.g. "bsmc (reading printed)"."""
+        v = self.variant
+        return self.controller_name.value + (f" ({self.law.variant_key} {v.value})" if v is not None else "")
+
+    # -- changes --------------------------------------------------------------------------------
+    def set(self, key: str, raw, source: str | None = None) -> Scenario:
+        """A copy with one dotted key changed (see the module docstring and :func:`keys_markdown`)."""
+        if not isinstance(key, str) or not key:
+            raise InputError(f"a scenario key must be a non-empty string, got {key!r}")
+        source = source or spec.USER.format(key=key)
+        head, _, rest = key.partition(".")
+        if head == "controller":
+            return self._set_controller(rest, raw, source, key)
+        if head in ("period", "duration"):
+            if rest:
+                raise InputError(f"unknown key '{key}'")
+            x = spec.make_leaf(key, spec.LeafInfo("s", "scalar", "positive"), raw, source)
+            return dataclasses.replace(self, **{head: x})
+        sections = ("robot", "plant", "reference", "initial", "funnel")
+        if head not in sections:
+            raise InputError(
+                f"unknown key '{key}': a scenario key starts with one of controller, {', '.join(sections)}, "
+                "period, duration"
+            )
+        if not rest:
+            raise InputError(f"'{key}' is a section; set one of its keys (scorbot scenario --keys)")
+        return dataclasses.replace(self, **{head: spec.set_key(getattr(self, head), rest, raw, source, head + ".")})
+
+    def _set_controller(self, rest, raw, source, key) -> Scenario:
+        from .controllers import LAWS
+
+        law = self.law
+        if rest == "name":
+            if raw not in LAWS:
+                raise InputError(f"controller.name must be one of {', '.join(sorted(LAWS))}, got {raw!r}")
+            return paper_scenario(raw, base=self, source=source)
+        if law.variant_key is not None and rest == law.variant_key:
+            if raw not in law.variants:
+                raise InputError(
+                    f"controller.{rest} of {law.name} must be one of {', '.join(law.variants)}, got {raw!r}"
+                )
+            return dataclasses.replace(self, variant=Param(raw, "1", source))
+        if rest in ("reading", "form"):
+            has = f"its variant key is '{law.variant_key}'" if law.variant_key else "it has a single form"
+            raise InputError(f"{law.name} takes no controller.{rest} ({has})")
+        if not rest:
+            raise InputError("'controller' is a section; set controller.name or one of the law's parameters")
+        try:
+            params = spec.set_key(self.controller, rest, raw, source, "controller.")
+        except InputError as exc:
+            if str(exc).startswith("unknown key"):
+                raise InputError(f"{exc} ({law.name} takes: {', '.join(_param_keys(self.controller))})") from None
+            raise
+        return dataclasses.replace(self, controller=params)
+
+    def with_changes(self, changes) -> Scenario:
+        """Apply "KEY=VALUE" strings or (key, value) pairs in order (controller.name first)."""
+        pairs = []
+        for c in changes:
+            if isinstance(c, str):
+                k, sep, v = c.partition("=")
+                if not sep:
+                    raise InputError(f"--set needs KEY=VALUE, got {c!r}")
+                pairs.append((k.strip(), _parse_value(v.strip())))
+            else:
+                pairs.append(tuple(c))
+        pairs.sort(key=lambda kv: kv[0] != "controller.name")
+        out = self
+        for k, v in pairs:
+            out = out.set(k, v)
+        return out
+
+    # -- JSON -----------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        law = self.law
+        ctrl = {"name": {"value": self.controller_name.value, "unit": "1", "source": self.controller_name.source}}
+        if law.variant_key is not None:
+            ctrl[law.variant_key] = {"value": self.variant.value, "unit": "1", "source": self.variant.source}
+        ctrl.update(spec.to_dict(self.controller))
+        return {
+            "schema": "scorbot-scenario",
+            "schema_version": SCENARIO_SCHEMA,
+            "controller": ctrl,
+            "robot": spec.to_dict(self.robot),
+            "plant": spec.to_dict(self.plant),
+            "reference": spec.to_dict(self.reference),
+            "initial": spec.to_dict(self.initial),
+            "funnel": spec.to_dict(self.funnel),
+            "period": spec._leaf_to_json(self.period),
+            "duration": spec._leaf_to_json(self.duration),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, allow_nan=False)
+
+    @classmethod
+    def from_dict(cls, d) -> Scenario:
+        from .controllers import LAWS
+
+        if not isinstance(d, dict):
+            raise InputError("a scenario must be a JSON object")
+        if d.get("schema_version") != SCENARIO_SCHEMA or isinstance(d.get("schema_version"), bool):
+            raise InputError(f"scenario schema version {d.get('schema_version')!r}, expected {SCENARIO_SCHEMA}")
+        allowed = {"schema", "schema_version", "controller", "robot", "plant", "reference", "initial", "funnel"}
+        allowed |= {"period", "duration"}
+        unknown = sorted(set(d) - allowed)
+        if unknown:
+            raise InputError(f"unknown key '{unknown[0]}' in scenario")
+        ctrl = dict(d.get("controller") or {})
+        name = ctrl.pop("name", {}).get("value") if isinstance(ctrl.get("name"), dict) else None
+        if name not in LAWS:
+            raise InputError(f"scenario controller.name must be one of {', '.join(sorted(LAWS))}, got {name!r}")
+        src = d["controller"]["name"].get("source", "")
+        sc = paper_scenario(name, source=src)
+        law = LAWS[name]
+        variant = None
+        if law.variant_key is not None:
+            v = ctrl.pop(law.variant_key, None)
+            if not isinstance(v, dict) or v.get("value") not in law.variants:
+                raise InputError(f"scenario controller.{law.variant_key} must be one of {', '.join(law.variants)}")
+            variant = Param(v["value"], "1", str(v.get("source", "")))
+        kw = {
+            "controller": spec.from_dict(law.params, ctrl, "controller."),
+            "variant": variant,
+            "controller_name": Param(name, "1", str(src)),
+        }
+        for sec in ("robot", "plant", "reference", "initial", "funnel"):
+            if sec in d:
+                kw[sec] = spec.from_dict(type(getattr(sc, sec)), d[sec], sec + ".")
+        for k in ("period", "duration"):
+            if k in d:
+                v = d[k]
+                if not isinstance(v, dict) or "value" not in v:
+                    raise InputError(f"scenario {k} must be {{'value', 'unit', 'source'}}")
+                kw[k] = spec.make_leaf(
+                    k, spec.LeafInfo("s", "scalar", "positive"), v["value"], str(v.get("source", ""))
+                )
+        return dataclasses.replace(sc, **kw)
+
+    @classmethod
+    def from_json(cls, text: str) -> Scenario:
+        try:
+            d = json.loads(text)
+        except (ValueError, RecursionError) as exc:
+            raise InputError(f"scenario is not valid JSON: {exc}") from None
+        return cls.from_dict(d)
+
+    # -- listing --------------------------------------------------------------------------------
+    def keys(self):
+        """(dotted key, LeafInfo, value) of every key of this scenario (the law's parameters included)."""
+        law = self.law
+        yield "controller.name", spec.LeafInfo("1", "str", doc="the law (registered laws)"), self.controller_name
+        if law.variant_key is not None:
+            info = spec.LeafInfo("1", "str", choices=law.variants, doc=f"{law.name}'s {law.variant_key}")
+            yield f"controller.{law.variant_key}", info, self.variant
+        yield from spec.keys(self.controller, "controller.")
+        for sec in ("robot", "plant", "reference", "initial", "funnel"):
+            yield from spec.keys(getattr(self, sec), sec + ".")
+        yield "period", spec.LeafInfo("s", "scalar", "positive", doc="control sample period"), self.period
+        yield "duration", spec.LeafInfo("s", "scalar", "positive", doc="simulated time"), self.duration
+
+    def flat(self) -> dict:
+        """{dotted key: plain value} of every key."""
+        return {k: spec.plain(v) for k, _, v in self.keys()}
+
+
+def _param_keys(params) -> list[str]:
+    return [k for k, _, _ in spec.keys(params)]
+
+
+def _parse_value(text: str):
+    """A --set value: JSON when it parses (numbers, lists, true/false, null), else the string."""
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
+def paper_scenario(controller: str = "bsmc", *, urdf=None, base: Scenario | None = None, source=None) -> Scenario:
+    """The paper's scenario (Section 4) run with ``controller`` (a registered law, its default
+    variant and the paper's or the law's default parameters). ``urdf``: another robot; Table 1's
+    LuGre friction belongs to the Scorbot, so another robot gets ``plant.friction.model = none``.
+    ``base``: keep everything but the controller from this scenario."""
+    from .controllers import LAWS
+
+    if controller not in LAWS:
+        raise InputError(f"controller must be one of {', '.join(sorted(LAWS))}, got {controller!r}")
+    law = LAWS[controller]
+    src = source or ("paper: the proposed BSMC" if controller == "bsmc" else f"choice: the {controller} law")
+    sc = base or Scenario()
+    variant = (
+        Param(law.default_variant, "1", f"choice: the default {law.variant_key} of {controller}")
+        if law.variant_key
+        else None
+    )
+    sc = dataclasses.replace(sc, controller_name=Param(controller, "1", src), variant=variant, controller=law.params())
+    if urdf is not None and str(urdf) != BUNDLED:
+        sc = sc.set("robot.urdf", str(urdf), "choice: user (--urdf)")
+        sc = sc.set(
+            "plant.friction.model",
+            "none",
+            "choice: Table 1's LuGre belongs to the Scorbot; another arm gets none unless the scenario gives one",
+        )
+    return sc
+
+
+def keys_markdown() -> str:
+    """The table of every scenario key (README), generated from the scenario object: the shared
+    keys once, then each law's parameters."""
+    from .controllers import LAWS
+
+    def row(k, info, v):
+        val = spec.plain(v)
+        val = "(derived)" if val is None else json.dumps(val)
+        shape = {"joint": "2 values", "map": "per link"}.get(info.kind, info.kind)
+        return f"| `{k}` | {info.unit} | {shape} | {val} | {info.doc} |"
+
+    head = "| key | unit | shape | default | meaning |\n|---|---|---|---|---|"
+    base = paper_scenario("bsmc")
+    shared = [row(k, i, v) for k, i, v in base.keys() if not k.startswith("controller.") or k == "controller.name"]
+    out = [
+        "Shared by every law (`controller.name` is one of " + ", ".join(f"`{n}`" for n in sorted(LAWS)) + "):",
+        "",
+        head,
+    ]
+    out += shared
+    for name in sorted(LAWS):
+        sc = paper_scenario(name)
+        rows = [row(k, i, v) for k, i, v in sc.keys() if k.startswith("controller.") and k != "controller.name"]
+        out += ["", f"`controller.name = {name}`: {LAWS[name].summary}", ""]
+        out += [head] + rows if rows else ["(no parameters)"]
+    return "\n".join(out) + "\n"

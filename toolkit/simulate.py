@@ -56,11 +56,19 @@ def simulate(
     """
     _check_positive("duration", duration)
     _check_positive("sample period", sample_period)
-    K = int(round(duration / sample_period))
+    ratio = duration / sample_period
+    if ratio > MAX_STEPS:
+        raise InputError(
+            f"{duration:g} s at {sample_period:g} s is more than the limit of {MAX_STEPS:.0e} steps per run"
+        )
+    K = int(round(ratio))
     if K < 1:
         raise InputError(f"duration {duration} s is shorter than one sample period {sample_period} s")
-    if K > MAX_STEPS:
-        raise InputError(f"{K} steps ({duration} s at {sample_period} s) exceed the limit of {MAX_STEPS:.0e} per run")
+    if abs(K * sample_period - duration) > 1e-9 * duration:
+        raise InputError(
+            f"duration {duration:g} s is not a whole number of sample periods {sample_period:g} s "
+            f"({ratio:.6g} periods); use a multiple, e.g. {K * sample_period:.6g} s"
+        )
     n = plant.n
     q = np.array([float(p) for p in PAPER_INITIAL_Q] if q0 is None else q0, dtype=float).reshape(-1)
     dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
@@ -89,9 +97,13 @@ def simulate(
         for k in range(K):
             tk = t[k]
             try:
-                u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
+                with np.errstate(all="ignore"):
+                    u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
             except ControllerStop as exc:
                 stop_reason, done = str(exc), k
+                break
+            except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+                stop_reason, done = f"numerical failure of the controller at t = {tk:.6g} s ({exc})", k
                 break
             if sig:
                 for name, val in sig.items():
@@ -105,7 +117,11 @@ def simulate(
             d = zero if disturbance is None else np.asarray(disturbance(tk), dtype=float).tolist()
             U[k] = ul
             D[k] = d
-            ql, dql, zl = step(ql, dql, zl, ul, d, sample_period)
+            try:
+                ql, dql, zl = step(ql, dql, zl, ul, d, sample_period)
+            except (OverflowError, ZeroDivisionError, FloatingPointError, ValueError) as exc:
+                stop_reason, done = f"numerical failure of the plant at t = {tk:.6g} s ({exc})", k
+                break
             if not isfinite(ql[0] + ql[1] + dql[0] + dql[1] + zl[0] + zl[1]):
                 stop_reason, done = f"non-finite plant state at t = {t[k + 1]:.6g} s", k
                 break

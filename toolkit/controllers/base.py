@@ -6,11 +6,38 @@ torque to hold on [t_k, t_k+1) plus a dict of internal signals for the run recor
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Controller", "ZeroTorque"]
+__all__ = ["Controller", "Law", "ZeroTorque", "LAW"]
+
+
+@dataclass(frozen=True)
+class Law:
+    """A controller law's declaration: everything the registry, the scenario, the CLI and the plots
+    know about it, declared once in the law's own file (as ``LAW``).
+
+    name: the scenario's ``controller.name``; params: the frozen parameter dataclass, whose
+    defaults are the paper's scenario (with provenance); build(robot, params, variant, funnel)
+    -> Controller; variant_key: "reading" or "form" (None if the law has one form); variants:
+    its values, the first the default; signals: the keys of the signals dict it records;
+    summary: one line for help texts; uses_funnel: whether rho(t) enters the law."""
+
+    name: str
+    params: type
+    build: Callable
+    variant_key: str | None = None
+    variants: tuple[str, ...] = ()
+    signals: tuple[str, ...] = ()
+    summary: str = ""
+    uses_funnel: bool = False
+
+    @property
+    def default_variant(self) -> str | None:
+        return self.variants[0] if self.variants else None
 
 
 @runtime_checkable
@@ -33,6 +60,11 @@ class Controller(Protocol):
         """{"name", "parameters": {name: {"value", "unit", "source"}}} for the record's meta."""
 
 
+@dataclass(frozen=True)
+class NoParams:
+    """A law without parameters."""
+
+
 class ZeroTorque:
     """u = 0 (the arm falls under gravity and friction)."""
 
@@ -50,3 +82,11 @@ class ZeroTorque:
 
     def describe(self) -> dict:
         return {"name": self.name, "parameters": {}}
+
+
+LAW = Law(
+    name="zero",
+    params=NoParams,
+    build=lambda robot, params, variant, funnel: ZeroTorque(robot.model.nv),
+    summary="u = 0: the arm falls under gravity and friction (not in the paper)",
+)

@@ -20,35 +20,72 @@ and why (never a NaN or inf torque).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..errors import ControllerStop, InputError
-from ..funnel import transform
+from ..funnel import PAPER_FUNNEL, Funnel, transform
 from ..model import RobotModel
-from ..scenario import PAPER_ADAPTIVE, PAPER_BSMC, AdaptiveGains, BSMCGains, plain
-from ._adaptive import RBFSlidingMode, check_choice, check_positive
+from ..spec import joint, leaf, plain
+from ._adaptive import S4, RBFSlidingMode, SigmaParams
+from .base import Law
 
-__all__ = ["BSMC"]
+__all__ = ["BSMC", "BSMCParams", "PAPER_BSMC", "LAW"]
+
+
+@dataclass(frozen=True)
+class BSMCParams(SigmaParams):
+    """c: surface slope of eq. 9 [1/s]; k: reaching gain of the -k rho s term of eq. 27 [1/s];
+    varsigma: boundary layer of the sigma^ term [1/s]; plus the adaptive gains (eqs. 28-29)."""
+
+    c: tuple = leaf(
+        joint((70.0, 50.0), "1/s", f"{S4}: c11 = 70, c21 = 50"),
+        "1/s",
+        check="positive",
+        doc="surface slope c_i of eq. 9",
+    )
+    k: tuple = leaf(
+        joint(2.0, "1/s", f"{S4}: c12 = c22 = 2"), "1/s", check="positive", doc="reaching gain of -k rho s in eq. 27"
+    )
+    varsigma: tuple = leaf(
+        joint(
+            10.0,
+            "1/s",
+            "choice: not in the paper; rule: the linear-region gain of the sigma^ term, "
+            "sigma^ / (rho_ss varsigma), times the 1 ms period at most 0.1 for sigma^ ~ 5 rad/s^2: "
+            "varsigma = 10 * 5 * 1e-3 / 0.005 = 10; max |xi| against varsigma: results/audit/",
+        ),
+        "1/s",
+        check="positive",
+        doc="boundary layer of the sigma^ term of eq. 27",
+    )
+
+
+PAPER_BSMC = BSMCParams()
 
 
 class BSMC(RBFSlidingMode):
     name = "bsmc"
-    inertia_key = "M_hat"
+    variant_key = "reading"
+    variants = ("printed", "consistent")
     signal_names = ("e", "xi", "s", "rho", "W_norm", "sigma_hat", "F_hat")
+    law = (
+        "eq. 27 (barrier term factor b = 2 printed / 1 consistent), eq. 28 (s Phi / rho printed, "
+        "s Phi / (rho (1 - xi^2)) consistent), eq. 29; stops the run when |xi_i| >= 1 at a sample"
+    )
 
     def __init__(
         self,
         robot: RobotModel,
-        gains: BSMCGains = PAPER_BSMC,
-        adaptive: AdaptiveGains = PAPER_ADAPTIVE,
+        params: BSMCParams = PAPER_BSMC,
         reading: str = "printed",
-        M_hat=None,
+        funnel: Funnel = PAPER_FUNNEL,
     ):
-        self.reading = check_choice("BSMC reading", reading, ("printed", "consistent"))
-        self._setup(robot, gains, adaptive, M_hat)
-        self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
-        check_positive("BSMC", c=self.c, k=self.k, varsigma=self.vs)
-        self.funnel = gains.funnel
+        self._setup(robot, params, reading, self.variants)
+        self.reading = self.variant
+        self.c, self.k, self.vs = (np.array(plain(x)) for x in (params.c, params.k, params.varsigma))
+        self.funnel = funnel
         self.b = 2.0 if reading == "printed" else 1.0
 
     def check_initial(self, t0, q, q_des):
@@ -84,10 +121,14 @@ class BSMC(RBFSlidingMode):
         self.adaptive.remember(t, phi, r_W, r_s)
         return u, {"e": e, "xi": xi, "s": s, "rho": rho, "F_hat": F_hat, **self.adaptive.signals()}
 
-    def describe(self) -> dict:
-        return self._describe(
-            "eq. 27 (barrier term factor b = 2 printed / 1 consistent), eq. 28 (s Phi / rho printed, "
-            "s Phi / (rho (1 - xi^2)) consistent), eq. 29",
-            reading=self.reading,
-            on_violation="stop the run when |xi_i| >= 1 at a sample (ControllerStop)",
-        )
+
+LAW = Law(
+    name="bsmc",
+    params=BSMCParams,
+    build=lambda robot, params, variant, funnel: BSMC(robot, params, variant, funnel),
+    variant_key="reading",
+    variants=BSMC.variants,
+    signals=BSMC.signal_names,
+    summary="the paper's barrier-Lyapunov SMC (eqs. 27-29), readings printed / consistent",
+    uses_funnel=True,
+)

@@ -14,14 +14,18 @@ sig(x)^a = |x|^a sign(x).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..errors import InputError
+from ..funnel import Funnel
 from ..model import RobotModel
-from ..scenario import PAPER_ADAPTIVE, PAPER_FTSMC, AdaptiveGains, FTSMCGains, plain
-from ._adaptive import RBFSlidingMode, check_choice, check_positive
+from ..spec import joint, leaf, plain
+from ._adaptive import RBFParams, RBFSlidingMode
+from .base import Law
 
-__all__ = ["FTSMC"]
+__all__ = ["FTSMC", "FTSMCParams", "PAPER_FTSMC", "LAW", "sig"]
 
 
 def sig(x, a):
@@ -29,22 +33,70 @@ def sig(x, a):
     return np.abs(x) ** a * np.sign(x)
 
 
+def _defaults():
+    """The gain rule (choice: the paper gives no FTSMC gain): from BSMC's slopes c = (70, 50) 1/s
+    and reaching gains k = 2 1/s, at the funnel's rho_ss = 5 mrad."""
+    c = np.array([70.0, 50.0])
+    k = np.array([2.0, 2.0])
+    e_star, gamma, zeta = 0.005, 1.5, 0.5
+    rule = "choice: not in the paper; "
+    return dict(
+        beta=joint(
+            e_star ** (1 - gamma) / c**gamma,
+            "s^gamma rad^(1-gamma)",
+            rule + "S = 0 gives e' = -c e (BSMC's c_i1) at |e| = rho_ss = 5 mrad: beta = rho_ss^(1-gamma) / c^gamma",
+        ),
+        gamma=joint(gamma, "1", rule + "the middle of 1 < gamma < 2"),
+        K1=joint(k * c, "1/s^2", rule + "K1 = k c, the stiffness -k s - c e' gives SMC (k = c_i2, c = c_i1)"),
+        K2=joint(
+            k * c * e_star ** (1 - zeta),
+            "rad^(1-zeta)/s^2",
+            rule + "K2 sig(S)^zeta = K1 S at |S| = rho_ss: K2 = K1 rho_ss^(1-zeta)",
+        ),
+        zeta=joint(zeta, "1", rule + "the middle of 0 < zeta < 1"),
+    )
+
+
+_D = _defaults()
+
+
+@dataclass(frozen=True)
+class FTSMCParams(RBFParams):
+    """Continuous finite-time terminal SMC of eqs. 36-39: S = e + beta sig(e')^gamma, reaching
+    law S' = -K1 S - K2 sig(S)^zeta. beta [s^gamma rad^(1-gamma)]; gamma, zeta [1]; K1 [1/s^2];
+    K2 [rad^(1-zeta)/s^2]. The W^ law of eq. 28 (no sigma^ term in eq. 39)."""
+
+    beta: tuple = leaf(_D["beta"], "s^gamma rad^(1-gamma)", check="positive", doc="beta of eq. 36")
+    gamma: tuple = leaf(_D["gamma"], "1", check="open12", doc="gamma of eq. 36, 1 < gamma < 2")
+    K1: tuple = leaf(_D["K1"], "1/s^2", check="positive", doc="K1 of the reaching law eq. 38")
+    K2: tuple = leaf(_D["K2"], "rad^(1-zeta)/s^2", check="positive", doc="K2 of the reaching law eq. 38")
+    zeta: tuple = leaf(_D["zeta"], "1", check="open01", doc="zeta of eq. 38, 0 < zeta < 1")
+
+
+PAPER_FTSMC = FTSMCParams()
+
+
 class FTSMC(RBFSlidingMode):
     name = "ftsmc"
-    signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
+    variant_key = "form"
+    variants = ("consistent", "printed")
+    signal_names = ("e", "s", "W_norm", "F_hat")
+    law = (
+        "eqs. 36, 39 (form 'consistent': signs fixed, toolkit/PAPER.md §8; 'printed': as printed); "
+        "W^' = Gamma (S Phi - eta' W^)"
+    )
 
     def __init__(
         self,
         robot: RobotModel,
-        gains: FTSMCGains = PAPER_FTSMC,
-        adaptive: AdaptiveGains = PAPER_ADAPTIVE,
+        params: FTSMCParams = PAPER_FTSMC,
         form: str = "consistent",
+        funnel: Funnel | None = None,
     ):
-        self.form = check_choice("FTSMC form", form, ("consistent", "printed"))
-        self._setup(robot, gains, adaptive)
-        self.beta, self.gamma = plain(gains.beta), plain(gains.gamma)
-        self.K1, self.K2, self.zeta = plain(gains.K1), plain(gains.K2), plain(gains.zeta)
-        check_positive("FTSMC", beta=self.beta, K1=self.K1, K2=self.K2)
+        self._setup(robot, params, form, self.variants)
+        self.form = self.variant
+        self.beta, self.gamma = np.array(plain(params.beta)), np.array(plain(params.gamma))
+        self.K1, self.K2, self.zeta = (np.array(plain(x)) for x in (params.K1, params.K2, params.zeta))
         if np.any(self.gamma <= 1) or np.any(self.gamma >= 2):
             raise InputError(f"FTSMC gamma must lie in (1, 2), got {self.gamma.tolist()}")
         if np.any(self.zeta <= 0) or np.any(self.zeta >= 1):
@@ -63,9 +115,13 @@ class FTSMC(RBFSlidingMode):
         self.adaptive.remember(t, phi, S, np.zeros_like(S))
         return u, {"e": e, "s": S, "F_hat": F_hat, **self.adaptive.signals()}
 
-    def describe(self) -> dict:
-        return self._describe(
-            "eqs. 36, 39 (form 'consistent': signs fixed, PAPER.md §8; 'printed': as printed); "
-            "W^' = Gamma (S Phi - eta' W^)",
-            form=self.form,
-        )
+
+LAW = Law(
+    name="ftsmc",
+    params=FTSMCParams,
+    build=lambda robot, params, variant, funnel: FTSMC(robot, params, variant),
+    variant_key="form",
+    variants=FTSMC.variants,
+    signals=FTSMC.signal_names,
+    summary="continuous finite-time terminal SMC with RBF (eqs. 36-39), forms consistent / printed",
+)

@@ -13,23 +13,40 @@ for a frictionless, undisturbed plant at the sample instants (the torque is then
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 
 from ..funnel import PAPER_FUNNEL, Funnel, transform
 from ..model import RobotModel
+from ..spec import joint, leaf, plain
+from .base import Law
 
-__all__ = ["KnownModel"]
+__all__ = ["KnownModel", "KnownModelParams", "LAW"]
+
+_ORACLE = "choice: test oracle (not the paper's experiment)"
+
+
+@dataclass(frozen=True)
+class KnownModelParams:
+    """c: surface slope of eq. 9 [1/s]; k: gain of -k s in eq. 21 [1/s]; g: gain of -g sgn(s) in
+    eq. 21 [1/s^2]."""
+
+    c: tuple = leaf(joint((70.0, 50.0), "1/s", _ORACLE), "1/s", check="positive", doc="surface slope c_i of eq. 9")
+    k: tuple = leaf(joint((70.0, 50.0), "1/s", _ORACLE), "1/s", check="positive", doc="gain of -k s (eq. 21)")
+    g: tuple = leaf(joint(1.0, "1/s^2", _ORACLE), "1/s^2", check="nonnegative", doc="gain of -g sgn(s) (eq. 21)")
 
 
 class KnownModel:
     name = "known_model"
     signal_names = ("e", "xi", "s", "rho", "ds_target")
 
-    def __init__(self, robot: RobotModel, c=(70.0, 50.0), k=(70.0, 50.0), g=(1.0, 1.0), funnel: Funnel = PAPER_FUNNEL):
+    def __init__(self, robot: RobotModel, params: KnownModelParams = KnownModelParams(), funnel: Funnel = PAPER_FUNNEL):
         self.model = robot.model
         self.data = self.model.createData()
-        self.c, self.k, self.g = (np.asarray(x, dtype=float) for x in (c, k, g))
+        self.params = params
+        self.c, self.k, self.g = (np.array(plain(x), dtype=float) for x in (params.c, params.k, params.g))
         self.funnel = funnel
 
     def reset(self):
@@ -45,12 +62,20 @@ class KnownModel:
         return u, {"e": e, "xi": xi, "s": s, "rho": rho, "ds_target": ds}
 
     def describe(self) -> dict:
+        from ..spec import to_dict
+
         return {
             "name": self.name,
             "law": "eq. 20 with the exact model (computed-torque form)",
-            "parameters": {
-                "c": {"value": self.c.tolist(), "unit": "1/s", "source": "test oracle"},
-                "k": {"value": self.k.tolist(), "unit": "1/s", "source": "test oracle"},
-                "g": {"value": self.g.tolist(), "unit": "1/s^2", "source": "test oracle"},
-            },
+            "parameters": to_dict(self.params),
         }
+
+
+LAW = Law(
+    name="known_model",
+    params=KnownModelParams,
+    build=lambda robot, params, variant, funnel: KnownModel(robot, params, funnel),
+    signals=KnownModel.signal_names,
+    summary="eq. 20 with the exact model (an oracle: exact for a frictionless plant)",
+    uses_funnel=True,
+)

@@ -12,31 +12,66 @@ inputs (q_i, q_i') could not learn it. The adaptive laws are eqs. 28-29 with rho
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..funnel import Funnel
 from ..model import RobotModel
-from ..scenario import PAPER_ADAPTIVE, PAPER_SMC, AdaptiveGains, SMCGains, plain
-from ._adaptive import RBFSlidingMode, check_choice, check_positive
+from ..spec import joint, leaf, plain
+from ._adaptive import RBFSlidingMode, SigmaParams
+from .base import Law
 
-__all__ = ["SMC"]
+__all__ = ["SMC", "SMCParams", "PAPER_SMC", "LAW"]
+
+_SAME = "choice: not in the paper; equal to BSMC's {} so that SMC and BSMC differ only by the error transformation"
+
+
+@dataclass(frozen=True)
+class SMCParams(SigmaParams):
+    """Conventional SMC of eq. 37 with the surface s = e' + c e of eq. 10. c: slope [1/s];
+    k: reaching gain [1/s]; varsigma: boundary layer of the sigma^ term [rad/s]."""
+
+    c: tuple = leaf(
+        joint((70.0, 50.0), "1/s", _SAME.format("c_i1 (surface slope)")),
+        "1/s",
+        check="positive",
+        doc="surface slope of eq. 10",
+    )
+    k: tuple = leaf(
+        joint(2.0, "1/s", _SAME.format("c_i2 (reaching gain; -k rho s_BSMC = -k s_SMC since s_SMC ~ rho s_BSMC)")),
+        "1/s",
+        check="positive",
+        doc="reaching gain of -k s",
+    )
+    varsigma: tuple = leaf(
+        joint(0.05, "rad/s", "choice: BSMC's varsigma scaled by rho_ss (s_SMC ~ rho s_BSMC): 10 * 0.005"),
+        "rad/s",
+        check="positive",
+        doc="boundary layer of the sigma^ term",
+    )
+
+
+PAPER_SMC = SMCParams()
 
 
 class SMC(RBFSlidingMode):
     name = "smc"
+    variant_key = "form"
+    variants = ("consistent", "printed")
     signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
+    law = (
+        "eq. 37 (form 'consistent': with -c e' added, toolkit/PAPER.md §8; 'printed': without), surface eq. 10, "
+        "laws eqs. 28-29 with rho = 1"
+    )
 
     def __init__(
-        self,
-        robot: RobotModel,
-        gains: SMCGains = PAPER_SMC,
-        adaptive: AdaptiveGains = PAPER_ADAPTIVE,
-        form: str = "consistent",
+        self, robot: RobotModel, params: SMCParams = PAPER_SMC, form: str = "consistent", funnel: Funnel | None = None
     ):
-        self.form = check_choice("SMC form", form, ("consistent", "printed"))
+        self._setup(robot, params, form, self.variants)
+        self.form = self.variant
         self._ce = 1.0 if form == "consistent" else 0.0
-        self._setup(robot, gains, adaptive)
-        self.c, self.k, self.vs = plain(gains.c), plain(gains.k), plain(gains.varsigma)
-        check_positive("SMC", c=self.c, k=self.k, varsigma=self.vs)
+        self.c, self.k, self.vs = (np.array(plain(x)) for x in (params.c, params.k, params.varsigma))
 
     def control(self, t, q, dq, q_des, dq_des, ddq_des):
         self.adaptive.advance(t)
@@ -48,9 +83,13 @@ class SMC(RBFSlidingMode):
         self.adaptive.remember(t, phi, s, s * s / (np.abs(s) + self.vs))
         return u, {"e": e, "s": s, "F_hat": F_hat, **self.adaptive.signals()}
 
-    def describe(self) -> dict:
-        return self._describe(
-            "eq. 37 (form 'consistent': with -c e' added, PAPER.md §8; 'printed': without), surface eq. 10, "
-            "laws eqs. 28-29 with rho = 1",
-            form=self.form,
-        )
+
+LAW = Law(
+    name="smc",
+    params=SMCParams,
+    build=lambda robot, params, variant, funnel: SMC(robot, params, variant),
+    variant_key="form",
+    variants=SMC.variants,
+    signals=SMC.signal_names,
+    summary="conventional SMC with RBF compensation (eq. 37), forms consistent / printed",
+)

@@ -1,0 +1,181 @@
+"""Log-type barrier Lyapunov backstepping on the paper's funnel: the controller that Remark 1
+contrasts with the paper's BLF (eq. 25, V = log(k_b^2 / (k_b^2 - e^2)), reference [13]: Tee, Ge &
+Tay 2009; with a time-varying bound, reference [16]: Tee, Ren & Ge 2011), made decentralized per
+joint with the paper's funnel k_b = rho_i(t) (eq. 41) and the same RBF estimate of the unknown
+dynamics as BSMC (eqs. 11-15, 28-29).
+
+Derivation (per joint i; the index dropped). Plant of eq. 5 with the nominal inertia M_n:
+q'' = F + u / M_n, where F = F_u + (M_i^-1 - M_n^-1) u lumps what the model does not give.
+Errors z1 = e = q - q_d, z2 = e' - alpha, with the virtual rate alpha below; D = rho^2 - z1^2 > 0
+while |e| < rho; r = rho'/rho.
+
+1. Barrier. V1 = 1/2 log(rho^2 / D). Differentiating,
+   V1' = z1 (z1' - r z1) / D.
+   With z1' = z2 + alpha and the virtual control (Tee, Ren & Ge's time-varying gain)
+   alpha = -(k1 + kappa) z1,   kappa = sqrt(r^2 + beta),   beta > 0,
+   V1' = -(k1 + kappa + r) z1^2 / D + z1 z2 / D <= -k1 z1^2 / D + z1 z2 / D,
+   because kappa >= |r| (the shrinking bound's r = rho'/rho < 0 is what the kappa handles).
+   alpha' = -kappa' z1 - (k1 + kappa) e',  kappa' = r r' / kappa,  r' = (rho'' rho - rho'^2) / rho^2:
+   computable from measured e, e' and the funnel.
+2. Rate error. z2' = q'' - q_d'' - alpha' = F + u / M_n - q_d'' - alpha'. The control
+   u = M_n [ q_d'' + alpha' - W^T Phi - k2 z2 - z1 / D - sigma^ z2 / (|z2| + varsigma) ]
+   gives z2' = (F - W^T Phi) - k2 z2 - z1 / D - sigma^ z2 / (|z2| + varsigma); the z1/D term cancels
+   the cross term of V1'.
+3. Adaptation, with F = W*^T Phi + eps, |eps| <= sigma*, W~ = W* - W^, sigma~ = sigma* - sigma^ and
+   V = V1 + 1/2 z2^2 + 1/2 W~^T Gamma^-1 W~ + sigma~^2 / (2 eta_s):
+   W^'     = Gamma (z2 Phi - eta' W^)                                  (the form of eq. 28)
+   sigma^' = eta_s (z2^2 / (|z2| + varsigma) - eta_s' sigma^)           (the form of eq. 29)
+   cancel the W~ and sigma~ cross terms, and with |z2| sigma* - sigma* z2^2/(|z2| + varsigma) <= sigma* varsigma,
+   V' <= -k1 z1^2 / D - k2 z2^2 - eta'/2 |W~|^2 - eta_s'/2 sigma~^2
+         + [sigma* varsigma + eta'/2 |W*|^2 + eta_s'/2 sigma*^2].
+   V' needs: D > 0 at the start (|e(0)| < rho(0), eq. 8) and the bounded residual of the network;
+   V bounded then keeps D > 0, i.e. |e| < rho, for all t (continuous time).
+4. Known model (``estimate = "exact"``, the oracle of the tests): F is not estimated; the joint
+   accelerations q'' = q_d'' + alpha' - k2 z2 - z1 / D are turned into torques by Pinocchio's RNEA
+   (exact for a frictionless plant at the sample instants), so that right after each sample
+   V' = -(k1 + kappa + r) z1^2 / D - k2 z2^2 <= -k1 z1^2 / D - k2 z2^2, with V = V1 + 1/2 z2^2.
+
+Recorded: e, xi = e / rho, z2, rho, V (= V1 + 1/2 z2^2 [1]), and with the network W_norm, sigma_hat,
+F_hat. As BSMC, the run stops at a sample where |e| >= rho (the barrier is undefined there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ControllerStop, InputError
+from ..funnel import PAPER_FUNNEL, Funnel
+from ..model import RobotModel
+from ..params import Param
+from ..spec import joint, leaf, plain
+from ._adaptive import RBFSlidingMode, SigmaParams
+from .base import Law
+
+__all__ = ["LogBLF", "LogBLFParams", "LAW"]
+
+_CH = "choice: not in the paper; "
+
+
+@dataclass(frozen=True)
+class LogBLFParams(SigmaParams):
+    """k1: gain of the virtual rate alpha [1/s]; k2: gain of the rate error z2 [1/s]; beta: the
+    floor of kappa^2 = r^2 + beta [1/s^2]; varsigma: boundary layer of the sigma^ term [rad/s];
+    plus the adaptive gains of eqs. 28-29 (Section 4's values)."""
+
+    k1: tuple = leaf(
+        joint((70.0, 50.0), "1/s", _CH + "BSMC's surface slopes c_i1, so that e' = -k1 e matches s = 0"),
+        "1/s",
+        check="positive",
+        doc="gain of the virtual rate alpha = -(k1 + kappa) e",
+    )
+    k2: tuple = leaf(
+        joint((70.0, 50.0), "1/s", _CH + "the rate loop as fast as the error loop (k2 = k1)"),
+        "1/s",
+        check="positive",
+        doc="gain of -k2 z2",
+    )
+    beta: Param = leaf(
+        Param(1.0, "1/s^2", _CH + "Tee, Ren & Ge (2011)'s kappa = sqrt((rho'/rho)^2 + beta), beta = 1"),
+        "1/s^2",
+        "scalar",
+        "positive",
+        doc="floor of kappa^2",
+    )
+    varsigma: tuple = leaf(
+        joint(0.05, "rad/s", _CH + "SMC's boundary layer (z2, like SMC's s, is a rate)"),
+        "rad/s",
+        check="positive",
+        doc="boundary layer of the sigma^ term",
+    )
+
+
+class LogBLF(RBFSlidingMode):
+    name = "logblf"
+    variant_key = "estimate"
+    variants = ("rbf", "exact")
+    signal_names = ("e", "xi", "z2", "rho", "V", "W_norm", "sigma_hat", "F_hat")
+    law = (
+        "log-barrier backstepping (Remark 1, eq. 25 with k_b = rho(t); Tee, Ren & Ge 2011): "
+        "alpha = -(k1 + kappa) e, u = M_n [q_d'' + alpha' - W^T Phi - k2 z2 - e / D - sigma^ z2 / (|z2| + varsigma)]; "
+        "estimate 'exact': RNEA of the known model instead of the network"
+    )
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        params: LogBLFParams = LogBLFParams(),
+        estimate: str = "rbf",
+        funnel: Funnel = PAPER_FUNNEL,
+    ):
+        self._setup(robot, params, estimate, self.variants)
+        self.k1, self.k2, self.vs = (np.array(plain(x)) for x in (params.k1, params.k2, params.varsigma))
+        self.beta = float(params.beta)
+        self.funnel = funnel
+        self.exact = estimate == "exact"
+        if self.exact:
+            self.model = robot.model
+            self.data = self.model.createData()
+        self.signal_names = tuple(
+            n for n in self.signal_names if not (self.exact and n in ("W_norm", "sigma_hat", "F_hat"))
+        )
+
+    def check_initial(self, t0, q, q_des):
+        """|e_i(0)| < rho_i(0) is required (the barrier is undefined outside)."""
+        rho = self.funnel(t0)[0]
+        e = np.asarray(q) - np.asarray(q_des)
+        bad = np.abs(e) >= rho
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InputError(
+                f"initial error |e_{i + 1}(0)| = {abs(e[i]):.4g} rad is not inside the funnel "
+                f"rho_{i + 1}(0) = {rho[i]:.4g} rad (the log barrier needs |e(0)| < rho(0))"
+            )
+
+    def terms(self, t, e, de):
+        """(rho, D, alpha, alpha', z2, kappa, r) at time t [s] for errors e [rad], e' [rad/s]."""
+        rho, drho, ddrho = self.funnel(t)
+        D = rho * rho - e * e
+        r = drho / rho
+        dr = (ddrho * rho - drho * drho) / (rho * rho)
+        kappa = np.sqrt(r * r + self.beta)
+        dkappa = r * dr / kappa
+        alpha = -(self.k1 + kappa) * e
+        dalpha = -dkappa * e - (self.k1 + kappa) * de
+        return rho, D, alpha, dalpha, de - alpha, kappa, r
+
+    def control(self, t, q, dq, q_des, dq_des, ddq_des):
+        e, de = q - q_des, dq - dq_des
+        rho, D, alpha, dalpha, z2, _, _ = self.terms(t, e, de)
+        if np.any(D <= 0.0):
+            i = int(np.argmax(np.abs(e) / rho))
+            raise ControllerStop(
+                f"|e_{i + 1}| / rho_{i + 1} = {abs(e[i]) / rho[i]:.6g} reached 1 at t = {t:.6g} s: "
+                "the error left the funnel |e| < rho"
+            )
+        V = 0.5 * np.log(rho * rho / D) + 0.5 * z2 * z2
+        sig = {"e": e, "xi": e / rho, "z2": z2, "rho": rho, "V": V}
+        if self.exact:
+            ddq = ddq_des + dalpha - self.k2 * z2 - e / D
+            return pin.rnea(self.model, self.data, q, dq, ddq), sig
+        self.adaptive.advance(t)
+        phi, F_hat = self.adaptive.estimate(q, dq)
+        sigma = self.adaptive.state.sigma
+        robust = sigma * z2 / (np.abs(z2) + self.vs)
+        u = self.M_n * (ddq_des + dalpha - F_hat - self.k2 * z2 - e / D - robust)
+        self.adaptive.remember(t, phi, z2, z2 * z2 / (np.abs(z2) + self.vs))
+        return u, {**sig, "F_hat": F_hat, **self.adaptive.signals()}
+
+
+LAW = Law(
+    name="logblf",
+    params=LogBLFParams,
+    build=lambda robot, params, variant, funnel: LogBLF(robot, params, variant, funnel),
+    variant_key="estimate",
+    variants=LogBLF.variants,
+    signals=LogBLF.signal_names,
+    summary="log-barrier backstepping on the funnel (Remark 1, eq. 25; Tee, Ren & Ge 2011), estimate rbf / exact",
+    uses_funnel=True,
+)

@@ -1,0 +1,229 @@
+"""``run(scenario) -> RunRecord``: the one way a run is made.
+
+The scenario (:mod:`toolkit.scenario`) is turned into a robot (the URDF, its link masses and
+gravity), a plant (friction, integrator), a controller (the registered law with its
+parameters), a reference, an initial state and a disturbance; :func:`toolkit.simulate.simulate`
+runs them, and the record's ``meta["scenario"]`` holds the scenario (with the URDF's SHA-256),
+so that ``scorbot simulate --scenario`` rebuilds the same run, array for array.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError
+from .friction import LuGre, LuGreParams
+from .model import RobotModel, load_model
+from .plant import IntegratorSettings, Plant
+from .reference import SineReference
+from .scenario import BUNDLED, Scenario
+from .spec import plain
+
+__all__ = ["run", "build", "Built", "load_robot", "auto_substeps", "SineDisturbance", "STABLE_STAGE"]
+
+STABLE_STAGE = 0.5
+"""choice: the largest h * (rate of the stiffest explicit term) a substep may take: well inside
+RK4's real stability bound (2.79), and accurate (analyses/bench_simulate.py)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SineDisturbance:
+    """F_d(t) = constant + amplitude sin(2 pi frequency t) [N m] per joint."""
+
+    constant: tuple
+    amplitude: tuple
+    frequency: tuple
+
+    def __call__(self, t: float) -> np.ndarray:
+        c, a, f = (np.asarray(x, dtype=float) for x in (self.constant, self.amplitude, self.frequency))
+        return c + a * np.sin(2.0 * math.pi * f * t)
+
+    def __repr__(self) -> str:
+        return f"F_d(t) = {list(self.constant)} + {list(self.amplitude)} sin(2 pi {list(self.frequency)} t) N m"
+
+
+@dataclasses.dataclass(frozen=True)
+class Built:
+    """What a scenario builds: robot (with its link masses and gravity), plant, controller,
+    reference, initial state (q0, dq0, z0), disturbance (None when zero), period, duration [s]."""
+
+    robot: RobotModel
+    plant: Plant
+    controller: object
+    reference: SineReference
+    q0: np.ndarray
+    dq0: np.ndarray
+    z0: np.ndarray
+    disturbance: SineDisturbance | None
+    period: float
+    duration: float
+    scenario: Scenario
+
+
+def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
+    """The scenario's robot: its URDF (checked against the recorded SHA-256), link masses and gravity."""
+    urdf = scenario.robot.urdf.value
+    robot = load_model(None if urdf == BUNDLED else Path(urdf), geometry=geometry)
+    sha = scenario.robot.sha256
+    if sha is not None and sha.value != robot.urdf_sha256:
+        raise InputError(
+            f"the URDF {robot.urdf_path} (sha256 {robot.urdf_sha256[:12]}...) is not the scenario's "
+            f"(sha256 {str(sha.value)[:12]}...): the file changed since the run was recorded"
+        )
+    model = pin.Model(robot.model)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -float(scenario.plant.gravity), 0.0, 0.0, 0.0]))
+    if scenario.robot.link_mass:
+        _set_link_masses(model, robot, dict(scenario.robot.link_mass))
+    return dataclasses.replace(robot, model=model)
+
+
+def _set_link_masses(model: pin.Model, robot: RobotModel, masses: dict) -> None:
+    """Give each named link a new mass [kg], its inertia (about its own centre of mass) scaled by
+    the same ratio and its centre of mass kept: the link's old inertia is taken out of the joint
+    body it was merged into and the new one put in (dynamic parameters are linear)."""
+    from lxml import etree
+
+    root = etree.fromstring(robot.xml.encode("utf-8"))
+    links = {el.get("name"): el for el in root.iter("link")}
+    for name, p in masses.items():
+        m_new = float(p)
+        if name not in links:
+            raise InputError(
+                f"robot.link_mass.{name}: no link '{name}' in {robot.urdf_path.name} (links: {', '.join(links)})"
+            )
+        if not model.existFrame(name):
+            raise InputError(f"robot.link_mass.{name}: link '{name}' is not in the Pinocchio model")
+        frame = model.frames[model.getFrameId(name)]
+        inertial = links[name].find("inertial")
+        if inertial is None or inertial.find("mass") is None:
+            raise InputError(f"robot.link_mass.{name}: link '{name}' has no <inertial>; there is no mass to change")
+        m_old = float(inertial.find("mass").get("value"))
+        if m_old <= 0:
+            raise InputError(f"robot.link_mass.{name}: link '{name}' is massless; its inertia cannot be scaled")
+        old = _urdf_inertia(inertial)
+        new = pin.Inertia(m_new, old.lever, old.inertia * (m_new / m_old))
+        j = frame.parentJoint
+        X = frame.placement
+        dp = (
+            model.inertias[j].toDynamicParameters()
+            - X.act(old).toDynamicParameters()
+            + X.act(new).toDynamicParameters()
+        )
+        model.inertias[j] = pin.Inertia.FromDynamicParameters(dp)
+
+
+def _urdf_inertia(inertial) -> pin.Inertia:
+    def vec(el, attr, n=3):
+        return (
+            np.array([float(x) for x in (el.get(attr) or " ".join(["0"] * n)).split()])
+            if el is not None
+            else np.zeros(n)
+        )
+
+    origin = inertial.find("origin")
+    xyz, rpy = vec(origin, "xyz"), vec(origin, "rpy")
+    m = float(inertial.find("mass").get("value"))
+    I_el = inertial.find("inertia")
+    g = (lambda a: float(I_el.get(a, 0.0))) if I_el is not None else (lambda a: 0.0)
+    Ic = np.array([[g("ixx"), g("ixy"), g("ixz")], [g("ixy"), g("iyy"), g("iyz")], [g("ixz"), g("iyz"), g("izz")]])
+    R = pin.rpy.rpyToMatrix(*rpy)
+    return pin.Inertia(m, xyz, R @ Ic @ R.T)
+
+
+def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> tuple[int, str]:
+    """Substeps per period so that every explicit stage is stable: h * r <= STABLE_STAGE for the
+    stiffest rate r against the lightest inertia lambda_min of M(q) over the joint range (sampled):
+    the damping rate (sigma1 + sigma2) / lambda_min and the bristle frequency sqrt(sigma0 / lambda_min).
+    Returns (substeps, the rule with its numbers)."""
+    if friction is None:
+        return 1, "choice: 1 substep (no friction: no stiff term)"
+    m = robot.model
+    d = m.createData()
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    lam = min(
+        float(np.linalg.eigvalsh(pin.crba(m, d, np.array([a, b])))[0])
+        for a in np.linspace(lo[0], hi[0], 7)
+        for b in np.linspace(lo[1], hi[1], 37)
+    )
+    if not lam > 0:
+        raise InputError(
+            f"the mass matrix of {robot.urdf_path.name} is singular in the joint range (lambda_min {lam:.3g})"
+        )
+    rate = max(float(np.max(friction.s1 + friction.s2)) / lam, math.sqrt(float(np.max(friction.s0)) / lam))
+    n = max(1, math.ceil(period * rate / STABLE_STAGE))
+    rule = (
+        f"choice: h * max((sigma1 + sigma2) / lambda_min, sqrt(sigma0 / lambda_min)) <= {STABLE_STAGE}, "
+        f"lambda_min = {lam:.4g} kg m^2, rate {rate:.4g} 1/s"
+    )
+    return n, rule
+
+
+def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
+    """Everything a run needs, from the scenario. robot: an already loaded robot of the scenario
+    (as :func:`load_robot` returns it), to skip loading."""
+    robot = robot or load_robot(scenario)
+    if robot.model.nq != 2 or robot.model.nv != 2:
+        raise InputError(
+            f"{robot.urdf_path.name}: a run needs a 2-DoF arm (nq = {robot.model.nq}, nv = {robot.model.nv})"
+        )
+    fr = scenario.plant.friction
+    friction = None
+    if fr.model.value == "lugre":
+        friction = LuGre(LuGreParams(**{k: getattr(fr, k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")}))
+    period, duration = float(scenario.period), float(scenario.duration)
+    integ = scenario.plant.integrator
+    if integ.substeps is None:
+        substeps, rule = auto_substeps(robot, friction, period)
+    else:
+        substeps, rule = int(integ.substeps.value), integ.substeps.source
+    settings = IntegratorSettings(
+        substeps=substeps, refine=int(integ.refine.value), v_small=float(integ.v_small), dv_rel=float(integ.dv_rel)
+    )
+    plant = Plant(robot, friction, settings=settings, substeps_rule=rule)
+    law = scenario.law
+    controller = law.build(
+        robot, scenario.controller, None if scenario.variant is None else scenario.variant.value, scenario.funnel
+    )
+    ref = scenario.reference
+    reference = SineReference(
+        tuple(plain(ref.amplitude)), tuple(plain(ref.omega)), tuple(plain(ref.offset)), source=ref.amplitude[0].source
+    )
+    dist = scenario.plant.disturbance
+    disturbance = SineDisturbance(*(tuple(plain(getattr(dist, k))) for k in ("constant", "amplitude", "frequency")))
+    if not any(disturbance.constant) and not any(disturbance.amplitude):
+        disturbance = None
+    init = scenario.initial
+    q0, dq0, z0 = (np.array(plain(getattr(init, k)), dtype=float) for k in ("q", "dq", "z"))
+    return Built(robot, plant, controller, reference, q0, dq0, z0, disturbance, period, duration, scenario)
+
+
+def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None):
+    """Run the scenario; the record's meta holds it (URDF SHA-256 filled in). A run that stops
+    (the error leaves the funnel, a numerical failure, Ctrl-C or SIGTERM) keeps what it computed."""
+    from .simulate import simulate
+
+    b = build(scenario, robot)
+    rec = simulate(
+        b.plant,
+        b.controller,
+        duration=b.duration,
+        sample_period=b.period,
+        reference=b.reference,
+        q0=b.q0,
+        dq0=b.dq0,
+        z0=b.z0,
+        disturbance=b.disturbance,
+        progress=progress,
+    )
+    sc = scenario
+    if sc.robot.sha256 is None:
+        sc = sc.set("robot.sha256", b.robot.urdf_sha256, "the SHA-256 of the URDF the run loaded")
+    rec.meta["scenario"] = sc.to_dict()
+    rec.meta["funnel"] = sc.funnel.as_dict()
+    return rec
