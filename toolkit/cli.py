@@ -24,7 +24,15 @@ import signal
 import sys
 
 from . import __version__
-from .commands import cmd_coupling, cmd_dynamics, cmd_inspect, cmd_model, cmd_replay, cmd_simulate
+from .commands import (
+    cmd_coupling,
+    cmd_dynamics,
+    cmd_inspect,
+    cmd_model,
+    cmd_replay,
+    cmd_scenario,
+    cmd_simulate,
+)
 from .errors import ToolkitError
 
 __all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
@@ -82,25 +90,48 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"random states of the check, 1 to {MAX_CHECK_STATES} (default 10000; 10^6 take ~30 s and 0.7 GB)",
     )
     m.add_argument("--seed", type=int, default=0, help="seed of the random states, an integer >= 0 (default 0)")
+    m.add_argument("--tip", metavar="FRAME", help="tip frame (default: the deepest body frame of the last joint)")
     m.add_argument("--json", action="store_true", help="print one JSON object")
     m.set_defaults(func=cmd_model)
 
-    from .controllers import CONTROLLERS
+    from .controllers import LAWS
 
-    s = sub.add_parser("simulate", help="a sampled-data run of a controller on the Scorbot with LuGre friction")
-    s.add_argument("--controller", required=True, choices=sorted(CONTROLLERS))
-    s.add_argument("--duration", type=float, default=10.0, help="simulated time [s] (default 10, paper)")
-    s.add_argument("--period", type=float, default=1e-3, help="control sample period [s] (default 1e-3, paper)")
+    def scenario_options(a, what):
+        a.add_argument("--controller", choices=sorted(LAWS), help="the law (default bsmc, the paper's)")
+        a.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="change one scenario key (repeatable), e.g. controller.varsigma=3, initial.q=[0.1,-0.1], "
+            "plant.friction.sigma2=[5,5], robot.link_mass.forearm=4.0; a value may carry its unit ('3 1/s'); "
+            "keys: scorbot scenario --keys, README 'Scenario keys'",
+        )
+        a.add_argument("--scenario", metavar="FILE.json", help=f"start from a scenario file ({what})")
+        a.add_argument("--urdf", help="URDF of a 2-DoF arm (shorthand for robot.urdf; default: the bundled Scorbot)")
+
+    sc = sub.add_parser("scenario", help="print a scenario (the paper's, changed by --set), or list its keys")
+    scenario_options(sc, "e.g. scorbot inspect RUN --scenario --json > FILE.json")
+    sc.add_argument("--keys", action="store_true", help="list every key with its unit and default (markdown)")
+    sc.add_argument("--json", action="store_true", help="print the scenario as JSON (what --scenario reads)")
+    sc.set_defaults(func=cmd_scenario)
+
+    s = sub.add_parser(
+        "simulate",
+        help="a sampled-data run of a scenario (default: the paper's, Section 4, with BSMC); writes a run record",
+    )
+    scenario_options(s, "a rerun of a recorded run: scorbot inspect RUN --scenario --json")
+    s.add_argument("--duration", type=float, help="simulated time [s] (shorthand for duration; paper: 10)")
+    s.add_argument("--period", type=float, help="control sample period [s] (shorthand for period; paper: 1e-3)")
     s.add_argument(
         "--reading",
-        choices=["printed", "consistent"],
-        default="printed",
-        help="BSMC: eqs. 27-28 as printed or Lyapunov-consistent (PAPER.md §7)",
+        help="the law's reading or form: BSMC printed | consistent (eqs. 27-28, toolkit/PAPER.md §7), SMC and "
+        "FTSMC consistent | printed (§8); shorthand for controller.reading / controller.form",
     )
-    s.add_argument("--varsigma", type=float, help="BSMC [1/s] / SMC [rad/s] boundary layer of the sigma^ term")
-    s.add_argument("--rbf-grid", type=int, help="RBF lattice points per input axis (default 5: 25 units)")
-    s.add_argument("--no-friction", action="store_true", help="plant without LuGre friction")
-    s.add_argument("--urdf", help="URDF of a 2-DoF arm (default: the bundled Scorbot)")
+    s.add_argument("--form", help="the same as --reading")
+    s.add_argument("--varsigma", type=float, help="boundary layer of the sigma^ term (controller.varsigma)")
+    s.add_argument("--rbf-grid", type=int, help="RBF lattice points per input axis (controller.rbf.grid; default 5)")
+    s.add_argument("--no-friction", action="store_true", help="plant without friction (plant.friction.model=none)")
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")
     s.add_argument("--json", action="store_true", help="print a summary object")
     s.set_defaults(func=cmd_simulate)
@@ -166,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("inspect", help="check and summarise a run record")
     i.add_argument("record", help="run record (.npz)")
+    i.add_argument("--scenario", action="store_true", help="print the run's scenario (with --json: what --scenario reads)")
     i.add_argument("--json", action="store_true")
     i.set_defaults(func=cmd_inspect)
     return p

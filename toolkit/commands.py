@@ -4,6 +4,7 @@ object it prints with ``--json``). Thin over the toolkit; :mod:`toolkit.cli` par
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -55,27 +56,25 @@ def _finite_pair(values, name) -> np.ndarray:
 
 
 def _load(args, geometry=False):
-    from .model import load_model
+    """The model of ``--urdf`` (``--tip`` where the command has it): a 2-DoF revolute chain,
+    checked before any number or mass in the file (toolkit.model.load_model)."""
+    from .model import load_model, require_revolute_2dof
 
-    return load_model(args.urdf, geometry=geometry)
+    robot = load_model(args.urdf, geometry=geometry, dof=2, tip=getattr(args, "tip", None))
+    require_revolute_2dof(robot)
+    return robot
 
 
 @np.errstate(over="ignore", invalid="ignore", divide="ignore")  # an overflow is refused below, not warned about
 def cmd_dynamics(args) -> dict:
-    from .closed_form import eq40_coriolis_printed, eq40_gravity, eq40_mass_matrix
-    from .consistency import closed_form_for
+    from .consistency import closed_form_at
     from .dynamics import Dynamics
 
     q, dq = _finite_pair(args.q, "q"), _finite_pair(args.dq, "dq")
     robot = _load(args)
-    kind, arm = closed_form_for(robot)  # raises ModelStructureError unless planar 2R
+    cf = closed_form_at(robot, q, dq)  # kind "not applicable" (with a reason) for a non-planar arm
     dyn = Dynamics(robot)
     M, C, G = dyn.mass_matrix(q), dyn.coriolis(q, dq), dyn.gravity(q)
-    if kind == "eq40":
-        cf = {"kind": "eq40", "M": eq40_mass_matrix(q), "C": eq40_coriolis_printed(q, dq), "G": eq40_gravity(q)}
-    else:
-        cf = {"kind": "general planar 2R", "M": arm.mass_matrix(q), "C": arm.coriolis(q, dq), "G": arm.gravity(q)}
-    cf["C_christoffel"] = arm.coriolis(q, dq)
     out = {
         "urdf": str(robot.urdf_path),
         "q": q.tolist(),
@@ -84,7 +83,9 @@ def cmd_dynamics(args) -> dict:
         "C": C.tolist(),
         "G": G.tolist(),
         "closed_form": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in cf.items()},
-        "difference": {
+        "difference": None
+        if "M" not in cf
+        else {
             "M": (M - cf["M"]).tolist(),
             "C": (C - cf["C"]).tolist(),
             "C_christoffel": (C - cf["C_christoffel"]).tolist(),
@@ -124,11 +125,20 @@ def _print_dynamics(out: dict) -> None:
     print(f"URDF: {out['urdf']}")
     print(f"q = {out['q']} rad, dq = {out['dq']} rad/s")
     cf = out["closed_form"]
+    if out["difference"] is None:
+        for key, unit in (("M", "kg m^2"), ("C", "kg m^2/s"), ("G", "N m")):
+            print(f"{key} (Pinocchio) [{unit}]:\n{_fmt_mat(out[key])}")
+        print(f"closed form: not applicable ({cf['reason']})")
+        return
     for key, unit in (("M", "kg m^2"), ("C", "kg m^2/s"), ("G", "N m")):
         print(f"{key} (Pinocchio) [{unit}]:\n{_fmt_mat(out[key])}")
         print(f"{key} (closed form, {cf['kind']}) [{unit}]:\n{_fmt_mat(cf[key])}")
         print(f"{key} difference [{unit}]:\n{_fmt_mat(out['difference'][key])}")
     print(f"C difference from the Christoffel closed form [kg m^2/s]:\n{_fmt_mat(out['difference']['C_christoffel'])}")
+
+
+def _finite_or_none(x):
+    return float(x) if math.isfinite(x) else None
 
 
 def model_summary(robot) -> dict:
@@ -141,10 +151,11 @@ def model_summary(robot) -> dict:
                 "name": m.names[j],
                 "type": m.joints[j].shortname(),
                 "parent": m.names[m.parents[j]],
-                "lower": float(m.lowerPositionLimit[m.joints[j].idx_q]),
-                "upper": float(m.upperPositionLimit[m.joints[j].idx_q]),
-                "velocity_limit": float(m.velocityLimit[m.joints[j].idx_v]),
-                "effort_limit": float(m.effortLimit[m.joints[j].idx_v]),
+                "continuous": m.names[j] in robot.continuous,  # limits None: unbounded
+                "lower": _finite_or_none(m.lowerPositionLimit[m.joints[j].idx_q]),
+                "upper": _finite_or_none(m.upperPositionLimit[m.joints[j].idx_q]),
+                "velocity_limit": _finite_or_none(m.velocityLimit[m.joints[j].idx_v]),
+                "effort_limit": _finite_or_none(m.effortLimit[m.joints[j].idx_v]),
                 "mass": float(m.inertias[j].mass),
                 "com": [float(x) for x in m.inertias[j].lever],
             }
@@ -156,6 +167,7 @@ def model_summary(robot) -> dict:
         "urdf": str(robot.urdf_path),
         "sha256": robot.urdf_sha256,
         "links": links,
+        "tip_frame": robot.tip_frame,
         "joints": joints,
         "gravity": [float(x) for x in m.gravity.linear],
         "units": {
@@ -185,11 +197,16 @@ def cmd_model(args) -> dict:
     out["consistency"] = report.as_dict()
     if not args.json:
         print(f"URDF: {out['urdf']} (sha256 {out['sha256'][:12]}…)")
-        print(f"links: {', '.join(out['links'])}")
+        print(f"links: {', '.join(out['links'])}; tip frame: {out['tip_frame']}")
         for jt in out["joints"]:
             print(
                 f"joint {jt['name']:<10} {jt['type']:<22} parent {jt['parent']:<10} "
-                f"limits [{jt['lower']:+.4f}, {jt['upper']:+.4f}] rad, body mass {jt['mass']:.4g} kg"
+                + (
+                    f"limits [{jt['lower']:+.4f}, {jt['upper']:+.4f}] rad"
+                    if jt["lower"] is not None and jt["upper"] is not None
+                    else "continuous (no limits)"
+                )
+                + f", body mass {jt['mass']:.4g} kg"
             )
         print(format_report(report))
     return out
@@ -216,6 +233,7 @@ def run_summary(rec, out) -> dict:
     err = np.abs(rec.q - rec.q_des).max(axis=0) if len(rec.t) else np.full(rec.q.shape[1], np.nan)
     return {
         "controller": rec.meta["controller"]["name"],
+        "variant": rec.meta["controller"].get("reading") or rec.meta["controller"].get("form"),
         "duration": float(rec.t[-1] - rec.t[0]),
         "steps": rec.steps,
         "wall_time": rec.meta.get("wall_time"),
@@ -227,29 +245,86 @@ def run_summary(rec, out) -> dict:
     }
 
 
-def cmd_simulate(args) -> dict:
-    from .controllers import CONTROLLERS
-    from .friction import LuGre
-    from .plant import Plant
-    from .simulate import simulate
+def scenario_from_args(args):
+    """The scenario of ``scorbot scenario|simulate``: --scenario FILE (else the paper's, with
+    --controller and --urdf), then the shorthand options, then every --set KEY=VALUE in order."""
+    from .scenario import Scenario, paper_scenario
 
-    for name in ("duration", "period"):
-        x = getattr(args, name)
-        if not (math.isfinite(x) and x > 0):
-            raise InputError(f"--{name} must be a positive number of seconds, got {x}")
-    robot = _load(args)
-    controller = CONTROLLERS[args.controller](
-        robot, reading=args.reading, varsigma=args.varsigma, rbf_grid=args.rbf_grid
-    )
-    plant = Plant(robot, None if args.no_friction else LuGre())
-    rec = simulate(plant, controller, duration=args.duration, sample_period=args.period)
-    out = Path(args.out) if args.out else Path("results") / "runs" / f"{args.controller}.npz"
+    if args.scenario:
+        path = Path(args.scenario)
+        try:
+            text = path.read_text(encoding="utf-8") if path.stat().st_size <= MAX_SCENARIO_BYTES else None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"cannot read scenario {path}: {getattr(exc, 'strerror', None) or exc}") from None
+        if text is None:
+            raise InputError(f"scenario {path} is larger than {MAX_SCENARIO_BYTES} bytes")
+        sc = Scenario.from_json(text)
+        if args.controller and args.controller != sc.controller_name.value:
+            sc = sc.set("controller.name", args.controller, "choice: user (--controller)")
+        if args.urdf:
+            sc = sc.set("robot.urdf", args.urdf, "choice: user (--urdf)")
+    else:
+        sc = paper_scenario(args.controller or "bsmc", urdf=args.urdf)
+    shorthands = []
+    for opt, key in (
+        ("duration", "duration"),
+        ("period", "period"),
+        ("reading", None),
+        ("form", None),
+        ("varsigma", "controller.varsigma"),
+        ("rbf_grid", "controller.rbf.grid"),
+    ):
+        v = getattr(args, opt, None)
+        if v is not None:
+            if key is None:  # --reading / --form: the law's variant, whichever name it has
+                vk = sc.law.variant_key
+                if vk is None:
+                    raise InputError(f"--{opt} does not apply: {sc.controller_name.value} has a single form")
+                key = f"controller.{vk}"
+            shorthands.append((key, v, f"choice: user (--{opt.replace('_', '-')})"))
+    if getattr(args, "no_friction", False):
+        shorthands.append(("plant.friction.model", "none", "choice: user (--no-friction)"))
+    for key, v, src in shorthands:
+        sc = sc.set(key, v, src)
+    return sc.with_changes(args.set)
+
+
+MAX_SCENARIO_BYTES = 1_000_000  # choice: a scenario is a few kB
+
+
+def cmd_scenario(args) -> dict:
+    from .runner import load_robot
+    from .scenario import keys_markdown
+
+    sc = scenario_from_args(args)
+    load_robot(sc)  # refuses a missing URDF, a changed file or an unknown link before the scenario is shown
+    out = sc.to_dict()
+    if args.keys:
+        print(keys_markdown(), end="")
+    elif not args.json:
+        print(f"scenario: {sc.name}")
+        for k, info, v in sc.keys():
+            from .spec import plain
+
+            val = plain(v)
+            src = v.source if hasattr(v, "source") else (v[0].source if isinstance(v, tuple) and v and hasattr(v[0], "source") else "")
+            print(f"  {k} = {json.dumps(val)} [{info.unit}]  ({src})")
+    return out
+
+
+def cmd_simulate(args) -> dict:
+    from .runner import run
+
+    sc = scenario_from_args(args)
+    rec = run(sc)
+    name = sc.controller_name.value
+    out = Path(args.out) if args.out else Path("results") / "runs" / f"{name}.npz"
     rec.save(out)  # saved also when incomplete: the record says where and why it stopped
     summary = run_summary(rec, out)
     if not args.json:
         state = "complete" if rec.complete else f"INCOMPLETE ({rec.meta['stop_reason']})"
         print(
-            f"{args.controller}: {rec.steps} steps, {summary['duration']:.3f} s simulated in "
+            f"{sc.name}: {rec.steps} steps, {summary['duration']:.3f} s simulated in "
             f"{summary['wall_time']:.3f} s, {state}"
         )
         print(f"max |q - q_des| = {summary['max_abs_error']} rad; record: {out}")
@@ -260,6 +335,15 @@ def cmd_inspect(args) -> dict:
     from .record import load_record
 
     rec = load_record(args.record)
+    if getattr(args, "scenario", False):
+        from .scenario import Scenario
+
+        if "scenario" not in rec.meta:
+            raise InputError(f"{args.record}: the record holds no scenario (made before scenarios, or by hand)")
+        sc = Scenario.from_dict(rec.meta["scenario"])
+        if not args.json:
+            print(sc.to_json())
+        return sc.to_dict()
     summary = run_summary(rec, args.record)
     summary["meta"] = rec.meta
     summary["signals"] = {k: list(v.shape) for k, v in rec.signals.items()}
