@@ -17,7 +17,7 @@ CHROMIUM_FLAGS = [
     "--disable-component-update",
     "--disable-sync",
     "--no-first-run",
-    "--window-size=1200,800",
+    "--window-size=1280,800",
 ]
 
 
@@ -38,7 +38,12 @@ def start(chromium: str, driver: str):
         opts.add_argument(flag)
     opts.binary_location = chromium
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    return webdriver.Chrome(service=Service(driver), options=opts)
+    drv = webdriver.Chrome(service=Service(driver), options=opts)
+    # the page's viewport exactly 1280 x 800 (--window-size includes the window's frame)
+    drv.execute_cdp_cmd(
+        "Emulation.setDeviceMetricsOverride", {"width": 1280, "height": 800, "deviceScaleFactor": 1, "mobile": False}
+    )
+    return drv
 
 
 def load_replay(drv, path: Path, timeout: float = 60.0) -> float:

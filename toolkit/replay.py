@@ -3,15 +3,21 @@
 The scene is built in-process: :class:`SceneRecorder` stands in for meshcat-python's ZMQ
 window and keeps the scene tree as the Meshcat server would, so no server process is started
 for an HTML export. :func:`replay_html` returns one self-contained HTML page (Meshcat's viewer
-script inlined, the scene and its animation as embedded msgpack commands) that replays offline.
-:func:`serve` serves such a page on 127.0.0.1 only (meshcat-python's own server would listen on
-every interface).
+script inlined, the scene and its animation as embedded msgpack commands, no network access)
+that replays offline. :func:`serve` serves such a page on 127.0.0.1 only (meshcat-python's own
+server would listen on every interface).
 
-Scene: one arm per run in its own colour, side by side along the joint axis (y) 0.35 m apart;
-a translucent ghost arm on each following the desired trajectory q_d; each run's tip path as a
-line. The animation is sampled at ``fps`` frames per second from the record (linear
+Scene: one arm per run in its own colour, side by side along the joint axis (y) 0.35 m apart on
+a floor plate with a 0.1 m grid; on each, a translucent ghost arm following the desired
+trajectory q_d, a black segment from the tip to the desired tip (the tracking error, to scale),
+and the run's tip path as a line. The camera looks at the arms from the front-left, above the
+shoulders. The animation is sampled at ``fps`` frames per second from the record (linear
 interpolation) and lasts as long as the longest run; an incomplete run stops where its record
 stops, and the page's legend says so.
+
+Page (see :mod:`toolkit._replay_page`): a play/pause button, a time slider and the speed under
+the 3-D view; beside it, per joint, xi_i = e_i / rho_i of every run (or e_i [rad] with +-rho_i
+when some run's funnel is unknown), with a cursor at the shown time and the values there.
 """
 
 from __future__ import annotations
@@ -19,7 +25,6 @@ from __future__ import annotations
 import base64
 import html
 import http.server
-import json
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,25 +38,32 @@ from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 from pinocchio.visualize import MeshcatVisualizer
 
+from ._replay_page import render_page
 from .errors import InputError, ToolkitError
 from .model import TIP_FRAME, RobotModel, bundled_urdf, load_model
+from .plotting import PALETTE, rho_of
 from .record import RecordError, RunRecord
 
-__all__ = ["SceneRecorder", "replay_html", "serve", "model_for_records", "RUN_COLOURS"]
+__all__ = ["SceneRecorder", "replay_html", "serve", "model_for_records", "run_colours"]
 
-RUN_COLOURS = {
-    "smc": (0.12, 0.47, 0.71),
-    "ftsmc": (0.17, 0.63, 0.17),
-    "bsmc": (0.84, 0.15, 0.16),
-    "bsmc_consistent": (0.58, 0.40, 0.74),
-    "pd": (1.0, 0.5, 0.05),
-}
-_PALETTE = [(0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81)]
 SPACING = 0.35  # m between arms along y (choice)
+PLOT_BUCKETS = 500  # time buckets of the page's plot; each keeps the min and max of its samples
+CAMERA_FOV = 40.0  # deg, vertical (Meshcat's default 75 makes the arms small)
+XI_LIMIT = 2.0  # |xi| beyond this is drawn at the plot's edge (the barrier is at 1)
+_FLOOR_COLOUR = 0xC8C2B4
+_ERROR_COLOUR = 0x111111
+
+
+def run_colours(names) -> dict:
+    """{name: (r, g, b) in [0, 1]}: the runs in order, from the plotting palette (no per-name cases)."""
+    import matplotlib.colors as mcolors
+
+    return {n: mcolors.to_rgb(PALETTE[k % len(PALETTE)]) for k, n in enumerate(names)}
 
 
 class SceneRecorder:
-    """A meshcat window that records commands into a scene tree instead of sending them."""
+    """A meshcat window that records commands into a scene tree instead of sending them.
+    Animations are packed with single-precision floats (positions to ~0.1 µm; half the size)."""
 
     def __init__(self):
         self.tree = SceneTree()
@@ -59,9 +71,11 @@ class SceneRecorder:
 
     def send(self, command):
         data = command.lower()
-        packed = umsgpack.packb(data)
-        path = [p for p in data.get("path", "").split("/") if p]
         kind = data["type"]
+        packed = (
+            umsgpack.packb(data, force_float_precision="single") if kind == "set_animation" else umsgpack.packb(data)
+        )
+        path = [p for p in data.get("path", "").split("/") if p]
         if kind == "set_transform":
             find_node(self.tree, path).transform = packed
         elif kind == "set_object":
@@ -117,11 +131,15 @@ def _resample(t, x, times):
 @dataclass(frozen=True)
 class ReplayInfo:
     """duration [s]: of the animation; fps; runs: [{"name", "duration", "complete", "stop_reason",
-    "colour"}]. The HTML size is reported by the caller (scorbot replay --json: size_bytes)."""
+    "colour", "controller"}]; mode: "xi" (the plot shows e/rho) or "e" (e [rad], some run's funnel
+    unknown); camera: {"position", "target"} [m] in the world frame and "fov" [deg] (vertical).
+    The HTML size is reported by the caller (scorbot replay --json: size_bytes)."""
 
     duration: float
     fps: float
     runs: list
+    mode: str = "xi"
+    camera: dict | None = None
 
 
 def _arm(vis, robot, node, colour):
@@ -131,13 +149,105 @@ def _arm(vis, robot, node, colour):
     return viz
 
 
+def _segment(p, p_d):
+    """(4x4 transform, x scale) that maps the unit box along x centred at 0 onto the segment p -> p_d [m]."""
+    d = p_d - p
+    length = float(np.linalg.norm(d))
+    R = np.eye(3)
+    if length > 1e-9:
+        x = d / length
+        axis = np.cross([1.0, 0.0, 0.0], x)
+        s, c = np.linalg.norm(axis), x[0]
+        if s > 1e-12:
+            R = pin.AngleAxis(np.arctan2(s, c), axis / s).matrix()
+        elif c < 0:
+            R = np.diag([-1.0, -1.0, 1.0])
+    return pin.SE3(R, (p + p_d) / 2).homogeneous, max(length, 1e-6)
+
+
+def _drop_static_clips(anim: Animation) -> None:
+    """Remove the clips whose every track holds one value (e.g. the base): their transform is set once."""
+    for path in list(anim.clips):
+        tracks = anim.clips[path].tracks.values()
+        if all(np.ptp(np.asarray(tr.values, dtype=float), axis=0).max(initial=0.0) < 1e-12 for tr in tracks):
+            del anim.clips[path]
+
+
+def _floor(vis, n_runs: int, reach: float) -> None:
+    """A floor plate under the arms with a 0.1 m grid, and Meshcat's own far grid and axes hidden."""
+    x0, x1 = -0.3, reach + 0.25
+    y0, y1 = -0.3, SPACING * (n_runs - 1) + 0.3
+    vis["floor/plate"].set_object(mg.Box([x1 - x0, y1 - y0, 0.01]), mg.MeshLambertMaterial(color=_FLOOR_COLOUR))
+    vis["floor/plate"].set_transform(pin.SE3(np.eye(3), np.array([(x0 + x1) / 2, (y0 + y1) / 2, -0.0051])).homogeneous)
+    segs = []
+    for x in np.arange(np.ceil(x0 * 10) / 10, x1 + 1e-9, 0.1):
+        segs += [[x, y0, 0.0], [x, y1, 0.0]]
+    for y in np.arange(np.ceil(y0 * 10) / 10, y1 + 1e-9, 0.1):
+        segs += [[x0, y, 0.0], [x1, y, 0.0]]
+    vis["floor/grid"].set_object(
+        mg.LineSegments(mg.PointsGeometry(np.array(segs).T), mg.LineBasicMaterial(color=0x8F887A))
+    )
+    vis["/Grid"].set_property("visible", False)
+    vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
+    vis["/Background"].set_property("bottom_color", [0.78, 0.80, 0.84])
+    vis["/Axes"].set_property("visible", False)
+
+
+def _plot_data(records: dict[str, RunRecord], duration: float, fps: float, colours: dict) -> dict:
+    """What the page's plot draws: per run a min/max envelope over PLOT_BUCKETS time buckets of
+    xi = e/rho (mode "xi", when every run's rho is known) or of e [rad] (mode "e"), the value at
+    every animation frame (for the cursor), and in mode "e" the +-rho band of the runs that have one."""
+    rhos = {name: rho_of(rec) for name, rec in records.items()}
+    mode = "xi" if all(r is not None for r in rhos.values()) else "e"
+    edges = np.linspace(0.0, duration, PLOT_BUCKETS + 1)
+    runs, peak = [], np.zeros(records[next(iter(records))].q.shape[1])
+    for name, rec in records.items():
+        t = rec.t - rec.t[0]
+        e = rec.q - rec.q_des
+        y = e / rhos[name] if mode == "xi" else e
+        idx = np.searchsorted(t, edges[:-1])
+        keep = np.unique(idx[idx < len(t)])
+        lo = np.minimum.reduceat(y, keep, axis=0)
+        hi = np.maximum.reduceat(y, keep, axis=0)
+        tb = np.minimum(t[keep] + 0.5 * duration / PLOT_BUCKETS, t[-1])
+        frames = _resample(t, y, np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)[: int(np.floor(t[-1] * fps + 1e-9)) + 1])
+        peak = np.maximum(peak, np.abs(y).max(axis=0))
+        run = {
+            "name": name,
+            "label": html.escape(name),
+            "colour": _css(colours[name]),
+            "duration": float(t[-1]),
+            "band": {"t": _r(tb), "lo": _r(lo.T), "hi": _r(hi.T)},
+            "frames": _r(frames),
+        }
+        if mode == "e" and rhos[name] is not None:
+            run["rho_band"] = {"t": _r(t[keep]), "v": _r(rhos[name][keep].T)}
+        runs.append(run)
+    joints = [f"joint {i + 1}" for i in range(len(peak))]
+    if mode == "xi":
+        lim = [XI_LIMIT if p > 1.2 else 1.2 for p in peak]
+        ylabel = [f"ξ{i + 1} = e{i + 1}/ρ{i + 1} [-] (dashed: the barrier ±1)" for i in range(len(peak))]
+        head = [f"ξ{i + 1} [-]" for i in range(len(peak))]
+    else:
+        lim = [float(1.05 * max(p, 1e-6)) for p in peak]
+        ylabel = [f"e{i + 1} = q{i + 1} − q_d{i + 1} [rad] (dashed: ±ρ{i + 1})" for i in range(len(peak))]
+        head = [f"e{i + 1} [rad]" for i in range(len(peak))]
+    return {"mode": mode, "joints": joints, "ylim": lim, "ylabel": ylabel, "readout_head": head, "runs": runs}
+
+
+def _r(a):
+    """Nested lists of floats at 4 significant digits (the page's JSON)."""
+    return np.vectorize(lambda v: float(f"{v:.4g}"), otypes=[float])(np.asarray(a, dtype=float)).tolist()
+
+
 def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotModel | None = None):
-    """(SceneRecorder, ReplayInfo) for the runs. fps > 0 [1/s]."""
+    """(SceneRecorder, ReplayInfo, colours) for the runs. fps > 0 [1/s]."""
     if not (np.isfinite(fps) and fps > 0):
         raise InputError(f"--fps must be positive, got {fps}")
     if not records:
         raise InputError("no run records to replay")
     robot = robot or model_for_records(records)
+    colours = run_colours(records)
     rec0 = SceneRecorder()
     vis = meshcat.Visualizer(window=rec0)
     duration = max(float(r.t[-1] - r.t[0]) for r in records.values())
@@ -148,32 +258,48 @@ def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotMo
     anim = Animation(default_framerate=fps)
     data = robot.model.createData()
     tip_id = robot.model.getFrameId(TIP_FRAME) if robot.model.existFrame(TIP_FRAME) else robot.model.nframes - 1
-    runs = []
+
+    def tip(q):
+        pin.framesForwardKinematics(robot.model, data, q)
+        return data.oMf[tip_id].translation.copy()
+
+    runs, reach, top = [], 0.0, 0.0
     for r, (name, rec) in enumerate(records.items()):
-        colour = RUN_COLOURS.get(name, _PALETTE[r % len(_PALETTE)])
+        colour = colours[name]
         node = f"runs/{name}"
         vis[node].set_transform(pin.SE3(np.eye(3), np.array([0.0, SPACING * r, 0.0])).homogeneous)
         arm = _arm(vis, robot, f"{node}/arm", (*colour, 1.0))
-        ghost = _arm(vis, robot, f"{node}/ghost", (0.8, 0.8, 0.8, 0.3))
+        ghost = _arm(vis, robot, f"{node}/ghost", (0.45, 0.45, 0.5, 0.35))
+        vis[f"{node}/error"].set_object(mg.Box([1.0, 0.006, 0.006]), mg.MeshLambertMaterial(color=_ERROR_COLOUR))
+        vis[f"{node}/tip_d"].set_object(mg.Sphere(0.009), mg.MeshLambertMaterial(color=0xFFFFFF))
         t_end = float(rec.t[-1] - rec.t[0])
         times = np.minimum(frame_idx / fps, t_end)  # an incomplete run holds its last state
         q = _resample(rec.t - rec.t[0], rec.q, times)
         qd = _resample(rec.t - rec.t[0], rec.q_des, times)
+        tips = np.array([tip(qf) for qf in q])
+        tips_d = np.array([tip(qf) for qf in qd])
         for f, (qf, qdf) in enumerate(zip(q, qd, strict=True)):
             with anim.at_frame(vis, frame_idx[f]) as frame:
                 arm.viewer, ghost.viewer = frame, frame
                 arm.display(qf)
                 ghost.display(qdf)
-        tips = []
-        for qf in q[: np.searchsorted(times, t_end) + 1]:  # the run's own span (a stopped run holds)
-            pin.framesForwardKinematics(robot.model, data, qf)
-            tips.append(data.oMf[tip_id].translation.copy())
+                M, length = _segment(tips[f], tips_d[f])
+                frame[f"{node}/error"].set_transform(M)
+                frame[f"{node}/error"].set_property("scale", "vector3", [length, 1.0, 1.0])
+                frame[f"{node}/tip_d"].set_transform(pin.SE3(np.eye(3), tips_d[f]).homogeneous)
         arm.viewer, ghost.viewer = vis, vis
         arm.display(q[0])
         ghost.display(qd[0])
+        M, length = _segment(tips[0], tips_d[0])
+        vis[f"{node}/error"].set_transform(M)
+        vis[f"{node}/error"].set_property("scale", [length, 1.0, 1.0])
+        vis[f"{node}/tip_d"].set_transform(pin.SE3(np.eye(3), tips_d[0]).homogeneous)
+        own = tips[: np.searchsorted(times, t_end) + 1]  # the run's own span (a stopped run holds)
         vis[f"{node}/tip_path"].set_object(
-            mg.Line(mg.PointsGeometry(np.array(tips).T), mg.LineBasicMaterial(color=_hex(colour), linewidth=2))
+            mg.Line(mg.PointsGeometry(own.T), mg.LineBasicMaterial(color=_hex(colour), linewidth=2))
         )
+        reach = max(reach, float(np.abs(tips[:, 0]).max()))
+        top = max(top, float(tips[:, 2].max()))
         runs.append(
             {
                 "name": name,
@@ -184,12 +310,17 @@ def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotMo
                 "controller": rec.meta.get("controller", {}).get("name", name),
             }
         )
-    vis.set_animation(anim, play=True, repetitions=1)
-    vis["/Cameras/default"].set_transform(
-        pin.SE3(np.eye(3), np.array([0.35, SPACING * (len(records) - 1) / 2, 0.45])).homogeneous
-    )
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.9, 0.6, 1.5])  # world (0.9, -1.5, 0.6)
-    return rec0, ReplayInfo(float(frame_idx[-1] / fps), float(fps), runs)
+    _drop_static_clips(anim)
+    vis.set_animation(anim, play=True, repetitions=1)  # played so that seeking applies; the page pauses it
+    _floor(vis, len(records), reach)
+    # camera: looking at the middle of the arms from the front-left and above (world offset below)
+    # camera (set by the page): looking at the middle of the arms from the front-left, above them
+    centre = np.array([0.5 * reach, SPACING * (len(records) - 1) / 2, 0.75 * top])
+    width = max(reach, SPACING * (len(records) - 1) + 0.4)
+    eye = centre + np.array([0.25, -1.5, 0.7]) * 1.25 * width
+    camera = {"target": centre.tolist(), "position": eye.tolist(), "fov": CAMERA_FOV}
+    info = ReplayInfo(float(frame_idx[-1] / fps), float(fps), runs, camera=camera)
+    return rec0, info, colours
 
 
 def _hex(c) -> int:
@@ -200,67 +331,39 @@ def _css(c) -> str:
     return f"#{_hex(c):06x}"
 
 
-_PAGE = """<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>{title}</title>
-<style>
-body {{ margin: 0; font-family: sans-serif; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-#legend {{ position: absolute; left: 10px; top: 10px; background: rgba(255,255,255,0.85); padding: 8px 12px;
-          border-radius: 6px; font-size: 13px; max-width: 40vw; }}
-#legend .swatch {{ display: inline-block; width: 12px; height: 12px; margin-right: 6px; vertical-align: middle; }}
-#legend .incomplete {{ color: #b00; font-weight: bold; }}
-</style></head>
-<body>
-<div id="meshcat-pane"></div>
-<div id="legend"><b>{title}</b><br>{legend}<br>
-<small>ghosts: desired trajectory q_d; lines: tip paths; Animations &gt; default in the controls:
-play, pause, scrub the time. Duration {duration:.3f} s at {fps:g} frames/s.</small></div>
-<script>{mainjs}</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-var REPLAY_COMMANDS = {commands};
-for (const b64 of REPLAY_COMMANDS) {{
-  const bin = atob(b64);
-  const bytes = new Uint8Array(bin.length);
-  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
-  viewer.handle_command_bytearray(bytes);
-}}
-window.REPLAY_INFO = {info};
-window.REPLAY_READY = true;
-</script>
-</body>
-</html>
-"""
-
-
 def replay_html(
     records: dict[str, RunRecord], fps: float = 30.0, title: str = "Scorbot replay"
 ) -> tuple[str, ReplayInfo]:
     """A self-contained HTML page replaying the runs offline, and its :class:`ReplayInfo`."""
-    scene, info = build_scene(records, fps)
+    scene, info, colours = build_scene(records, fps)
+    plot = _plot_data(records, info.duration, fps, colours)
+    info = ReplayInfo(info.duration, info.fps, info.runs, plot["mode"], info.camera)
     mainjs = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text(encoding="utf-8")
-    legend = "<br>".join(
-        f'<span class="swatch" style="background:{r["colour"]}"></span>{html.escape(r["name"])} '
-        f"({html.escape(r['controller'])}, {r['duration']:.3f} s)"
+    legend = "".join(
+        f'<span class="run"><span class="swatch" style="background:{r["colour"]}"></span>'
+        f"{html.escape(r['name'])} ({html.escape(r['controller'])}, {r['duration']:.3f} s)"
         + (
             ""
             if r["complete"]
             else f' <span class="incomplete">INCOMPLETE: {html.escape(str(r["stop_reason"]))}</span>'
         )
+        + "</span>"
         for r in info.runs
     )
-    commands = json.dumps([base64.b64encode(c).decode("ascii") for c in scene.commands()])
-    info_json = json.dumps({"duration": info.duration, "fps": info.fps, "runs": info.runs})
-    page = _PAGE.format(
-        title=html.escape(title),
-        legend=legend,
-        mainjs=mainjs.replace("</script>", "<\\/script>"),
-        commands=commands,
-        info=info_json.replace("</", "<\\/"),
-        duration=info.duration,
-        fps=fps,
+    unknown = [r["name"] for r in plot["runs"] if plot["mode"] == "e" and "rho_band" not in r]
+    notes = (
+        "Arms left to right in the legend's order (front to back). Grey ghosts: the desired trajectory "
+        "q<sub>d</sub>; black segment: from the tip to the desired tip (white ball), to scale; lines: tip paths. "
+        f"Floor grid 0.1 m. Duration {info.duration:.3f} s at {fps:g} frames/s. "
+        "Plot: min and max of each 1/{n} of the time; click it to jump there; drag the 3-D view to turn it, "
+        "scroll to zoom.".format(n=PLOT_BUCKETS)
+        + (f" No funnel is known for {html.escape(', '.join(unknown))}: the plot shows e, not e/ρ." if unknown else "")
     )
+    data = {"duration": info.duration, "fps": info.fps, "camera": info.camera, **plot}
+    for run, r in zip(data["runs"], info.runs, strict=True):
+        run.update({k: r[k] for k in ("complete", "stop_reason", "controller")})
+    commands = [base64.b64encode(c).decode("ascii") for c in scene.commands()]
+    page = render_page(html.escape(title), legend, notes, mainjs, commands, data)
     return page, info
 
 
