@@ -72,13 +72,28 @@ def test_doctype_and_entities_refused(tmp_path, scorbot_xml, decl):
     assert_one_line_exit2(scorbot_cli("model", "--urdf", str(p)), "refused")
 
 
-@pytest.mark.parametrize("mass", ["0", "-3.59", "nan", "abc"])
-def test_non_positive_mass(tmp_path, scorbot_xml, mass):
+@pytest.mark.parametrize(
+    "mass,needle", [("-3.59", "negative mass"), ("nan", "is not a number"), ("abc", "is not a number")]
+)
+def test_bad_mass(tmp_path, scorbot_xml, mass, needle):
     p = tmp_path / "m.urdf"
     p.write_text(scorbot_xml.replace('<mass value="3.59"/>', f'<mass value="{mass}"/>'))
-    with pytest.raises(UrdfError, match="non-positive or invalid mass"):
+    with pytest.raises(UrdfError, match=needle):
         load_model(p)
     assert_one_line_exit2(scorbot_cli("dynamics", "--urdf", str(p), "--q", "0", "0", "--dq", "0", "0"), "mass")
+
+
+def test_zero_mass_is_massless(tmp_path, scorbot_xml, scorbot):
+    """Mass 0 is valid URDF (a massless link): it loads, and M equals that of a model whose
+    forearm has no inertial at all (Pinocchio on the edited XML as the reference)."""
+    p = tmp_path / "m0.urdf"
+    p.write_text(scorbot_xml.replace('<mass value="3.59"/>', '<mass value="0"/>'))
+    robot = load_model(p)
+    assert robot.model.inertias[2].mass == 0.0
+    q = np.array([0.3, -0.2])
+    M = Dynamics(robot).mass_matrix(q)
+    np.testing.assert_allclose(M[0, 0], 12.1 * 0.3**2, rtol=1e-14, err_msg="M11 with a massless forearm [kg m^2]")
+    np.testing.assert_allclose(M[1, 1], 0.0, atol=1e-15, err_msg="M22 with a massless forearm [kg m^2]")
 
 
 def test_mesh_outside_model_folder_refused(tmp_path, scorbot_xml):

@@ -171,7 +171,12 @@ def planar2r_from_model(robot: RobotModel, tip_frame: str | None = None) -> Plan
     Uses only joint placements, joint axes and the link inertias (Pinocchio merges fixed
     links into their parent joint's inertia). The plane's normal is joint 1's axis; its first
     in-plane axis is the direction from joint 1 to joint 2 when they are apart, else any.
-    tip_frame: frame whose origin is the tip (default: the last frame on joint 2).
+    tip_frame: frame whose origin is the tip, carried by joint 2 (default: the model's
+    :attr:`~toolkit.model.RobotModel.tip_frame`).
+
+    Exact for any planar 2R arm: with parallel axes only the in-plane centre-of-mass
+    offsets, the inertia about the axis and the in-plane gravity enter M, C and G
+    (out-of-plane offsets and the gravity along the axis do no work).
     """
     require_planar_2r(robot)
     m = robot.model
@@ -201,13 +206,12 @@ def planar2r_from_model(robot: RobotModel, tip_frame: str | None = None) -> Plan
 
     m1, I1, c1 = link(1, o1)
     m2, I2, c2 = link(2, o2)
-    if tip_frame is None:
-        frames = [f for f in range(m.nframes) if m.frames[f].parentJoint == 2]
-        tip_id = frames[-1]
-    else:
-        if not m.existFrame(tip_frame):
-            raise InputError(f"no frame named '{tip_frame}' in the model")
-        tip_id = m.getFrameId(tip_frame)
+    tip_frame = tip_frame or robot.tip_frame
+    if not m.existFrame(tip_frame):
+        raise InputError(f"no frame named '{tip_frame}' in the model")
+    tip_id = m.getFrameId(tip_frame)
+    if m.frames[tip_id].parentJoint != 2:
+        raise InputError(f"tip frame '{tip_frame}' is not carried by joint 2 ('{m.names[2]}')")
     tip = proj(d.oMf[tip_id].translation - o2)
     return Planar2R(
         m1=m1, m2=m2, I1=I1, I2=I2, c1=c1, p=proj(rel), c2=c2, s2=s2, g=proj(np.array(m.gravity.linear)), tip=tip

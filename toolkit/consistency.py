@@ -15,10 +15,19 @@ import numpy as np
 
 from . import closed_form as cf
 from .dynamics import Dynamics
-from .model import RobotModel, bundled_urdf
+from .errors import ModelStructureError
+from .model import RobotModel, bundled_urdf, require_planar_2r, require_revolute_2dof
 from .sampling import random_states
 
-__all__ = ["CheckRow", "ConsistencyReport", "consistency_check", "skew_residual", "closed_form_for"]
+__all__ = [
+    "CheckRow",
+    "ConsistencyReport",
+    "NOT_APPLICABLE",
+    "closed_form_at",
+    "closed_form_for",
+    "consistency_check",
+    "skew_residual",
+]
 
 
 @dataclass(frozen=True)
@@ -35,12 +44,16 @@ class CheckRow:
     per_state: np.ndarray = field(default=None, repr=False, compare=False)  # (n,) max abs error per state
 
     def as_dict(self) -> dict:
-        return {k: getattr(self, k) for k in ("quantity", "reference", "unit", "max_abs", "max_rel", "expect")}
+        out = {k: getattr(self, k) for k in ("quantity", "reference", "unit", "max_abs", "max_rel", "expect")}
+        if not np.isfinite(out["max_rel"]):  # a reference that is zero everywhere (e.g. G of a horizontal arm)
+            out["max_rel"] = None
+        return out
 
 
 @dataclass(frozen=True)
 class ConsistencyReport:
-    """rows: the comparisons; n_states, seed: the sample; closed_form: "eq40" or "general";
+    """rows: the comparisons; n_states, seed: the sample; closed_form: "eq40", "general" or
+    "not applicable: <reason>" (then only Pinocchio-against-itself rows);
     urdf: file checked; skew: {"pinocchio": residual, "printed": residual or None} [kg m^2/s]."""
 
     rows: tuple[CheckRow, ...]
@@ -83,12 +96,38 @@ def skew_residual(Mdot: np.ndarray, C: np.ndarray) -> float:
     return float(np.max(np.abs(N + np.swapaxes(N, -1, -2))))
 
 
-def closed_form_for(robot: RobotModel) -> tuple[str, cf.Planar2R]:
-    """("eq40", point-mass arm of Table 1) for the bundled Scorbot, else ("general", params
-    read off the model)."""
+NOT_APPLICABLE = "not applicable"
+
+
+def closed_form_for(robot: RobotModel) -> tuple[str, cf.Planar2R | None]:
+    """("eq40", point-mass arm of Table 1) for the bundled Scorbot; ("general", params read
+    off the model) for another planar 2R arm; ("not applicable: <reason>", None) for a
+    2-DoF revolute chain whose axes are not parallel (the closed form is planar).
+    Raises :class:`ModelStructureError` unless the model is a 2-DoF revolute chain."""
+    require_revolute_2dof(robot)
     if robot.urdf_path == bundled_urdf().resolve():
         return "eq40", cf.planar2r_point_masses()
+    try:
+        require_planar_2r(robot)
+    except ModelStructureError as exc:
+        return f"{NOT_APPLICABLE}: {exc}", None
     return "general", cf.planar2r_from_model(robot)
+
+
+def closed_form_at(robot: RobotModel, q, dq) -> dict:
+    """The closed form at one state: {"kind", "M", "C", "G", "C_christoffel"} as arrays
+    ([kg m^2], [kg m^2/s], [N m]; C is eq. 40's printed C for the Scorbot, else the
+    Christoffel C), or {"kind": "not applicable", "reason"} where no closed form applies."""
+    kind, arm = closed_form_for(robot)
+    if arm is None:
+        return {"kind": NOT_APPLICABLE, "reason": kind.split(": ", 1)[1]}
+    if kind == "eq40":
+        out = {"kind": "eq40", "M": cf.eq40_mass_matrix(q), "C": cf.eq40_coriolis_printed(q, dq)}
+        out["G"] = cf.eq40_gravity(q)
+    else:
+        out = {"kind": "general planar 2R", "M": arm.mass_matrix(q), "C": arm.coriolis(q, dq), "G": arm.gravity(q)}
+    out["C_christoffel"] = arm.coriolis(q, dq)
+    return out
 
 
 def consistency_check(
@@ -116,6 +155,8 @@ def consistency_check(
     M, C, tip = dyn.loop_quantities(q, dq, workers=workers)
     G = dyn.gravity(q)
     Cdq = dyn.rnea(q, dq, np.zeros_like(q)) - G
+    if arm is None:
+        return _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq)
     if kind == "eq40":
         M_ref, G_ref, ref_name = cf.eq40_mass_matrix(q), cf.eq40_gravity(q), "eq. 40 (Table 1)"
     else:
@@ -154,23 +195,44 @@ def consistency_check(
         )
         skew["printed"] = skew_residual(Md, C_pr)
     base = dyn.model.jointPlacements[1].translation
-    plane = _plane_basis(dyn)
-    tip_cf = base + arm.tip_position(q) @ plane
+    plane, normal_offset = _plane_basis(dyn)
+    tip_cf = base + normal_offset + arm.tip_position(q) @ plane
     rows.append(_row("tip position (Pinocchio)", "closed form", "m", tip, tip_cf))
     return ConsistencyReport(tuple(rows), n, seed, kind, str(robot.urdf_path), skew)
 
 
-def _plane_basis(dyn: Dynamics) -> np.ndarray:
-    """(2, 3): the world directions of the closed form's plane axes (as in planar2r_from_model)."""
+def _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq) -> ConsistencyReport:
+    """The rows that need no closed form: Pinocchio against itself (non-planar 2R arms)."""
+    Md = dyn.mass_matrix_dot(q, dq)
+    rows = [
+        _row("C dq (RNEA)", "C dq from Pinocchio's C matrix", "N m", Cdq, np.einsum("nij,nj->ni", C, dq)),
+        _row("M (CRBA)", "RNEA columns", "kg m^2", M, dyn.mass_matrix_from_rnea(q, G=G)),
+        _row("dM/dt", "C + C^T (Pinocchio)", "kg m^2/s", Md, C + np.swapaxes(C, -1, -2)),
+    ]
+    ddq = dyn.aba(q, dq, tau)
+    rows.append(
+        _row("ABA", "M^-1 (tau - C dq - G)", "rad/s^2", ddq, np.linalg.solve(M, (tau - Cdq - G)[..., None])[..., 0])
+    )
+    rows.append(_row("RNEA", "M ddq + C dq + G", "N m", dyn.rnea(q, dq, ddq), tau))
+    skew = {"pinocchio": skew_residual(Md, C), "printed": None}
+    return ConsistencyReport(tuple(rows), n, seed, kind, str(robot.urdf_path), skew)
+
+
+def _plane_basis(dyn: Dynamics) -> tuple[np.ndarray, np.ndarray]:
+    """((2, 3) world directions of the closed form's plane axes, as in planar2r_from_model;
+    (3,) the tip's constant offset from joint 1 along the axis [m]: the closed form's tip
+    lives in the plane through joint 1, a rotation about the axis keeps that offset)."""
     import pinocchio as pin
 
     m, d = dyn.model, dyn.data
     q0 = pin.neutral(m)
     pin.computeJointJacobians(m, d, q0)
+    pin.updateFramePlacements(m, d)
     n = d.J[3:, 0] / np.linalg.norm(d.J[3:, 0])
     rel = d.oMi[2].translation - d.oMi[1].translation
     e1 = rel - (rel @ n) * n
     if np.linalg.norm(e1) < 1e-12:
         e1 = np.cross(n, [1.0, 0, 0]) if abs(n[0]) < 0.9 else np.cross(n, [0, 1.0, 0])
     e1 = e1 / np.linalg.norm(e1)
-    return np.stack([e1, np.cross(n, e1)])
+    tip0 = d.oMf[m.getFrameId(dyn.robot.tip_frame)].translation - d.oMi[1].translation
+    return np.stack([e1, np.cross(n, e1)]), (tip0 @ n) * n

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InputError
-from .model import TIP_FRAME, RobotModel
+from .model import RobotModel
 
 __all__ = ["Dynamics"]
 
@@ -143,10 +143,12 @@ class Dynamics:
                 Md[k, :, j] = (dtau_dq - dG) @ dq[k]
         return self._ret(Md, single)
 
-    def loop_quantities(self, q, dq, frame: str = TIP_FRAME, workers: int = 1):
+    def loop_quantities(self, q, dq, frame: str | None = None, workers: int = 1):
         """(M (N, nq, nq), C (N, nq, nq), frame position (N, 3)) by the Python-loop paths above,
-        split over ``workers`` forked processes (each gets a pickled copy of the model)."""
+        split over ``workers`` forked processes (each gets a pickled copy of the model).
+        frame: default the model's tip frame (:attr:`RobotModel.tip_frame`)."""
         (q, dq), _ = self._many(q=q, dq=dq)
+        frame = frame or self.robot.tip_frame
         if workers <= 1 or len(q) < 2000:
             return self.mass_matrix(q), self.coriolis(q, dq), self.frame_position(q, frame)
         import multiprocessing as mp
@@ -168,9 +170,10 @@ class Dynamics:
             V[k] = pin.computePotentialEnergy(self.model, self.data, q[k])
         return (T[0], V[0]) if single else (T, V)
 
-    def frame_position(self, q, frame: str = TIP_FRAME) -> np.ndarray:
-        """World position of a frame's origin [m], (3,) or (N, 3)."""
+    def frame_position(self, q, frame: str | None = None) -> np.ndarray:
+        """World position of a frame's origin [m], (3,) or (N, 3); frame: default the tip."""
         q, single = self._states(q, "q")
+        frame = frame or self.robot.tip_frame
         if not self.model.existFrame(frame):
             raise InputError(f"no frame named '{frame}' in the model")
         fid = self.model.getFrameId(frame)
@@ -190,6 +193,8 @@ def _loop_chunk(model_blob: bytes, q: np.ndarray, dq: np.ndarray, frame: str):
     from .model import RobotModel
 
     model = pickle.loads(model_blob)
-    robot = RobotModel(model, None, None, None, "", (), model.lowerPositionLimit, model.upperPositionLimit)
+    robot = RobotModel(
+        model, None, None, None, "", (), model.lowerPositionLimit, model.upperPositionLimit, tip_frame=frame
+    )
     d = Dynamics(robot, threads=1)
     return d.mass_matrix(q), d.coriolis(q, dq), d.frame_position(q, frame)

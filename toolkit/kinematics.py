@@ -11,7 +11,7 @@ import yourdfpy
 
 from .closed_form import as_states
 from .errors import InputError
-from .model import TIP_FRAME, RobotModel, parse_urdf_xml
+from .model import RobotModel, parse_urdf_xml
 
 __all__ = ["YourdfpyKinematics"]
 
@@ -30,10 +30,13 @@ class YourdfpyKinematics:
             raise InputError(f"yourdfpy joints {names} differ from Pinocchio's {list(robot.joint_names)}")
         self._order = [names.index(n) for n in robot.joint_names]
         self.base = self.urdf.base_link
+        self.tip_frame = robot.tip_frame
 
-    def frame_position(self, q, frame: str = TIP_FRAME) -> np.ndarray:
-        """World position [m] of a link frame's origin, (3,) or (N, 3); q [rad] in model order."""
+    def frame_position(self, q, frame: str | None = None) -> np.ndarray:
+        """World position [m] of a link frame's origin, (3,) or (N, 3); q [rad] in model order;
+        frame: a link name, default the model's tip frame."""
         q, single = as_states(q)
+        frame = frame or self.tip_frame
         x = np.empty((q.shape[0], 3))
         cfg = np.empty(q.shape[1])
         for k in range(q.shape[0]):

@@ -1,16 +1,29 @@
 """Loading a URDF safely into Pinocchio (model, visual and collision geometry).
 
-The XML is parsed once by lxml with entity expansion, DTD loading and network access off;
-a file that declares a DOCTYPE or entities is refused rather than expanded. Mesh file names
-are resolved inside the model's folder only, and rewritten to absolute paths before the
-(already checked) XML text is handed to Pinocchio, so that no parser downstream reads a file
-outside that folder or the network.
+The XML is checked by :mod:`toolkit.urdf_checks` (size caps, no DTD/entity/XInclude, tree
+structure, urdfdom's number grammar, physical plausibility) before Pinocchio sees it, in
+the order: safety and size, tree, degrees of freedom (when a caller needs a given number),
+numbers, physics. Then:
+
+* ``continuous`` joints become ``revolute`` joints with unbounded limits (the angle is q
+  itself, nq = nv; Pinocchio's own continuous joint has nq = 2 per joint, a cos/sin pair,
+  and identical dynamics: tests/test_erd_models.py checks M, C, G, ABA to 1e-12);
+* mesh file names (``package://NAME/...``, relative or ``file://``) are resolved inside the
+  model's package root only (:func:`package_root`), symlinks resolved, and rewritten to
+  absolute paths;
+* the checked text is handed to Pinocchio with the C-level stderr (urdfdom, assimp,
+  console_bridge) captured, and the loaded masses compared with the XML's.
+
+Every problem is one :class:`~toolkit.errors.UrdfError` (or ``ModelStructureError``) line.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
-import math
+import os
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -20,18 +33,21 @@ import pinocchio as pin
 from lxml import etree
 
 from .errors import ModelStructureError, UrdfError
+from .urdf_checks import check_numbers, check_physics, check_tree, one_line, read_urdf, require_dof
 
 __all__ = [
     "BUNDLED_URDF_NAME",
     "RobotModel",
     "bundled_urdf",
     "load_model",
+    "package_root",
     "parse_urdf_xml",
     "require_planar_2r",
+    "require_revolute_2dof",
 ]
 
 BUNDLED_URDF_NAME = "scorbot_er2_2dof.urdf"
-TIP_FRAME = "wrist"
+TIP_FRAME = "wrist"  # the bundled Scorbot's tip; other models: RobotModel.tip_frame
 
 
 def bundled_urdf() -> Path:
@@ -49,83 +65,113 @@ def bundled_urdf() -> Path:
     raise UrdfError(f"bundled URDF {BUNDLED_URDF_NAME} not found (broken installation)")
 
 
-_SAFE_PARSER_OPTIONS = dict(
-    resolve_entities=False,
-    load_dtd=False,
-    no_network=True,
-    dtd_validation=False,
-    huge_tree=False,
-    remove_comments=True,
-)
+def parse_urdf_xml(path: str | Path, dof: int | None = None) -> tuple[etree._Element, bytes]:
+    """Read, parse and check a URDF (see :mod:`toolkit.urdf_checks`).
 
-
-def parse_urdf_xml(path: str | Path) -> tuple[etree._Element, bytes]:
-    """Read and parse a URDF file safely.
-
-    Returns (root element, raw bytes). Raises :class:`UrdfError` if the file is missing,
-    unreadable, not well-formed XML, declares a DOCTYPE or entities, or is not ``<robot>``.
+    Returns (root ``<robot>`` element, raw bytes). dof: if given, refuse with
+    :class:`ModelStructureError` unless the joints declare that many degrees of freedom
+    (checked before masses and numbers). Raises :class:`UrdfError` on any problem.
     """
     path = Path(path)
-    if not path.is_file():
-        raise UrdfError(f"URDF file not found: {path}")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise UrdfError(f"cannot read URDF {path}: {exc.strerror}") from None
-    if b"<!DOCTYPE" in raw or b"<!ENTITY" in raw:
-        raise UrdfError(f"URDF {path} declares a DOCTYPE or entities; refused (never expanded)")
-    parser = etree.XMLParser(**_SAFE_PARSER_OPTIONS)
-    try:
-        root = etree.fromstring(raw, parser=parser)
-    except etree.XMLSyntaxError as exc:
-        raise UrdfError(f"malformed URDF {path}: {exc}") from None
-    if root is None:
-        raise UrdfError(f"malformed URDF {path}: empty document")
-    tree = root.getroottree()
-    if tree.docinfo.doctype or tree.docinfo.internalDTD is not None:
-        raise UrdfError(f"URDF {path} declares a DOCTYPE or entities; refused (never expanded)")
-    if any(isinstance(el, etree._Entity) for el in root.iter()):
-        raise UrdfError(f"URDF {path} contains entity references; refused (never expanded)")
-    if root.tag != "robot":
-        raise UrdfError(f"URDF {path}: root element is <{root.tag}>, expected <robot>")
-    _check_inertials(root, path)
+    root, raw = read_urdf(path)
+    check_tree(root, path)
+    if dof is not None:
+        require_dof(root, path, dof)
+    check_numbers(root, path)
+    check_physics(root, path)
     return root, raw
 
 
-def _check_inertials(root: etree._Element, path: Path) -> None:
-    for link in root.findall("link"):
-        mass_el = link.find("inertial/mass")
-        if link.find("inertial") is None:
-            continue
-        name = link.get("name", "?")
-        try:
-            mass = float(mass_el.get("value")) if mass_el is not None else float("nan")
-        except (TypeError, ValueError):
-            mass = float("nan")
-        if not math.isfinite(mass) or mass <= 0.0:
-            raise UrdfError(
-                f"URDF {path}: link '{name}' has a non-positive or invalid mass "
-                f"({mass_el.get('value') if mass_el is not None else 'missing'}); "
-                "omit <inertial> for a massless link"
-            )
+def package_root(urdf: Path) -> Path:
+    """The folder mesh files must lie in: the URDF's folder or its parent, whichever holds
+    ``package.xml`` (ROS layout NAME/package.xml, NAME/urdf/X.urdf); else the parent when the
+    URDF's folder is named ``urdf`` or ``robots`` (layouts of example-robot-data); else the
+    URDF's own folder."""
+    here = urdf.resolve().parent
+    for cand in (here, here.parent):
+        if (cand / "package.xml").is_file():
+            return cand
+    if here.name in ("urdf", "robots"):
+        return here.parent
+    return here
 
 
 def _resolve_meshes(root: etree._Element, mesh_root: Path, path: Path) -> None:
-    """Rewrite every ``<mesh filename>`` to an absolute path inside ``mesh_root``."""
+    """Rewrite every ``<mesh filename>`` to an absolute path inside ``mesh_root``.
+
+    A relative name is taken from the URDF's folder; ``package://NAME/a/b/c`` (or any
+    ``scheme://``) as the longest tail ``a/b/c``, ``b/c``, ``c`` found under ``mesh_root``.
+    Candidates are resolved (symlinks followed) and must stay inside ``mesh_root``.
+    """
     mesh_root = mesh_root.resolve()
+    here = path.resolve().parent
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
+        cands = []
+        if "://" not in name and not name.startswith("/"):
+            cands.append(here / name)
         rest = name.split("://", 1)[1] if "://" in name else name
-        parts = [p for p in Path(rest).parts if p not in ("/", "")]
+        parts = [p for p in Path(rest).parts if p not in ("/", "", ".", "..")]
+        cands += [mesh_root.joinpath(*parts[k:]) for k in range(len(parts))]
         found = None
-        for k in range(len(parts)):
-            cand = (mesh_root.joinpath(*parts[k:])).resolve()
-            if cand.is_relative_to(mesh_root) and cand.is_file():
-                found = cand
+        for cand in cands:
+            real = cand.resolve()
+            if real.is_relative_to(mesh_root) and real.is_file():
+                found = real
                 break
         if found is None:
             raise UrdfError(f"URDF {path}: mesh '{name}' not found inside the model folder {mesh_root}")
         mesh.set("filename", str(found))
+
+
+def _continuous_to_revolute(root: etree._Element) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Turn every ``continuous`` joint into a ``revolute`` one (limits set after loading).
+    Returns (names of the joints converted, names of those that had no <limit>)."""
+    names, unlimited = [], []
+    for joint in root.findall("joint"):
+        if joint.get("type") != "continuous":
+            continue
+        joint.set("type", "revolute")
+        names.append(joint.get("name"))
+        limit = joint.find("limit")
+        if limit is None:
+            unlimited.append(joint.get("name"))
+            limit = etree.SubElement(joint, "limit", effort="0", velocity="0")
+        limit.set("lower", "0")
+        limit.set("upper", "0")
+    return tuple(names), tuple(unlimited)
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Send fd 2 (and fd 1) to temporary files while C++ code prints on them; yields a dict
+    whose "text" holds what was printed to fd 2, once the block ends."""
+    out: dict = {"text": ""}
+    for s in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            s.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile() as err, tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(err.fileno(), 2)
+            yield out
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            err.seek(0)
+            out["text"] = err.read(4000).decode("utf-8", "replace")
+
+
+def _first_message(text: str) -> str:
+    """The first 'Error:' line urdfdom/console_bridge printed, if any, on one line."""
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    for ln in lines:
+        if ln.lower().startswith("error"):
+            return one_line(ln.split(":", 1)[1] if ":" in ln else ln, 200)
+    return one_line(lines[0], 200) if lines else ""
 
 
 @dataclass(frozen=True)
@@ -135,7 +181,11 @@ class RobotModel:
     model: ``pin.Model`` (SI units; gravity [m/s^2] along -z of the world).
     visual_model, collision_model: ``pin.GeometryModel`` or None if geometry was not loaded.
     urdf_path: the file loaded; urdf_sha256: SHA-256 of its bytes (hex).
-    joint_names: actuated joints in model order; lower, upper: joint limits [rad], (nq,).
+    joint_names: actuated joints in model order; lower, upper: joint limits [rad], (nq,)
+    (-inf, +inf for a continuous joint).
+    tip_frame: the frame taken as the tip (``--tip`` or derived: the deepest body frame
+    carried by the last joint). continuous: names of joints the URDF declares continuous
+    (loaded as revolute joints with unbounded limits: q is the angle [rad]).
     """
 
     model: pin.Model
@@ -147,6 +197,8 @@ class RobotModel:
     lower: np.ndarray = field(repr=False)
     upper: np.ndarray = field(repr=False)
     xml: str = field(repr=False, default="")
+    tip_frame: str = TIP_FRAME
+    continuous: tuple[str, ...] = ()
 
     @property
     def nq(self) -> int:
@@ -159,32 +211,91 @@ class RobotModel:
         )
 
 
+def _xml_mass(root: etree._Element) -> float:
+    """Total mass [kg] the XML gives its links (Pinocchio keeps them all: a fixed base's in
+    the universe joint's inertia)."""
+    return float(sum(float(m.get("value")) for m in root.findall("link/inertial/mass")))
+
+
+def derive_tip_frame(model: pin.Model) -> str:
+    """Name of the deepest body frame carried by the model's last joint (ties: the last)."""
+    last = model.njoints - 1
+
+    def depth(f):
+        d = 0
+        while f != 0 and d <= model.nframes:
+            f, d = model.frames[f].parentFrame, d + 1
+        return d
+
+    cands = [f for f in range(model.nframes) if model.frames[f].parentJoint == last]
+    bodies = [f for f in cands if model.frames[f].type == pin.FrameType.BODY] or cands
+    best = max(bodies, key=lambda f: (depth(f), f))
+    return model.frames[best].name
+
+
 def load_model(
-    path: str | Path | None = None, *, geometry: bool = True, mesh_root: str | Path | None = None
+    path: str | Path | None = None,
+    *,
+    geometry: bool = True,
+    mesh_root: str | Path | None = None,
+    dof: int | None = None,
+    tip: str | None = None,
 ) -> RobotModel:
     """Load a URDF into Pinocchio.
 
     path: URDF file; default: the bundled Scorbot (:func:`bundled_urdf`).
     geometry: also build the visual and collision geometry models.
-    mesh_root: folder meshes must lie in; default: the URDF's own folder.
+    mesh_root: folder meshes must lie in; default: :func:`package_root` of the URDF.
+    dof: refuse (ModelStructureError) unless the joints have this many DoF, checked before
+    any number or mass. tip: name of the tip frame (default: derived, see RobotModel).
     Raises :class:`UrdfError` on any problem with the file.
     """
     path = Path(path) if path is not None else bundled_urdf()
-    root, raw = parse_urdf_xml(path)
+    root, raw = parse_urdf_xml(path, dof=dof)
+    continuous, unlimited = _continuous_to_revolute(root)
     if geometry and root.find(".//mesh") is not None:
-        _resolve_meshes(root, Path(mesh_root) if mesh_root else path.parent, path)
+        _resolve_meshes(root, Path(mesh_root) if mesh_root else package_root(path), path)
     xml = etree.tostring(root, encoding="unicode")
-    try:
-        model = pin.buildModelFromXML(xml)
-    except (RuntimeError, ValueError) as exc:
-        raise UrdfError(f"Pinocchio cannot build a model from {path}: {exc}") from None
+    with _captured_stderr() as printed:
+        try:
+            model = pin.buildModelFromXML(xml)
+            error = None
+        except (RuntimeError, ValueError) as exc:
+            error = one_line(exc, 200)
+    if error is not None:
+        said = _first_message(printed["text"])
+        raise UrdfError(f"Pinocchio cannot build a model from {path}: {said or error}")
+    xml_mass, pin_mass = _xml_mass(root), float(sum(model.inertias[j].mass for j in range(model.njoints)))
+    if abs(xml_mass - pin_mass) > 1e-9 * max(1.0, xml_mass):
+        said = _first_message(printed["text"])
+        raise UrdfError(
+            f"URDF {path}: Pinocchio loaded {pin_mass:.9g} kg of links, the XML says {xml_mass:.9g} kg"
+            + (f" ({said})" if said else "")
+        )
+    for name in continuous:
+        jid = model.getJointId(name)
+        iq, iv = model.joints[jid].idx_q, model.joints[jid].idx_v
+        model.lowerPositionLimit[iq], model.upperPositionLimit[iq] = -np.inf, np.inf
+        if name in unlimited:
+            model.effortLimit[iv], model.velocityLimit[iv] = np.inf, np.inf
     visual = collision = None
     if geometry:
-        try:
-            visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
-            collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
-        except (RuntimeError, ValueError) as exc:
-            raise UrdfError(f"Pinocchio cannot build the geometry of {path}: {exc}") from None
+        with _captured_stderr() as printed:
+            try:
+                visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+                collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
+                error = None
+            except (RuntimeError, ValueError) as exc:
+                error = one_line(exc, 200)
+        if error is not None:
+            said = _first_message(printed["text"])
+            raise UrdfError(f"Pinocchio cannot build the geometry of {path}: {said or error}")
+    if tip is not None:
+        if not model.existFrame(tip):
+            raise UrdfError(f"URDF {path}: no frame named '{tip}' (--tip)")
+        tip_frame = tip
+    else:
+        tip_frame = derive_tip_frame(model)
     names = tuple(model.names[j] for j in range(1, model.njoints) if model.joints[j].nv > 0)
     return RobotModel(
         model=model,
@@ -196,26 +307,41 @@ def load_model(
         lower=np.array(model.lowerPositionLimit, dtype=float),
         upper=np.array(model.upperPositionLimit, dtype=float),
         xml=xml,
+        tip_frame=tip_frame,
+        continuous=continuous,
     )
 
 
 _REVOLUTE_SHORTNAMES = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 
 
+def require_revolute_2dof(robot: RobotModel) -> None:
+    """Raise :class:`ModelStructureError` unless the model is a serial chain of two revolute
+    joints (continuous ones included), joint 2 a child of joint 1: what the plant, the
+    simulator and the controllers serve (they write angles [rad] and torques [N m])."""
+    m = robot.model
+    where = robot.urdf_path.name if robot.urdf_path else "model"
+    if m.nv != 2 or m.njoints != 3:
+        raise ModelStructureError(f"{where}: not a 2-DoF chain (nv={m.nv}, joints={m.njoints - 1})")
+    for j in (1, 2):
+        kind = m.joints[j].shortname()
+        if kind not in _REVOLUTE_SHORTNAMES:
+            what = "prismatic (a length [m], not an angle [rad])" if "JointModelP" in kind else kind
+            raise ModelStructureError(f"{where}: joint '{m.names[j]}' is {what}, not revolute")
+    if m.nq != 2:
+        raise ModelStructureError(f"{where}: nq={m.nq}, expected 2 angles")
+    if m.parents[2] != 1:
+        raise ModelStructureError(f"{where}: joint '{m.names[2]}' is not a child of '{m.names[1]}'")
+
+
 def require_planar_2r(robot: RobotModel) -> None:
     """Raise :class:`ModelStructureError` unless the model is a serial chain of two revolute
     joints with parallel axes (a planar 2R arm), joint 2 a child of joint 1."""
+    require_revolute_2dof(robot)
     m = robot.model
-    where = robot.urdf_path.name
-    if m.nq != 2 or m.nv != 2 or m.njoints != 3:
-        raise ModelStructureError(f"{where}: not a 2-DoF chain (nq={m.nq}, nv={m.nv}, joints={m.njoints - 1})")
-    for j in (1, 2):
-        if m.joints[j].shortname() not in _REVOLUTE_SHORTNAMES:
-            raise ModelStructureError(f"{where}: joint '{m.names[j]}' is {m.joints[j].shortname()}, not revolute")
-    if m.parents[2] != 1:
-        raise ModelStructureError(f"{where}: joint '{m.names[2]}' is not a child of '{m.names[1]}'")
     data = m.createData()
     pin.computeJointJacobians(m, data, pin.neutral(m))
     a1, a2 = data.J[3:, 0], data.J[3:, 1]
     if np.linalg.norm(np.cross(a1, a2)) > 1e-9:
+        where = robot.urdf_path.name if robot.urdf_path else "model"
         raise ModelStructureError(f"{where}: joint axes are not parallel, the arm is not planar")
