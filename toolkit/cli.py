@@ -160,6 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--coriolis", choices=["christoffel", "printed"], default="christoffel", help="C matrix (default christoffel)"
     )
     c.add_argument("--split", choices=["frozen", "constant"], default="frozen", help="local parts (default frozen)")
+    c.add_argument("--urdf", help="URDF of a planar 2R arm (default: the bundled Scorbot)")
     c.add_argument(
         "--sweep",
         action="store_true",
@@ -197,7 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("inspect", help="check and summarise a run record")
     i.add_argument("record", help="run record (.npz)")
-    i.add_argument("--scenario", action="store_true", help="print the run's scenario (with --json: what --scenario reads)")
+    i.add_argument(
+        "--scenario", action="store_true", help="print the run's scenario (with --json: what --scenario reads)"
+    )
     i.add_argument("--json", action="store_true")
     i.set_defaults(func=cmd_inspect)
     return p

@@ -307,7 +307,8 @@ def cmd_scenario(args) -> dict:
             from .spec import plain
 
             val = plain(v)
-            src = v.source if hasattr(v, "source") else (v[0].source if isinstance(v, tuple) and v and hasattr(v[0], "source") else "")
+            first = v[0] if isinstance(v, tuple) and v else v
+            src = getattr(first, "source", "")
             print(f"  {k} = {json.dumps(val)} [{info.unit}]  ({src})")
     return out
 
@@ -368,7 +369,6 @@ def cmd_coupling(args) -> dict:
         coupling_sweep,
     )
     from .decentralized import Split
-    from .model import load_model
 
     if args.sweep:
         given = [f"--{n}" for n in ("amplitude", "frequency") if getattr(args, n) is not None]
@@ -390,10 +390,11 @@ def cmd_coupling(args) -> dict:
                 f"--frequency {args.frequency:g} Hz is at or above {nyquist:g} Hz, the Nyquist frequency of the "
                 f"{COUPLING_RATE:g} Hz grid (the peak would be aliased)"
             )
-    robot = load_model(geometry=False)
+    robot = _load(args)
     if not args.sweep:
         lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
-        a_max = float(np.min(np.minimum(-lo, hi)))
+        ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # no range given (continuous, lower = upper): none
+        a_max = float(np.min(np.minimum(-lo, hi)[ranged])) if ranged.any() else math.inf
         if args.amplitude > a_max:
             raise InputError(
                 f"--amplitude {args.amplitude:g} rad takes q_d = A sin(2 pi f t) outside the joint limits "

@@ -182,8 +182,11 @@ def coupling_sweep(
             progress(a_i + 1, len(A))
     ratio = peak["R"] / peak["tau"]
     dominant = np.argmax(np.stack([peak[p] for p in PARTS], axis=-1), axis=-1)
-    lo = -np.inf if lower is None else np.asarray(lower)
-    hi = np.inf if upper is None else np.asarray(upper)
+    lo = -np.inf if lower is None else np.asarray(lower, dtype=float)
+    hi = np.inf if upper is None else np.asarray(upper, dtype=float)
+    if lower is not None and upper is not None:  # a joint with no range given (lower = upper) is not limited
+        none = ~(hi > lo)
+        lo, hi = np.where(none, -np.inf, lo), np.where(none, np.inf, hi)
     within = np.array([bool(np.all(-a >= lo) and np.all(a <= hi)) for a in A])
     return SweepResult(A, f, peak, ratio, dominant, within, split, duration, rate)
 
@@ -268,7 +271,9 @@ def check_nominal(robot, nominal) -> tuple[float, float]:
     nom = np.asarray(nominal, dtype=float)
     if nom.shape != (2,) or not np.all(np.isfinite(nom)):
         raise InputError(f"nominal configuration must be 2 finite angles [rad], got {list(np.atleast_1d(nom))}")
-    if np.any(nom < robot.lower) or np.any(nom > robot.upper):
+    lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # a joint with no range given is not limited
+    if np.any(ranged & ((nom < lo) | (nom > hi))):
         raise InputError(
             f"nominal configuration {nom.tolist()} rad is outside the joint limits "
             f"[{robot.lower.tolist()}, {robot.upper.tolist()}] rad"

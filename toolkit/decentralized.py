@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import closed_form as cf
 from .errors import InputError
 
 __all__ = ["Split", "SplitResult", "decentralize", "PrintedCoriolis", "PARTS"]
@@ -71,7 +70,10 @@ class Split:
 
 
 class PrintedCoriolis:
-    """A dynamics source with eq. 40's M and G and its *printed* C (Table 1's numbers)."""
+    """A dynamics source with the source's own M and G and C in the pattern eq. 40 prints,
+    C = [[-2 h q2', -h q2'], [h q1', 0]], with the source's own h(q) = C21(q, (1, 0)) (for a planar
+    2R, h = -dM12/dq2; for eq. 40, h = m2 L1 L2 sin q2): so another arm gets its own printed C,
+    not the Scorbot's. C q' equals the Christoffel C q' (tests/test_decentralized.py)."""
 
     def __init__(self, source):
         self.source = source
@@ -83,7 +85,15 @@ class PrintedCoriolis:
         return self.source.gravity(q)
 
     def coriolis(self, q, dq):
-        return cf.eq40_coriolis_printed(q, dq)
+        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+        unit = np.zeros_like(dq)
+        unit[..., 0] = 1.0
+        h = np.asarray(self.source.coriolis(q, unit))[..., 1, 0]
+        C = np.zeros(q.shape[:-1] + (2, 2))
+        C[..., 0, 0] = -2.0 * h * dq[..., 1]
+        C[..., 0, 1] = -h * dq[..., 1]
+        C[..., 1, 0] = h * dq[..., 0]
+        return C
 
 
 @dataclass(frozen=True)

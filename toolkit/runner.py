@@ -144,8 +144,9 @@ def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> t
         return 1, "choice: 1 substep (no friction: no stiff term)"
     m = robot.model
     d = m.createData()
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    ranged = np.isfinite(robot.lower) & np.isfinite(robot.upper) & (robot.upper > robot.lower)
+    lo = np.where(ranged, robot.lower, -np.pi)  # no range given (continuous, or lower = upper): a full turn
+    hi = np.where(ranged, robot.upper, np.pi)
     lam = min(
         float(np.linalg.eigvalsh(pin.crba(m, d, np.array([a, b])))[0])
         for a in np.linspace(lo[0], hi[0], 7)
