@@ -142,3 +142,35 @@ def test_double_pendulum_meshes_in_package_layout():
     want = sorted(str(pkg / "meshes" / f) for f in ("base_link.stl", "link1.stl", "link2.stl"))
     assert files == want, f"visual meshes {files}, expected {want}"
     assert robot.collision_model.ngeoms == 3
+
+
+def test_survey_script(tmp_path):
+    """analyses/erd_survey.py on three URDFs: its verdicts against Pinocchio's own loading."""
+    script = Path(__file__).resolve().parent.parent / "analyses" / "erd_survey.py"
+    res = subprocess.run(
+        [
+            sys.executable,
+            str(script),
+            "--only",
+            "double_pendulum_continuous",
+            "TwoDofs",
+            "panda",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr
+    rows = {r["urdf"].split("/")[-1]: r for r in json.loads((tmp_path / "survey.json").read_text())["rows"]}
+    assert set(rows) == {"double_pendulum_continuous.urdf", "TwoDofs.urdf", "panda.urdf"}
+    assert (tmp_path / "survey.csv").read_text().count("\n") == 4, "header + 3 rows"
+    for r in rows.values():
+        assert r["pinocchio_loads"] is True, r
+    assert (rows["double_pendulum_continuous.urdf"]["pinocchio_nq"], rows["panda.urdf"]["pinocchio_nv"]) == (4, 9)
+    assert rows["TwoDofs.urdf"]["toolkit"] == "loaded" and rows["TwoDofs.urdf"]["closed_form"] == "general"
+    assert rows["double_pendulum_continuous.urdf"]["toolkit"] == "loaded"
+    panda = rows["panda.urdf"]
+    assert panda["toolkit"] == "refused" and panda["refusal_is_structural"] is True
+    assert "not a 2-DoF chain (9 degrees of freedom" in panda["reason"], panda["reason"]

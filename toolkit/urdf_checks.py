@@ -294,10 +294,33 @@ def inertia_matrix(inertia: etree._Element) -> np.ndarray:
 INERTIA_RTOL = 1e-4
 
 
+INERTIA_ATOL = 1e-12  # absolute floor of that tolerance [kg m^2] (rounding noise of exporters)
+
+
+def moving_links(root: etree._Element) -> set[str]:
+    """Names of the links carried by at least one non-fixed joint: those whose inertia enters
+    the dynamics (a link welded to the fixed base never moves). Needs :func:`check_tree`."""
+    parent = {j.find("child").get("link"): (j.find("parent").get("link"), j.get("type")) for j in root.findall("joint")}
+    moving = set()
+    for link in root.findall("link"):
+        name = cur = link.get("name")
+        for _ in range(len(parent) + 1):
+            if cur not in parent:
+                break
+            cur, jtype = parent[cur]
+            if jtype != "fixed":
+                moving.add(name)
+                break
+    return moving
+
+
 def check_physics(root: etree._Element, path: Path) -> None:
-    """Masses >= 0 [kg] (0: a massless frame link), inertia [kg m^2] positive semi-definite
-    with principal moments obeying the triangle inequality (both to :data:`INERTIA_RTOL` of
-    the largest moment), joint axes of non-zero length, lower <= upper [rad or m]."""
+    """Masses >= 0 [kg] (0: a massless frame link) on every link; on every link that moves
+    (:func:`moving_links`; a fixed base's inertia never enters M, C or G), an inertia
+    [kg m^2] positive semi-definite with principal moments obeying the triangle inequality
+    (both to :data:`INERTIA_RTOL` of the largest moment plus :data:`INERTIA_ATOL`); joint
+    axes of non-zero length; joint limits lower <= upper [rad or m]."""
+    moving = moving_links(root)
     for link in root.findall("link"):
         inertial = link.find("inertial")
         if inertial is None:
@@ -306,8 +329,10 @@ def check_physics(root: etree._Element, path: Path) -> None:
         mass = float(inertial.find("mass").get("value"))
         if mass < 0:
             raise UrdfError(f"URDF {path}: link '{name}' has a negative mass ({mass} kg)")
+        if name not in moving:
+            continue
         eig = np.linalg.eigvalsh(inertia_matrix(inertial.find("inertia")))
-        tol = INERTIA_RTOL * max(abs(eig).max(), 0.0)
+        tol = INERTIA_RTOL * abs(eig).max() + INERTIA_ATOL
         if eig[0] < -tol:
             raise UrdfError(
                 f"URDF {path}: link '{name}' has a physically impossible inertia: principal moment "

@@ -1,0 +1,165 @@
+"""Survey of every URDF example-robot-data ships: does the toolkit load it, and does
+Pinocchio itself?
+
+The question (issue 9): a model that Pinocchio loads may be refused only when the toolkit
+cannot honestly serve it (it is not a 2-DoF revolute chain), and the refusal must say so.
+For each URDF the table gives its size, links and joints; whether ``pin.buildModelFromUrdf``
+loads it (in a child process, so that a crash of the C++ loader is a row, not the end of
+the survey) with its nq and nv; whether the toolkit loads it as ``scorbot model/dynamics``
+do (``load_model(dof=2)`` + ``require_revolute_2dof``) and, if so, which closed form
+applies and whether its meshes resolve; else the one-line refusal; whether that refusal
+is structural (the honest kind for a model Pinocchio loads); and what the toolkit's checks
+say of the file without the 2-DoF requirement (numbers, inertias, limits).
+
+Writes ``results/erd_survey/survey.csv`` and ``survey.json``, and prints a markdown table.
+
+    python analyses/erd_survey.py [--out DIR] [--only NAME ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata as md
+import subprocess
+import sys
+from pathlib import Path
+
+from lxml import etree
+
+from toolkit import ToolkitError, load_model
+from toolkit.consistency import closed_form_for
+from toolkit.errors import ModelStructureError
+from toolkit.io import write_csv, write_json
+from toolkit.model import require_revolute_2dof
+
+COLUMNS = [
+    "urdf",
+    "bytes",
+    "links",
+    "joints",
+    "pinocchio_loads",
+    "pinocchio_nq",
+    "pinocchio_nv",
+    "toolkit",
+    "closed_form",
+    "meshes",
+    "reason",
+    "refusal_is_structural",
+    "checks_without_2dof",
+]
+
+_PIN_PROBE = "import sys, pinocchio as pin\nm = pin.buildModelFromUrdf(sys.argv[1])\nprint(m.nq, m.nv)\n"
+
+
+def erd_urdfs() -> list[Path]:
+    """Every ``.urdf`` file of the installed example-robot-data, sorted by path."""
+    files = md.distribution("example-robot-data").files or []
+    return sorted(Path(f.locate()) for f in files if str(f).endswith(".urdf"))
+
+
+def _short(path: Path) -> str:
+    parts = path.parts
+    return "/".join(parts[parts.index("robots") + 1 :]) if "robots" in parts else path.name
+
+
+def pinocchio_loads(path: Path, timeout: float = 120.0) -> tuple[bool, int | None, int | None, str]:
+    """(loads, nq, nv, note) from ``pin.buildModelFromUrdf`` in a child process."""
+    try:
+        res = subprocess.run(
+            [sys.executable, "-c", _PIN_PROBE, str(path)], capture_output=True, text=True, timeout=timeout
+        )
+    except subprocess.TimeoutExpired:
+        return False, None, None, f"timeout after {timeout:g} s"
+    if res.returncode != 0:
+        tail = (res.stderr.strip().splitlines() or [f"exit {res.returncode}"])[-1]
+        return False, None, None, tail
+    nq, nv = (int(x) for x in res.stdout.split()[-2:])
+    return True, nq, nv, ""
+
+
+def toolkit_row(path: Path) -> dict:
+    """What the toolkit says of one URDF (see the module docstring)."""
+    row = {"toolkit": "", "closed_form": "", "meshes": "", "reason": "", "refusal_is_structural": ""}
+    try:
+        robot = load_model(path, geometry=False, dof=2)
+        require_revolute_2dof(robot)
+        kind, _ = closed_form_for(robot)
+        row["toolkit"], row["closed_form"] = "loaded", kind
+        try:
+            geo = load_model(path, geometry=True, dof=2)
+            row["meshes"] = f"{geo.visual_model.ngeoms} visual, {geo.collision_model.ngeoms} collision"
+        except ToolkitError as exc:
+            row["meshes"] = f"refused: {exc}"
+    except ToolkitError as exc:
+        row["toolkit"], row["reason"] = "refused", str(exc)
+        row["refusal_is_structural"] = isinstance(exc, ModelStructureError)
+    try:
+        load_model(path, geometry=False)
+        row["checks_without_2dof"] = "pass"
+    except ToolkitError as exc:
+        row["checks_without_2dof"] = str(exc)
+    return row
+
+
+def survey(paths: list[Path]) -> list[dict]:
+    rows = []
+    for path in paths:
+        root = etree.parse(str(path), etree.XMLParser(resolve_entities=False, no_network=True)).getroot()
+        loads, nq, nv, note = pinocchio_loads(path)
+        row = {
+            "urdf": _short(path),
+            "bytes": path.stat().st_size,
+            "links": len(root.findall("link")),
+            "joints": len(root.findall("joint")),
+            "pinocchio_loads": loads if loads else f"no: {note}",
+            "pinocchio_nq": nq,
+            "pinocchio_nv": nv,
+        }
+        row.update(toolkit_row(path))
+        rows.append(row)
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    head = "| URDF | Pinocchio loads (nq, nv) | toolkit | closed form / reason |"
+    lines = [head, "| --- | --- | --- | --- |"]
+    for r in rows:
+        pin_col = f"yes ({r['pinocchio_nq']}, {r['pinocchio_nv']})" if r["pinocchio_loads"] is True else "no"
+        what = r["closed_form"] if r["toolkit"] == "loaded" else r["reason"].split(": ", 1)[-1]
+        lines.append(f"| {r['urdf']} | {pin_col} | {r['toolkit']} | {what.replace('|', '/')} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--out", default="results/erd_survey", help="output folder (default results/erd_survey)")
+    ap.add_argument("--only", nargs="+", metavar="NAME", help="only these URDFs (file names without .urdf)")
+    args = ap.parse_args(argv)
+    try:
+        paths = erd_urdfs()
+    except md.PackageNotFoundError:
+        print("erd_survey: error: example-robot-data is not installed", file=sys.stderr)
+        return 2
+    if args.only:
+        paths = [p for p in paths if p.stem in set(args.only)]
+    rows = survey(paths)
+    out = Path(args.out)
+    try:
+        write_csv(out / "survey.csv", COLUMNS, [[r[c] for c in COLUMNS] for r in rows])
+        write_json(out / "survey.json", {"columns": COLUMNS, "rows": rows})
+    except ToolkitError as exc:
+        print(f"erd_survey: error: {exc}", file=sys.stderr)
+        return 2
+    print(markdown(rows))
+    n_pin = sum(r["pinocchio_loads"] is True for r in rows)
+    n_ok = sum(r["toolkit"] == "loaded" for r in rows)
+    dishonest = [r["urdf"] for r in rows if r["pinocchio_loads"] is True and r["refusal_is_structural"] is False]
+    print(
+        f"\n{len(rows)} URDFs: Pinocchio loads {n_pin}, the toolkit loads {n_ok}; refusals of a model Pinocchio "
+        f"loads that are not structural: {len(dishonest)} {dishonest}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
