@@ -276,12 +276,6 @@ def _load_zip(zf: zipfile.ZipFile, where: str) -> RunRecord:
             continue  # unknown members are never read
         shape, fortran, dtype, offset = _member_header(zf, info, where)
         headers[key] = (info, shape, fortran, dtype, offset)
-        nbytes = int(np.prod(shape, dtype=np.float64) * dtype.itemsize)
-        if info.file_size != offset + nbytes:
-            raise RecordError(
-                f"{where}: member '{key}' declares {info.file_size} bytes in the archive, its header {offset + nbytes}"
-            )
-        total += nbytes
     n = headers["q"][1][1] if len(headers["q"][1]) == 2 else -1
     if n < 1:
         raise RecordError(f"{where}: 'q' must have shape (K+1, n), got {headers['q'][1]}")
@@ -302,6 +296,13 @@ def _load_zip(zf: zipfile.ZipFile, where: str) -> RunRecord:
                 raise RecordError(f"{where}: signal '{name}' has shape {shape}, expected (K or K+1, ...) with K = {K}")
             if dtype.kind not in "biuf":
                 raise RecordError(f"{where}: signal '{name}' has dtype {dtype}, expected real numbers")
+    for key, (info, shape, _f, dtype, offset) in headers.items():
+        nbytes = int(np.prod(shape, dtype=np.float64) * dtype.itemsize)
+        if info.file_size != offset + nbytes:
+            raise RecordError(
+                f"{where}: member '{key}' declares {info.file_size} bytes in the archive, its header {offset + nbytes}"
+            )
+        total += nbytes
     if total > MAX_RECORD_BYTES:
         raise RecordError(f"{where}: the arrays would take {total} bytes, more than the limit of {MAX_RECORD_BYTES}")
     data = {key: _read_member(zf, *h, where) for key, h in headers.items()}
