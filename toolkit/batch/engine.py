@@ -1,0 +1,601 @@
+"""The batch engine's Python API: :func:`batch_structure` (one robot, its closed form checked
+against Pinocchio), :func:`simulate_batch` (many runs of one law, per-run parameters as arrays),
+:class:`BatchResult` (bounded per-run outputs, optional decimated traces).
+
+Two engines give the same numbers: ``"numba"`` (compiled kernels on the planar 2R closed form,
+parallel over runs) and ``"python"`` (each run through ``simulate(Plant(robot, LuGre), law)`` with
+Pinocchio's ABA, one after another: the reference path, and the path of 2-DoF models the closed
+form does not cover). ``engine="auto"`` picks the first when the model allows it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..closed_form import Planar2R, planar2r_from_model
+from ..errors import InputError, ModelStructureError, ToolkitError
+from ..model import RobotModel, load_model
+from . import _kernels as kr
+from .params import (
+    DEFAULT_DU_THRESHOLD,
+    DEFAULT_HF_WINDOW,
+    LAW_PARAM_NAMES,
+    LAW_PARAMS,
+    broadcast,
+    n_runs,
+)
+from .reference import model_variant, plane_basis, python_run, record_metrics
+
+__all__ = [
+    "BatchStructure",
+    "BatchResult",
+    "BatchTraces",
+    "batch_structure",
+    "simulate_batch",
+    "resolve_params",
+    "check_closed_form",
+    "set_threads",
+    "get_threads",
+    "STOP_REASONS",
+    "VARIANTS",
+    "CHECK_RTOL",
+]
+
+CHECK_RTOL = 1e-10  # closed form against Pinocchio, relative to the largest entry
+STOP_REASONS = {
+    kr.STOP_NONE: "completed",
+    kr.STOP_FUNNEL: "the error left the funnel (|e| >= rho at a sample; the barrier law stops)",
+    kr.STOP_TORQUE: "non-finite torque from the controller",
+    kr.STOP_STATE: "non-finite plant state (or a numerical failure of the plant)",
+    kr.STOP_INITIAL: "initial error outside the funnel (|e(0)| >= rho(0)); refused",
+}
+VARIANTS = {
+    "smc": ("consistent", "printed"),
+    "ftsmc": ("consistent", "printed"),
+    "bsmc": ("printed", "consistent"),
+    "logblf": ("rbf", "exact"),
+}
+_PRINTED_OR_EXACT = {"printed", "exact"}
+_CF = ("m1", "m2", "I1", "I2", "c1", "p", "c2")
+
+
+# ------------------------------------------------------------------------------------------------
+# threads
+# ------------------------------------------------------------------------------------------------
+def set_threads(n: int | None = None) -> int:
+    """Threads of the parallel kernel for this thread of the process (numba.set_num_threads);
+    None: all of NUMBA_NUM_THREADS. Use ``set_threads(1)`` in a Dask worker process (or pass
+    ``threads=1`` to :func:`simulate_batch`, which then runs without the threading layer)."""
+    import numba
+
+    numba.set_num_threads(int(n) if n else numba.config.NUMBA_NUM_THREADS)
+    return numba.get_num_threads()
+
+
+def get_threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
+# ------------------------------------------------------------------------------------------------
+# structure
+# ------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BatchStructure:
+    """One robot for a batch. planar: its closed form (None if the model is not a planar 2R: the
+    batch then runs through Pinocchio); g_down: world -z projected on the plane [1] (gravity of
+    magnitude g is g * g_down); rbf_grid: RBF lattice points per axis (one per batch); check:
+    max relative error of the closed form against Pinocchio at the check states (M, C v + G, G);
+    reason: why the closed form does not apply (None if it does)."""
+
+    robot: RobotModel
+    planar: Planar2R | None
+    g_down: np.ndarray | None
+    rbf_grid: int = 5
+    check: dict = field(default_factory=dict)
+    reason: str | None = None
+
+
+def _cf_array(cf: dict, gravity: float, g_down) -> np.ndarray:
+    c1, p, c2 = (np.asarray(cf[k], dtype=float) for k in ("c1", "p", "c2"))
+    g = gravity * np.asarray(g_down)
+    return kr.cf_derive(
+        float(cf["m1"]), float(cf["m2"]), float(cf["I1"]), float(cf["I2"]), c1[0], c1[1], p[0], p[1], c2[0], c2[1],
+        float(cf["s2"]), g[0], g[1],
+    )  # fmt: skip
+
+
+def check_closed_form(robot: RobotModel, cf: dict, g_down, gravity: float, states: int = 32, seed: int = 0) -> dict:
+    """Compare the kernels' closed form (parameters cf, gravity [m/s^2]) with Pinocchio's CRBA,
+    RNEA(q, v, 0) and G of ``robot`` at ``states`` seeded random states (q inside the joint
+    limits, |v| <= 3 rad/s). Returns {"M", "nle", "G"}: max |difference| / max |Pinocchio| [1];
+    raises ModelStructureError above CHECK_RTOL."""
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    q = rng.uniform(lo, hi, size=(states, 2))
+    v = rng.uniform(-3.0, 3.0, size=(states, 2))
+    M, nle, G = kr.cf_eval(_cf_array(cf, gravity, g_down), q, v)
+    m = robot.model
+    d = m.createData()
+    Mp, Np, Gp = np.empty_like(M), np.empty_like(nle), np.empty_like(G)
+    for i in range(states):
+        A = pin.crba(m, d, q[i]).copy()
+        Mp[i] = np.triu(A) + np.triu(A, 1).T
+        Np[i] = pin.rnea(m, d, q[i], v[i], np.zeros(2))
+        Gp[i] = pin.computeGeneralizedGravity(m, d, q[i])
+    out = {}
+    for name, a, b in (("M", M, Mp), ("nle", nle, Np), ("G", G, Gp)):
+        scale = max(float(np.abs(b).max()), 1e-300)
+        out[name] = float(np.abs(a - b).max()) / scale if np.abs(b).max() > 0 else float(np.abs(a).max())
+    bad = {k: v for k, v in out.items() if not v <= CHECK_RTOL}
+    if bad:
+        raise ModelStructureError(
+            f"the planar closed form of {robot.urdf_path.name} disagrees with Pinocchio: relative errors "
+            + ", ".join(f"{k} {v:.3g}" for k, v in bad.items())
+            + f" (limit {CHECK_RTOL:g})"
+        )
+    return out
+
+
+def batch_structure(robot: RobotModel | None = None, *, rbf_grid: int = 5, check_states: int = 32) -> BatchStructure:
+    """The batch structure of ``robot`` (default: the bundled Scorbot). A planar 2R arm gets its
+    closed form, read off the model and checked against Pinocchio's M, C v + G and G (raises
+    ModelStructureError beyond CHECK_RTOL); any other 2-DoF model runs through Pinocchio."""
+    robot = robot or load_model(geometry=False)
+    if robot.model.nq != 2 or robot.model.nv != 2:
+        raise InputError(f"{robot.urdf_path.name}: a batch needs a 2-DoF arm (nq = {robot.model.nq})")
+    if not (isinstance(rbf_grid, (int, np.integer)) and 2 <= rbf_grid <= 30):
+        raise InputError(f"rbf_grid must be an integer in [2, 30], got {rbf_grid!r}")
+    try:
+        planar = planar2r_from_model(robot)
+    except ToolkitError as exc:
+        return BatchStructure(robot, None, None, int(rbf_grid), {}, str(exc))
+    _, e1, e2, _ = plane_basis(robot)
+    down = np.array([0.0, 0.0, -1.0])
+    g_down = np.array([down @ e1, down @ e2])
+    gravity = float(np.linalg.norm(robot.model.gravity.linear))
+    check = check_closed_form(robot, _nominal_cf(planar), g_down, gravity, check_states)
+    return BatchStructure(robot, planar, g_down, int(rbf_grid), check, None)
+
+
+def _nominal_cf(planar: Planar2R) -> dict:
+    return {
+        "m1": planar.m1, "m2": planar.m2, "I1": planar.I1, "I2": planar.I2,
+        "c1": np.array(planar.c1), "p": np.array(planar.p), "c2": np.array(planar.c2), "s2": planar.s2,
+    }  # fmt: skip
+
+
+# ------------------------------------------------------------------------------------------------
+# parameters
+# ------------------------------------------------------------------------------------------------
+def _defaults(structure: BatchStructure, law: str) -> dict:
+    """Defaults of every parameter (one run) from the toolkit's dataclasses."""
+    from ..controllers import LAWS
+    from ..friction import PAPER_LUGRE
+    from ..funnel import PAPER_FUNNEL
+    from ..plant import IntegratorSettings
+    from ..reference import PAPER_INITIAL_Q, PAPER_REFERENCE
+    from ..spec import plain
+
+    st = IntegratorSettings()
+    d = {
+        "gravity": float(np.linalg.norm(structure.robot.model.gravity.linear)),
+        "friction": 1.0,
+        **{k: PAPER_LUGRE.array(k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")},
+        "substeps": st.substeps,
+        "refine": st.refine,
+        "v_small": st.v_small,
+        "dv_rel": st.dv_rel,
+        "period": 1e-3,
+        "duration": 10.0,
+        "q0": [float(p) for p in PAPER_INITIAL_Q],
+        "dq0": [0.0, 0.0],
+        "z0": [0.0, 0.0],
+        "ref_amplitude": list(PAPER_REFERENCE.amplitude),
+        "ref_omega": list(PAPER_REFERENCE.omega),
+        "ref_offset": list(PAPER_REFERENCE.offset),
+        "dist_constant": [0.0, 0.0],
+        "dist_amplitude": [0.0, 0.0],
+        "dist_frequency": [0.0, 0.0],
+        "du_threshold": DEFAULT_DU_THRESHOLD,
+        "hf_window": DEFAULT_HF_WINDOW,
+    }
+    d.update(zip(("rho_0", "rho_ss", "alpha"), PAPER_FUNNEL.arrays(), strict=True))
+    if structure.planar is not None:
+        d.update(_nominal_cf(structure.planar))
+    lp = LAWS[law].params()
+    for name in LAW_PARAMS[law]:
+        if name in ("q_scale", "dq_scale"):
+            d[name] = float(getattr(lp.rbf, name))
+        elif name == "beta" and law == "logblf":
+            d[name] = [float(lp.beta)] * 2
+        elif name == "omega_n":
+            d[name] = float(lp.omega_n)
+        else:
+            v = getattr(lp, name)
+            if v is not None:
+                d[name] = np.array(plain(v), dtype=float)
+    return d
+
+
+def resolve_params(structure: BatchStructure, params: dict, law: str, n: int | None = None) -> dict:
+    """Every parameter of a batch as arrays (N,) or (N, 2): the defaults of the toolkit's
+    dataclasses, overridden by ``params``; derived defaults (M_n, kp, kd, rms_window) per run;
+    plus ``K`` (N,) steps and ``hf_window_samples`` (N,). Refuses unknown names with one line."""
+    if law not in LAW_PARAMS:
+        raise InputError(f"unknown law {law!r} for the batch engine (known: {', '.join(LAW_PARAMS)})")
+    params = dict(params or {})
+    foreign = sorted(k for k in params if k in LAW_PARAM_NAMES and k not in LAW_PARAMS[law])
+    if foreign:
+        raise InputError(f"{law} takes no parameter {', '.join(foreign)} (it takes: {', '.join(LAW_PARAMS[law])})")
+    if structure.planar is None:
+        cf_given = sorted(k for k in params if k in _CF)
+        if cf_given:
+            raise InputError(
+                f"{', '.join(cf_given)}: closed-form parameters need a planar 2R model ({structure.reason})"
+            )
+    N = n if n is not None else n_runs(params)
+    if not (isinstance(N, (int, np.integer)) and N >= 1):
+        raise InputError(f"the number of runs must be a positive integer, got {N!r}")
+    d = _defaults(structure, law)
+    out = {}
+    for name in set(d) | set(params):
+        if name == "s2":
+            out[name] = np.full(N, float(d[name]))
+            continue
+        out[name] = broadcast(name, params[name] if name in params else d[name], N)
+    T, dur = out["period"], out["duration"]
+    if np.any(T <= 0) or np.any(dur <= 0):
+        raise InputError("period and duration must be positive")
+    ratio = dur / T
+    K = np.rint(ratio).astype(np.int64)
+    if np.any(K < 1) or np.any(np.abs(K * T - dur) > 1e-9 * dur):
+        i = int(np.argmax((K < 1) | (np.abs(K * T - dur) > 1e-9 * dur)))
+        raise InputError(f"run {i}: duration {dur[i]:g} s is not a positive whole number of periods {T[i]:g} s")
+    out["K"] = K
+    for name in ("substeps", "refine"):
+        if np.any(out[name] < 1) or np.any(out[name] != np.round(out[name])):
+            raise InputError(f"{name} must be a positive integer per run")
+    if structure.planar is not None and (np.any(out["m1"] < 0) or np.any(out["m2"] <= 0)):
+        raise InputError("link masses must be positive (m1 >= 0, m2 > 0) [kg]")
+    if "rms_window" not in params:
+        out["rms_window"] = np.stack([0.2 * dur, dur], axis=1)
+    out["hf_window_samples"] = 2 * np.floor(out["hf_window"] / (2 * T) + 1e-9).astype(np.int64) + 1
+    needs_m0 = ("M_n" in LAW_PARAMS[law] and "M_n" not in params) or (
+        law == "pd" and ("kp" not in params or "kd" not in params)
+    )
+    if needs_m0:
+        M0 = _m0(structure, out, N)
+        if "M_n" in LAW_PARAMS[law] and "M_n" not in params:
+            out["M_n"] = M0
+        if law == "pd":
+            w = out["omega_n"][:, None]
+            if "kp" not in params:
+                out["kp"] = M0 * w**2
+            if "kd" not in params:
+                out["kd"] = 2 * M0 * w
+    return out
+
+
+def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
+    """M_ii(q = 0) [kg m^2] of each run's model (N, 2)."""
+    if structure.planar is None:
+        m = structure.robot.model
+        M = pin.crba(m, m.createData(), pin.neutral(m))
+        return np.tile(np.diag(M), (N, 1))
+    M0 = np.empty((N, 2))
+    z = np.zeros((1, 2))
+    for i in range(N):
+        cf = {k: out[k][i] for k in (*_CF, "s2")}
+        M, _, _ = kr.cf_eval(_cf_array(cf, 0.0, structure.g_down), z, z)
+        M0[i] = M[0, 0, 0], M[0, 1, 1]
+    return M0
+
+
+def _pack(structure: BatchStructure, full: dict, N: int) -> np.ndarray:
+    P = np.zeros((N, kr.NCOL))
+    for name, width in kr.FIELDS:
+        at = kr.COL[name]
+        if name == "g_plane":
+            P[:, at : at + 2] = full["gravity"][:, None] * structure.g_down[None, :]
+        elif name == "hf_window":
+            P[:, at] = full["hf_window_samples"]
+        elif name in full and full[name] is not None:
+            P[:, at : at + width] = np.asarray(full[name]).reshape(N, width)
+    return P
+
+
+# ------------------------------------------------------------------------------------------------
+# results
+# ------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BatchTraces:
+    """Every ``every``-th sample of the traced runs ``runs`` (R,), J = K_max // every + 1 slots,
+    NaN where a run has no such sample. t: (R, J) [s]. States at t_j: q (R, J, 2) [rad], dq
+    [rad/s], z [rad]. Values held on [t_j, t_j + T) (steps j * every < K): u [N m], tau_dist [N m],
+    s (the law's surface: s, S, or z2 of logblf), F_hat [rad/s^2], W_norm [1], sigma_hat, aux
+    (known model: ds_target; logblf: V), each (R, J, 2)."""
+
+    every: int
+    runs: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    z: np.ndarray
+    u: np.ndarray
+    tau_dist: np.ndarray
+    s: np.ndarray
+    F_hat: np.ndarray
+    W_norm: np.ndarray
+    sigma_hat: np.ndarray
+    aux: np.ndarray
+
+    @property
+    def nbytes(self) -> int:
+        return sum(getattr(self, f).nbytes for f in ("t", "q", "dq", "z", "u", "tau_dist", "s", "F_hat", "W_norm",
+                                                      "sigma_hat", "aux"))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per run (N runs): completed (N,) bool; stop_step (N,) int (steps done: the run's samples are
+    0..stop_step); stop_code (N,) int (:data:`STOP_REASONS`); stop_time (N,) [s]; steps (N,) planned
+    K; refined_steps (N,) substeps the plant refined. metrics: name -> (N, 2) per joint: max_abs_xi
+    [1], violation_fraction [1], first_violation_time [s] (NaN: none), rms_error [rad] (over
+    rms_window), max_abs_xi_window [1] (max |xi| over rms_window), max_abs_u [N m],
+    total_variation_u [N m], hf_rms_u [N m] (RMS of u about its centred moving average over
+    hf_window), du_fraction [1] (share of steps with |u_k - u_k-1| > du_threshold), final_W_norm
+    [1], final_sigma_hat [rad/s^2 or as the law's sigma^] (NaN: the law has none). engine: "numba"
+    or "python"; wall_time [s]; threads used; traces: :class:`BatchTraces` or None."""
+
+    law: str
+    variant: str | None
+    engine: str
+    completed: np.ndarray
+    stop_step: np.ndarray
+    stop_code: np.ndarray
+    stop_time: np.ndarray
+    steps: np.ndarray
+    refined_steps: np.ndarray
+    metrics: dict
+    wall_time: float
+    threads: int
+    traces: BatchTraces | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.completed)
+
+    def stop_reason(self, i: int) -> str:
+        return STOP_REASONS[int(self.stop_code[i])]
+
+
+def _variant_code(law: str, variant: str | None) -> tuple[str | None, int]:
+    if law not in VARIANTS:
+        if variant is not None:
+            raise InputError(f"{law} has a single form; got variant {variant!r}")
+        return None, 0
+    v = variant if variant is not None else VARIANTS[law][0]
+    if v not in VARIANTS[law]:
+        raise InputError(f"{law} variant must be one of {', '.join(VARIANTS[law])}, got {v!r}")
+    return v, 1 if v in _PRINTED_OR_EXACT else 0
+
+
+def _trace_index(N: int, traces, trace_runs) -> tuple[int, np.ndarray]:
+    if traces is None:
+        return 0, np.full(N, -1, dtype=np.int64)
+    every = int(traces)
+    if every < 1:
+        raise InputError(f"traces must be a positive sample stride, got {traces!r}")
+    runs = np.arange(N) if trace_runs is None else np.unique(np.asarray(trace_runs, dtype=np.int64))
+    if runs.size and (runs.min() < 0 or runs.max() >= N):
+        raise InputError(f"trace_runs must index the {N} runs")
+    idx = np.full(N, -1, dtype=np.int64)
+    idx[runs] = np.arange(runs.size)
+    return every, idx
+
+
+def simulate_batch(
+    structure: BatchStructure,
+    params: dict | None = None,
+    law: str = "bsmc",
+    variant: str | None = None,
+    *,
+    n: int | None = None,
+    traces: int | None = None,
+    trace_runs=None,
+    threads: int | None = None,
+    engine: str = "auto",
+    check_runs: int = 4,
+) -> BatchResult:
+    """Run N runs of ``law`` (zero, pd, smc, ftsmc, bsmc, known_model, logblf) on the structure's
+    robot, with per-run ``params`` (name -> array, see :mod:`toolkit.batch.params`; N from their
+    leading dimension or ``n``). variant: the law's reading/form/estimate (default: the law's first).
+    traces: keep every traces-th sample (None: none; 1 with ``trace_runs=[i]``: the full record of
+    run i). threads: kernel threads (1: no threading layer, for Dask workers; None: numba's
+    setting). engine: "numba", "python" (reference path) or "auto". check_runs: how many of the
+    batch's distinct robot parameter rows are checked against Pinocchio before the run (the
+    nominal model is checked by :func:`batch_structure`)."""
+    v, vcode = _variant_code(law, variant)
+    full = resolve_params(structure, params or {}, law, n)
+    N = len(full["K"])
+    if engine == "auto":
+        engine = "numba" if structure.planar is not None else "python"
+    if engine not in ("numba", "python"):
+        raise InputError(f"engine must be 'numba', 'python' or 'auto', got {engine!r}")
+    if engine == "numba" and structure.planar is None:
+        raise ModelStructureError(f"the numba engine needs a planar 2R model: {structure.reason}")
+    every, tidx = _trace_index(N, traces, trace_runs)
+    if structure.planar is not None and check_runs > 0:
+        _check_rows(structure, full, N, check_runs)
+    if engine == "python":
+        return _run_python(structure, full, law, v, N, every, tidx)
+    return _run_numba(structure, full, law, v, vcode, N, every, tidx, threads)
+
+
+def _check_rows(structure, full, N, count):
+    """Check the closed form of up to ``count`` distinct parameter rows (the extremes of m2 first)
+    against Pinocchio models built with those parameters."""
+    keys = (*_CF, "gravity")
+    rows = np.concatenate([np.asarray(full[k]).reshape(N, -1) for k in keys], axis=1)
+    _, first = np.unique(rows, axis=0, return_index=True)
+    if first.size <= 1 and np.allclose(rows[0], rows[0]):
+        nominal = np.concatenate(
+            [np.ravel(_nominal_cf(structure.planar)[k]) for k in _CF]
+            + [[np.linalg.norm(structure.robot.model.gravity.linear)]]
+        )
+        if np.array_equal(rows[0], nominal):
+            return
+    m2 = full["m2"][first]
+    pick = list(dict.fromkeys([first[np.argmin(m2)], first[np.argmax(m2)], *first.tolist()]))[:count]
+    for i in pick:
+        cf = {k: full[k][i] for k in (*_CF, "s2")}
+        robot = model_variant(structure.robot, **{k: full[k][i] for k in _CF}, gravity=full["gravity"][i])
+        check_closed_form(robot, cf, structure.g_down, float(full["gravity"][i]), states=16, seed=int(i))
+
+
+def _centres(grid: int):
+    from ..params import Param
+    from ..rbf import RBFDesign, RBFNetwork
+
+    net = RBFNetwork(RBFDesign(grid=Param(int(grid), "1", "batch")))
+    return np.ascontiguousarray(net.centres), float(net._inv2s2)
+
+
+def _alloc_traces(N, full, every, tidx):
+    R = int((tidx >= 0).sum())
+    if every == 0 or R == 0:
+        return np.zeros((1, 1, 6)), np.zeros((1, 1, 14)), 0
+    J = int(full["K"].max()) // every + 1
+    return np.full((R, J, 6), np.nan), np.full((R, J, 14), np.nan), J
+
+
+def _traces(every, tidx, trx, trs, full):
+    runs = np.flatnonzero(tidx >= 0)
+    if every == 0 or runs.size == 0:
+        return None
+    J = trx.shape[1]
+    t = (np.arange(J)[None, :] * every) * full["period"][runs, None]
+    t = np.where(np.arange(J)[None, :] * every <= full["K"][runs, None], t, np.nan)
+    names = ("u", "tau_dist", "s", "F_hat", "W_norm", "sigma_hat", "aux")
+    step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(names)}
+    return BatchTraces(every, runs, t, trx[:, :, 0:2], trx[:, :, 2:4], trx[:, :, 4:6], **step)
+
+
+def _result(law, v, engine, outf, outi, wall, threads, traces):
+    metrics = {name: outf[:, 2 * i : 2 * i + 2].copy() for i, name in enumerate(kr.OUT_FIELDS)}
+    return BatchResult(
+        law=law,
+        variant=v,
+        engine=engine,
+        completed=outi[:, 1] == kr.STOP_NONE,
+        stop_step=outi[:, 0].copy(),
+        stop_code=outi[:, 1].copy(),
+        stop_time=outf[:, kr._OSTOP].copy(),
+        steps=outi[:, 2].copy(),
+        refined_steps=outi[:, 3].copy(),
+        metrics=metrics,
+        wall_time=wall,
+        threads=threads,
+        traces=traces,
+    )
+
+
+def _run_numba(structure, full, law, v, vcode, N, every, tidx, threads):
+    P = _pack(structure, full, N)
+    cen, inv2s2 = _centres(structure.rbf_grid)
+    outf = np.zeros((N, kr.NOUT))
+    outi = np.zeros((N, len(kr.OUT_INT)), dtype=np.int64)
+    trx, trs, _ = _alloc_traces(N, full, every, tidx)
+    K = full["K"]
+    code = kr.LAW_CODES[law]
+    t0 = time.perf_counter()
+    if threads == 1 or N == 1:
+        kr.run_serial(code, vcode, P, K, cen, inv2s2, outf, outi, every, trx, trs, tidx)
+        used = 1
+    else:
+        import numba
+
+        before = numba.get_num_threads()
+        if threads is not None:
+            numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
+        used = numba.get_num_threads()
+        order = np.random.default_rng(0).permutation(N).astype(np.int64)  # balances early stops
+        try:
+            kr.run_parallel(code, vcode, P, K, cen, inv2s2, outf, outi, every, trx, trs, tidx, order)
+        finally:
+            numba.set_num_threads(before)
+    wall = time.perf_counter() - t0
+    return _result(law, v, "numba", outf, outi, wall, used, _traces(every, tidx, trx, trs, full))
+
+
+def _row(full: dict, i: int) -> dict:
+    return {k: (v[i] if v is not None else None) for k, v in full.items()}
+
+
+def _run_python(structure, full, law, v, N, every, tidx):
+    outf = np.full((N, kr.NOUT), np.nan)
+    outi = np.zeros((N, len(kr.OUT_INT)), dtype=np.int64)
+    trx, trs, J = _alloc_traces(N, full, every, tidx)
+    t0 = time.perf_counter()
+    base = None
+    for i in range(N):
+        row = _row(full, i)
+        if structure.planar is not None:
+            robot = model_variant(structure.robot, **{k: row[k] for k in _CF}, gravity=row["gravity"])
+        else:
+            if base is None or base[0] != row["gravity"]:
+                m = pin.Model(structure.robot.model)
+                m.gravity = pin.Motion(np.array([0.0, 0.0, -float(row["gravity"]), 0.0, 0.0, 0.0]))
+                base = (row["gravity"], dataclasses.replace(structure.robot, model=m))
+            robot = base[1]
+        rec = python_run(robot, law, v, row, structure.rbf_grid)
+        T = row["period"]
+        if rec is None:  # refused: initial error outside the funnel
+            outi[i] = 0, kr.STOP_INITIAL, row["K"], 0
+            outf[i, kr._OSTOP] = 0.0
+            continue
+        cut = int(rec.meta["steps"])
+        reason = rec.meta["stop_reason"] or ""
+        if rec.meta["complete"]:
+            code = kr.STOP_NONE
+        elif "funnel" in reason:
+            code = kr.STOP_FUNNEL
+        elif "torque" in reason or "controller" in reason:
+            code = kr.STOP_TORQUE
+        else:
+            code = kr.STOP_STATE
+        outi[i] = cut, code, row["K"], 0
+        outf[i, kr._OSTOP] = cut * T
+        row["hf_window_samples"] = full["hf_window_samples"][i]
+        met = record_metrics(rec, row)
+        for j, name in enumerate(kr.OUT_FIELDS):
+            outf[i, 2 * j : 2 * j + 2] = met[name]
+        if every and tidx[i] >= 0:
+            _fill_trace(trx, trs, tidx[i], every, rec, law)
+    wall = time.perf_counter() - t0
+    return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full))
+
+
+def _fill_trace(trx, trs, r, every, rec, law):
+    ns = len(rec.t)
+    js = np.arange(0, ns, every)
+    trx[r, : len(js), 0:2] = rec.q[js]
+    trx[r, : len(js), 2:4] = rec.dq[js]
+    trx[r, : len(js), 4:6] = rec.z[js]
+    ks = np.arange(0, len(rec.u), every)
+    trs[r, : len(ks), 0:2] = rec.u[ks]
+    trs[r, : len(ks), 2:4] = rec.tau_dist[ks]
+    sig = rec.signals
+    for col, names in ((4, ("s", "z2")), (6, ("F_hat",)), (8, ("W_norm",)), (10, ("sigma_hat",)),
+                       (12, ("ds_target", "V"))):  # fmt: skip
+        for nm in names:
+            if nm in sig:
+                trs[r, : len(ks), col : col + 2] = sig[nm][ks]
