@@ -429,3 +429,59 @@ def test_structure_checked_before_masses_in_process(tmp_path):
         load_model(p, dof=2)
     with pytest.raises(UrdfError, match="negative mass"):
         load_model(p)
+
+
+def test_impossible_inertia_on_fixed_base_loads(tmp_path):
+    """The base welded to the world never moves: its inertia enters neither M, C nor G, so a
+    sloppy one (as on several example-robot-data bases) is not a reason to refuse."""
+    xml = sub(
+        '<link name="base_link">',
+        '<link name="base_link">\n    <inertial><mass value="1"/>'
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="3e-6"/></inertial>',
+    )
+    out = loads(tmp_path, xml)
+    assert_allclose(out["M"], _reference_M(XML, [0.3, -0.2]), rtol=1e-14, err_msg="M with a sloppy fixed base")
+
+
+def test_unreadable_mesh_is_one_error_and_silent(tmp_path, capfd):
+    """assimp's own complaint about a broken mesh never reaches fd 2; the error says what failed."""
+    p = _package(tmp_path, "package://my_arm/meshes/box.stl")
+    (tmp_path / "my_arm" / "meshes" / "box.stl").write_bytes(b"\x00garbage, not a mesh\x00" * 3)
+    try:
+        load_model(p, geometry=True)
+    except UrdfError as exc:
+        assert "\n" not in str(exc) and "geometry" in str(exc), str(exc)
+    else:
+        pytest.fail("a broken mesh loaded")
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == "", f"printed: {captured.err!r} {captured.out!r}"
+
+
+def test_urdfdom_messages_silent_in_process(tmp_path, capfd):
+    """urdfdom prints its complaint about a revolute joint without <limit> on fd 2 (checked
+    on raw Pinocchio in a child process); through load_model nothing reaches fd 1 or 2, and
+    the one-line error carries urdfdom's words."""
+    xml = sub(
+        '<limit lower="-2.2689280275926285" upper="2.2689280275926285" effort="150" velocity="3"/>\n  </joint>\n\n'
+        '  <link name="forearm">',
+        '</joint>\n\n  <link name="forearm">',
+    )
+    p = tmp_path / "nolimit.urdf"
+    p.write_text(xml)
+    raw = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import sys, pinocchio as pin\ntry: pin.buildModelFromUrdf(sys.argv[1])\nexcept Exception: pass",
+            str(p),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert len(raw.stderr.splitlines()) >= 2, f"reference: urdfdom should print here, got {raw.stderr!r}"
+    with pytest.raises(UrdfError, match="limit") as err:
+        load_model(p, geometry=False)
+    assert "\n" not in str(err.value)
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == "", f"printed: {captured.err!r} {captured.out!r}"
