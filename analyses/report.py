@@ -1,7 +1,12 @@
-"""The one-page report of the main job: ``results/index.html``, with the consistency table, the
-coupling figures, the reproduction's figures and metrics, the audit's verdicts and the replay of
-the three controllers (``results/replay/replay.html``, embedded and linked). Reads what the other
-analyses wrote; writes the replay if its records exist.
+"""The one-page report of the main job: ``results/index.html``. Findings first (the paper's claims,
+each with its verdict and the number that decides it, computed from the analyses' JSON outputs by
+``_report_claims``), then the reproduction of Figs. 3-6 beside what the paper's figures show, the
+replay of the paper's three controllers (``results/replay/replay.html``, written here), the audit,
+the parameters and gains of every run with their provenance, the model check with tolerances, the
+coupling term and the bounds of eqs. 4-5, any study or other output folder found under the
+results (shown from its files), the benchmarks if they ran, and an index of every file. Every
+table links the file it came from; a figure opens its SVG. Reads what the other analyses wrote;
+a section whose files are missing is left out.
 
     python analyses/report.py [--results DIR] [--fps N]
 """
@@ -9,135 +14,709 @@ analyses wrote; writes the replay if its records exist.
 from __future__ import annotations
 
 import argparse
+import datetime as _dt
 import html
 import json
+import platform
+import shlex
+import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
+
+import _report_claims as claims_mod
 
 from toolkit import ToolkitError, __version__
 from toolkit.io import write_text
 from toolkit.record import load_record
-from toolkit.replay import replay_html
+
+KNOWN_DIRS = {"model_check", "coupling", "reproduction", "audit", "replay", "bench", "report"}
+REPLAY_RUNS = ("smc", "ftsmc", "bsmc")  # the paper's three controllers (Figs. 3-6)
+EQUAL_RTOL = 1e-9  # model check: an "equal" row passes when max relative error <= this (choice)
+DIFFER_RTOL = 1e-6  # model check: a "differ" row passes when max relative error >= this (choice)
+
+# What the paper's figures show (PAPER.md §11: axes read off the paper's text layer; claims from its text)
+PAPER_FIGURES = {
+    "fig3_tracking_smc_ftsmc": (
+        "fig-tracking",
+        "Fig. 3 (a), (b): q_1, q_2 of SMC (dashed) and FTSMC (solid) against q_d, axis ±0.15 rad. Claim: FTSMC "
+        "tracks slightly better than SMC.",
+        ["ftsmc-better"],
+    ),
+    "fig4_tracking_bsmc": (
+        "fig-tracking-bsmc",
+        "Fig. 4 (a), (b): q_1, q_2 of BSMC against q_d, axis ±0.15 rad.",
+        [],
+    ),
+    "fig5a_errors": (
+        "fig-errors",
+        "Fig. 4 (c), (d): e_1, e_2 of SMC, FTSMC, BSMC with ±ρ_i(t) from t = 0, axis ±0.25 rad. Claim: SMC and "
+        "FTSMC leave the funnel once it narrows, BSMC stays inside.",
+        ["bsmc-funnel", "smc-leaves", "ftsmc-leaves"],
+    ),
+    "fig5_xi": (
+        "fig-xi",
+        "Fig. 5 (a): |ξ_1| (solid), |ξ_2| (dashed) of BSMC, axis 0 to 1.2. Claim: |ξ_i| < 1.",
+        ["bsmc-funnel"],
+    ),
+    "fig5bc_adaptation": (
+        "fig-adaptation",
+        "Fig. 5 (b), (c): Ŵ_f1, Ŵ_f2 (axis 0 to 2.0) and σ̂_1, σ̂_2 (axis 0 to 1.0). Claim: the estimates stay bounded.",
+        ["estimates-bounded"],
+    ),
+    "fig6_inputs": (
+        "fig-inputs",
+        "Fig. 6: u_1, u_2 of SMC and FTSMC (axes −2 to 3 and −3 to 2 N m) and of BSMC (±1.5 N m). Claim: BSMC's "
+        "inputs are smoother than FTSMC's.",
+        ["bsmc-smoother"],
+    ),
+}
+
+METRIC_HEADERS = {  # metrics.json key -> (header with unit, scale)
+    "max_abs_xi": ("max |ξ| [-]", 1.0),
+    "violation_fraction": ("time outside the funnel [%]", 100.0),
+    "first_violation_time": ("first exit [s]", 1.0),
+    "rms_error": ("RMS e over {win} [mrad]", 1e3),
+    "rms_error_2_10": ("RMS e over 2–10 s [mrad]", 1e3),
+    "max_abs_u": ("max |u| [N m]", 1.0),
+    "total_variation_u": ("total variation of u [N m]", 1.0),
+    "final_W_norm": ("final ‖Ŵ‖ [-]", 1.0),
+    "final_sigma_hat": ("final σ̂ [rad/s²]", 1.0),
+}
+
+CSS = """
+body{font-family:system-ui,sans-serif;max-width:1120px;margin:auto;padding:0 1.2em 2em;color:#222;line-height:1.4}
+h1{font-size:1.55em;margin:.6em 0 .2em}h2{font-size:1.25em;margin-top:1.8em;border-bottom:2px solid #ddd}
+h3{font-size:1.05em;margin:1.2em 0 .3em}
+table{border-collapse:collapse;font-size:13px;margin:.5em 0}td,th{border:1px solid #d6d6d6;padding:3px 7px;
+vertical-align:top}th{background:#f3f3f3;text-align:left}td.num{text-align:right;font-variant-numeric:tabular-nums}
+.verdict{display:inline-block;padding:1px 8px;border-radius:10px;font-weight:600;font-size:12px;white-space:nowrap}
+.verdict.holds{background:#d9f2dd;color:#135c1f}.verdict.fails{background:#fbdcdc;color:#8a1414}
+.verdict.depends{background:#fff0c8;color:#7a5400}.verdict.stated{background:#e6e6e6;color:#333}
+.pass{color:#135c1f;font-weight:600}.fail{color:#8a1414;font-weight:600}
+.src{font-size:12px;color:#555}.src a{color:#2456a6}
+.figrow{display:grid;grid-template-columns:minmax(0,2.1fr) minmax(0,1fr);gap:14px;align-items:start;margin:1em 0}
+.figrow img,.fig img{width:100%;border:1px solid #e3e3e3}.note{font-size:13px;background:#f7f7f7;padding:8px 10px;
+border-left:3px solid #bbb}.fig{margin:1em 0}.fig.half{display:inline-block;width:49%;vertical-align:top}
+figcaption{font-size:12px;color:#444}details summary{cursor:pointer;color:#2456a6}
+.prov{font-size:11px;padding:0 4px;border-radius:3px}.prov.paper{background:#d9f2dd}.prov.reading{background:#fff0c8}
+.prov.choice{background:#e3e8f8}footer{margin-top:3em;font-size:12px;color:#444;border-top:1px solid #ccc}
+#summary p{margin:.3em 0}nav a{margin-right:.8em}
+"""
 
 
-def _fmt(x) -> str:
-    if x is None:
-        return "–"
-    if isinstance(x, float):
-        return f"{x:.4g}"
+def _esc(x) -> str:
     return html.escape(str(x))
 
 
-def _table(header, rows) -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{_fmt(c)}</td>" for c in row) + "</tr>" for row in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
+def _fmt(x, scale: float = 1.0) -> str:
+    if x is None or x == "":
+        return "–"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float)):
+        v = x * scale
+        return f"{v:.4g}" if v != 0 else "0"
+    if isinstance(x, list) and all(isinstance(v, (int, float)) for v in x):
+        return ", ".join(_fmt(v, scale) for v in x)
+    return _esc(x)
 
 
-def _fig(rel: str, caption: str) -> str:
-    cap = html.escape(caption)
-    return f'<figure><a href="{rel}"><img src="{rel}" alt="{cap}"></a><figcaption>{cap}</figcaption></figure>'
+def _table(header, rows, numeric=None) -> str:
+    head = "".join(f"<th>{h}</th>" for h in header)
+    body = []
+    for row in rows:
+        cells = []
+        for k, c in enumerate(row):
+            cls = ' class="num"' if numeric and k in numeric else ""
+            cells.append(f"<td{cls}>{c}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
-def write_replay(results: Path, fps: float) -> dict | None:
-    runs = results / "reproduction" / "runs"
-    names = ("smc", "ftsmc", "bsmc")
-    if not all((runs / f"{n}.npz").is_file() for n in names):
+class Page:
+    """Links only to files that exist under the results folder (relative paths)."""
+
+    def __init__(self, results: Path):
+        self.results = results
+
+    def has(self, rel: str) -> bool:
+        return (self.results / rel).is_file()
+
+    def link(self, rel: str, text: str | None = None) -> str:
+        if not self.has(rel):
+            return _esc(text or rel)
+        return f'<a href="{_esc(rel)}">{_esc(text or Path(rel).name)}</a>'
+
+    def sources(self, *rels: str) -> str:
+        found = [self.link(r) for r in rels if self.has(r)]
+        return f'<p class="src">data: {" · ".join(found)}</p>' if found else ""
+
+    def figure(self, stem: str, caption: str, cls: str = "fig") -> str:
+        png, svg = f"{stem}.png", f"{stem}.svg"
+        if not self.has(png):
+            return ""
+        target = svg if self.has(svg) else png
+        return (
+            f'<figure class="{cls}"><a href="{_esc(target)}"><img src="{_esc(png)}" alt="{_esc(caption)}"></a>'
+            f"<figcaption>{_esc(caption)} (click: {_esc(Path(target).suffix[1:].upper())})</figcaption></figure>"
+        )
+
+
+def _json(path: Path):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _badge(verdict: str) -> str:
+    return f'<span class="verdict {claims_mod.verdict_class(verdict)}">{_esc(verdict)}</span>'
+
+
+# ---------------------------------------------------------------- sections
+
+
+def findings_section(claims: list[dict]) -> str:
+    if not claims:
+        return '<section id="summary"><h2>Findings</h2><p>No analysis output found.</p></section>'
+    counts = {}
+    for c in claims:
+        counts[claims_mod.verdict_class(c["verdict"])] = counts.get(claims_mod.verdict_class(c["verdict"]), 0) + 1
+    words = {"holds": "hold", "fails": "do not hold", "depends": "depend on a reading", "stated": "stated only"}
+    summary = ", ".join(f"{n} {words[k]}" for k, n in counts.items())
+    rows = [
+        [
+            f'<a href="#{_esc(c["section"])}">{_esc(c["claim"])}</a><br><span class="src">{_esc(c["where"])}</span>',
+            _badge(c["verdict"]),
+            _esc(c["number"]),
+            f'<a href="{_esc(c["source"])}">{_esc(Path(c["source"]).name)}</a>',
+        ]
+        for c in claims
+    ]
+    return (
+        '<section id="summary"><h2>Findings</h2>'
+        f"<p><b>{len(claims)} claims checked: {summary}.</b> Each verdict is computed from the file in the last "
+        "column; the claim links to the section that shows it.</p>"
+        + _table(["claim (paper)", "verdict", "deciding number", "from"], rows).replace(
+            "<table>", '<table class="claims">'
+        )
+        + "</section>"
+    )
+
+
+def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[dict]) -> str:
+    roles = claims_mod.run_roles(metrics, records)
+    label = {r: lab for law in roles.values() for r, lab in law.items()}
+    win = metrics.get("rms_window")
+    keys = [k for k in metrics.get("units", {})]
+    header = ["run (law, reading)", "joint"]
+    scales = []
+    for k in keys:
+        h, s = METRIC_HEADERS.get(k, (f"{k} [{metrics['units'][k]}]", 1.0))
+        header.append(_esc(h.format(win=f"{win[0]:g}–{win[1]:g} s" if win else "the window")))
+        scales.append(s)
+    header.append("inside the funnel")
+    rows = []
+    for run, c in metrics.get("controllers", {}).items():
+        for i, j in enumerate(c["joints"]):
+            inside = j.get("max_abs_xi", 2) < 1
+            rows.append(
+                [
+                    f"<b>{_esc(run)}</b><br><span class='src'>{_esc(label.get(run, run))}</span>",
+                    _esc(metrics["joints"][i]),
+                ]
+                + [_fmt(j.get(k), s) for k, s in zip(keys, scales, strict=True)]
+                + [f'<span class="{"pass" if inside else "fail"}">{"yes" if inside else "no"}</span>']
+            )
+    by_key = {c["key"]: c for c in claims}
+    parts = [
+        '<section id="reproduction"><h2>Reproduction of Figs. 3–6</h2>',
+        "<p>The paper's experiment (Section 4): q_d = 0.1 sin(2.5132 t) rad, q(0) = (−0.05, 0.05) rad, funnel of "
+        "eq. 41, 1 kHz. Runs of the same law under another reading of the paper are listed apart (e.g. "
+        "<i>bsmc_consistent</i>: BSMC with the Lyapunov-consistent reading of eqs. 27–28, PAPER.md §7). "
+        "Every parameter of every run is in <a href='#parameters'>Parameters</a>.</p>",
+        _table(header, rows, numeric=set(range(2, 2 + len(keys)))),
+        page.sources("reproduction/metrics.csv", "reproduction/metrics.json")
+        + '<p class="src">runs: '
+        + " · ".join(page.link(f"reproduction/runs/{r}.npz") for r in metrics.get("controllers", {}))
+        + "</p>",
+    ]
+    for stem, (anchor, note, keys_) in PAPER_FIGURES.items():
+        fig = page.figure(f"reproduction/{stem}", stem.replace("_", " "))
+        if not fig:
+            continue
+        verdicts = "".join(
+            f"<p>{_badge(by_key[k]['verdict'])} {_esc(by_key[k]['claim'])}: {_esc(by_key[k]['number'])}</p>"
+            for k in keys_
+            if k in by_key
+        )
+        parts.append(
+            f'<div class="figrow" id="{anchor}">{fig}<div class="note"><b>The paper shows</b> {_esc(note)}'
+            f"<br><b>Here</b>{verdicts or ' (no claim decided by this figure)'}</div></div>"
+        )
+    return "\n".join(parts) + "</section>"
+
+
+def write_replay(results: Path, fps: float, records: dict) -> dict | None:
+    from toolkit.replay import replay_html
+
+    if not all(n in records for n in REPLAY_RUNS):
         return None
     page, info = replay_html(
-        {n: load_record(runs / f"{n}.npz") for n in names},
-        fps=fps,
-        title="Scorbot: SMC, FTSMC and BSMC on the paper's scenario",
+        {n: records[n] for n in REPLAY_RUNS}, fps=fps, title="Scorbot: SMC, FTSMC and BSMC on the paper's scenario"
     )
     write_text(results / "replay" / "replay.html", page)
-    return {"size_bytes": len(page.encode("utf-8")), "duration": info.duration}
+    return {"size_bytes": len(page.encode("utf-8")), "duration": info.duration, "mode": info.mode}
 
 
-def build(results: Path, fps: float = 30.0) -> Path:
+def replay_section(page: Page, rp: dict | None) -> str:
+    if not rp:
+        return ""
+    bench = _json(page.results / "bench" / "bench_replay.json") or {}
+    load = (
+        f", loads in {bench['load_s_median']:.2f} s (median, {page.link('bench/bench_replay.json')})"
+        if ("load_s_median" in bench)
+        else ""
+    )
+    return (
+        '<section id="replay"><h2>Replay</h2>'
+        f"<p>{page.link('replay/replay.html')} — {rp['size_bytes'] / 1e6:.2f} MB, {rp['duration']:.1f} s, offline "
+        f"(no server, no network){load}. Play/pause and the time slider are under the 3-D view; the plot beside it "
+        f"shows {'ξ_i = e_i/ρ_i' if rp['mode'] == 'xi' else 'e_i with ±ρ_i'} with a cursor at the shown time. "
+        "Ghost arms follow q_d; the black segment joins each tip to its desired tip.</p>"
+        "<iframe src='replay/replay.html' title='replay' style='width:100%;height:640px;border:1px solid #ccc'>"
+        "</iframe></section>"
+    )
+
+
+def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
+    by = {c["section"]: c for c in claims}
+    rows = []
+    for it in audit.get("items", []):
+        sid = f"audit-{claims_mod.slug(it['item'])}"
+        c = by.get(sid, {})
+        measured = json.dumps(it.get("measured", {}), indent=1)
+        rows.append(
+            [
+                f'<span id="{sid}"><b>{_esc(it["item"])}</b></span>',
+                _esc(it.get("claim", "")),
+                (_badge(c["verdict"]) + "<br>" if c else "") + _esc(it.get("verdict", "")),
+                f"<details><summary>numbers</summary><pre style='font-size:11px;white-space:pre-wrap'>"
+                f"{_esc(measured)}</pre></details>",
+            ]
+        )
     parts = [
-        f"<h1>Scorbot toolkit {__version__}: main job</h1>",
-        "<p>Han, Cheong &amp; Lee (2013), doi:10.1155/2013/978241. SI units throughout.</p>",
+        '<section id="audit"><h2>Audit of the paper</h2>',
+        "<p>Each item: what the paper says or assumes, the audit's own sentence, and the verdict the report "
+        "computes from the item's numbers (PAPER.md §10).</p>",
+        _table(["item", "the paper says", "verdict", "measured"], rows),
+        page.sources("audit/audit.json", "audit/audit.csv"),
     ]
-    mc = results / "model_check" / "consistency.json"
-    if mc.is_file():
-        d = json.loads(mc.read_text())
-        parts.append(f"<h2>Model check ({d['n_states']} states, closed form {html.escape(d['closed_form'])})</h2>")
-        parts.append(
-            _table(
-                ["quantity", "reference", "unit", "max abs", "max rel", "expect"],
-                [
-                    [r["quantity"], r["reference"], r["unit"], r["max_abs"], r["max_rel"], r["expect"]]
-                    for r in d["rows"]
-                ],
-            )
+    study = next((it["measured"]["study"] for it in audit.get("items", []) if "study" in it.get("measured", {})), None)
+    if study:
+        from toolkit.plotting import save_figure, varsigma_figure
+
+        save_figure(varsigma_figure(study), page.results / "report" / "varsigma")
+        stopped = [s for s in study if not s.get("complete")]
+        peaks = [max(s["max_abs_xi"]) for s in stopped]
+        which = ", ".join(f"{s['varsigma_1_s']:g}" for s in stopped)
+        where = f"(here {min(peaks):.3g} to {max(peaks):.3g} for ς = {which} 1/s)" if stopped else "(none stopped)"
+        note = (
+            "Each point is the run's recorded max |ξ|. A run stops at the first sample with |ξ| ≥ 1, and its error "
+            f"there is already past the barrier, so a stopped run's max |ξ| exceeds 1 {where}. The audit's own "
+            f"figure ({page.link('audit/varsigma.svg', 'audit/varsigma.svg')}) draws a stopped run at 1 on its "
+            "whole-run line and at its value on the t ≥ 1 s line, which is why one line seemed clipped at 1 while "
+            "the other went past it; this one draws both at their value, on a log axis, open markers for stopped "
+            "runs."
         )
-        sk = d["skew_residual"]
         parts.append(
-            f"<p>Skew residual max|N + N<sup>T</sup>|, N = Ṁ − 2C: Pinocchio's C {_fmt(sk['pinocchio'])}, "
-            f"printed C {_fmt(sk['printed'])} kg m²/s.</p>"
+            f'<div class="figrow" id="varsigma">{page.figure("report/varsigma", "max |ξ| against ς (from audit.json)")}'
+            f'<div class="note">{note}</div></div>'
         )
-        parts.append(_fig("model_check/model_check.png", "error distributions; printed minus Christoffel C"))
-    cp = results / "coupling" / "reference.json"
-    if cp.is_file():
-        d = json.loads(cp.read_text())
-        parts.append("<h2>Coupling term R<sub>i</sub> (eq. 3) on the paper's reference</h2>")
-        keys = ["tau", "R", "inertial", "mismatch", "velocity", "gravity"]
-        parts.append(
-            _table(
-                ["joint", *[f"peak {k} [N m]" for k in keys], "peak |R|/|τ|"],
-                [[j["name"], *[j["peak"][k] for k in keys], j["peak_ratio_R_tau"]] for j in d["joints"]],
-            )
-        )
-        for rel, cap in (
-            ("coupling/coupling_joint1.png", "joint 1: τ, R and its parts"),
-            ("coupling/coupling_joint2.png", "joint 2: τ, R and its parts"),
-            ("coupling/sweep.png", "sweep over amplitude and frequency"),
-            ("coupling/nominal.png", "against the nominal configuration"),
+    return "\n".join(parts) + "</section>"
+
+
+def _flatten(d, prefix=""):
+    """(dotted key, value, unit, source) leaves of a meta tree; a {"value", "unit", "source"} dict or
+    a list of them (per joint) is one leaf."""
+    if isinstance(d, dict) and "value" in d and ("source" in d or "unit" in d):
+        yield prefix, d["value"], d.get("unit", ""), d.get("source", "")
+    elif isinstance(d, list) and d and all(isinstance(x, dict) and "value" in x for x in d):
+        srcs = list(dict.fromkeys(x.get("source", "") for x in d))
+        yield prefix, [x["value"] for x in d], d[0].get("unit", ""), "; ".join(s for s in srcs if s)
+    elif isinstance(d, dict):
+        for k, v in d.items():
+            yield from _flatten(v, f"{prefix}.{k}" if prefix else str(k))
+    else:
+        yield prefix, d, "", ""
+
+
+SKIP_META = {"schema_version", "toolkit_version", "complete", "stop_reason", "stop_time", "wall_time", "steps"}
+
+
+def _params(meta: dict) -> dict:
+    tree = meta["scenario"] if isinstance(meta.get("scenario"), dict) else {k: v for k, v in meta.items()}
+    return {k: (v, u, s) for k, v, u, s in _flatten({k: v for k, v in tree.items() if k not in SKIP_META})}
+
+
+def _prov(source: str) -> str:
+    kind = source.split(":", 1)[0].strip().lower() if ":" in source else ""
+    tag = f'<span class="prov {kind}">{_esc(kind)}</span> ' if kind in ("paper", "reading", "choice") else ""
+    return tag + _esc(source)
+
+
+def _value(v) -> str:
+    if isinstance(v, (list, tuple)) and len(v) > 12:
+        return _esc(json.dumps(v[:12])[:-1] + ", …]")
+    if isinstance(v, (list, dict)):
+        return _esc(json.dumps(v, ensure_ascii=False))
+    return _fmt(v)
+
+
+def parameters_section(page: Page, records: dict) -> str:
+    if not records:
+        return ""
+    per = {name: _params(rec.meta) for name, rec in records.items()}
+    keys = list(dict.fromkeys(k for p in per.values() for k in p))
+    common, differ = [], []
+    for k in keys:
+        vals = [per[n].get(k) for n in per]
+        if all(v is not None for v in vals) and all(
+            json.dumps(v, default=str) == json.dumps(vals[0], default=str) for v in vals
         ):
-            parts.append(_fig(rel, cap))
-    mt = results / "reproduction" / "metrics.json"
-    if mt.is_file():
-        d = json.loads(mt.read_text())
-        parts.append("<h2>Reproduction of Figs. 3–6</h2>")
-        keys = list(d["units"])
-        rows = [
-            [name, d["joints"][i], *[j[k] for k in keys]]
-            for name, c in d["controllers"].items()
-            for i, j in enumerate(c["joints"])
+            common.append(k)
+        else:
+            differ.append(k)
+    rows_c = [
+        [
+            _esc(k),
+            _value(per[next(iter(per))][k][0]),
+            _esc(per[next(iter(per))][k][1]),
+            _prov(str(per[next(iter(per))][k][2])),
         ]
-        parts.append(_table(["controller", "joint", *keys], rows))
-        parts.append("<p>Units: " + "; ".join(f"{k}: {html.escape(v)}" for k, v in d["units"].items()) + "</p>")
-        for stem, cap in (
-            ("fig3_tracking_smc_ftsmc", "Fig. 3: SMC and FTSMC tracking"),
-            ("fig4_tracking_bsmc", "Fig. 4: BSMC tracking"),
-            ("fig5a_errors", "Fig. 5a: errors and ±ρ"),
-            ("fig5_xi", "|ξ|"),
-            ("fig5bc_adaptation", "Fig. 5b, c: ‖Ŵ‖ and σ̂"),
-            ("fig6_inputs", "Fig. 6: control inputs"),
-        ):
-            parts.append(_fig(f"reproduction/{stem}.png", cap))
-    au = results / "audit" / "audit.json"
-    if au.is_file():
-        items = json.loads(au.read_text())["items"]
-        parts.append("<h2>Audit of the paper</h2>")
-        parts.append(_table(["item", "claim", "verdict"], [[i["item"], i["claim"], i["verdict"]] for i in items]))
-        parts.append(_fig("audit/varsigma.png", "BSMC's max |ξ| against the boundary layer ς"))
-    rp = write_replay(results, fps)
-    if rp:
-        parts.append(
-            f"<h2>Replay</h2><p><a href='replay/replay.html'>replay/replay.html</a> "
-            f"({rp['size_bytes'] / 1e6:.2f} MB, {rp['duration']:.1f} s; offline, no server).</p>"
-            "<iframe src='replay/replay.html' style='width:100%;height:600px;border:1px solid #ccc'></iframe>"
+        for k in common
+    ]
+    rows_d = []
+    for name in per:
+        for k in differ:
+            if k in per[name]:
+                v, u, s = per[name][k]
+                rows_d.append([f"<b>{_esc(name)}</b>", _esc(k), _value(v), _esc(u), _prov(str(s))])
+    runs = " · ".join(page.link(f"reproduction/runs/{n}.npz") for n in records)
+    return (
+        '<section id="parameters"><h2>Parameters and gains, with provenance</h2>'
+        "<p>From each run record's metadata (the scenario it ran): <span class='prov paper'>paper</span> taken from "
+        "the paper, <span class='prov reading'>reading</span> interpreted from it, <span class='prov choice'>choice"
+        f"</span> not in the paper. Records: {runs}.</p>"
+        f"<h3>Per run ({len(rows_d)} values that differ between runs)</h3>"
+        + _table(["run", "parameter", "value (per joint)", "unit", "provenance"], rows_d)
+        + f"<details><summary>Common to all runs ({len(rows_c)} values)</summary>"
+        + _table(["parameter", "value (per joint)", "unit", "provenance"], rows_c)
+        + "</details></section>"
+    )
+
+
+def model_check_section(page: Page) -> str:
+    d = _json(page.results / "model_check" / "consistency.json")
+    if not d:
+        return ""
+    rows = []
+    for r in d["rows"]:
+        tol = r.get("tolerance")
+        if r["expect"] == "equal":
+            tol = EQUAL_RTOL if tol is None else tol
+            ok, crit = r["max_rel"] <= tol, f"≤ {tol:g}"
+        else:
+            tol = DIFFER_RTOL if tol is None else tol
+            ok, crit = r["max_rel"] >= tol, f"≥ {tol:g} (must differ)"
+        rows.append(
+            [
+                _esc(r["quantity"]),
+                _esc(r["reference"]),
+                _esc(r["unit"]),
+                _fmt(r["max_abs"]),
+                _fmt(r["max_rel"]),
+                crit,
+                f'<span class="{"pass" if ok else "fail"}">{"pass" if ok else "FAIL"}</span>',
+            ]
         )
-    page = (
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Scorbot toolkit: main job</title><style>"
-        "body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em}table{border-collapse:collapse;"
-        "font-size:12px;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px}figure{display:inline-block;"
-        "width:48%;margin:0.5%}figure img{width:100%}figcaption{font-size:12px;color:#444}</style></head><body>"
-        + "\n".join(parts)
+    sk = d.get("skew_residual", {})
+    for name, expect in (("pinocchio", "equal"), ("printed", "differ")):
+        if sk.get(name) is None:
+            continue
+        ok = sk[name] <= claims_mod.SKEW_TOL if expect == "equal" else sk[name] > claims_mod.SKEW_TOL
+        rows.append(
+            [
+                f"skew residual max |N + Nᵀ|, N = Ṁ − 2C ({name} C)",
+                "0 (skew-symmetric)",
+                "kg m²/s",
+                _fmt(sk[name]),
+                "–",
+                f"≤ {claims_mod.SKEW_TOL:g}" if expect == "equal" else f"> {claims_mod.SKEW_TOL:g} (must differ)",
+                f'<span class="{"pass" if ok else "fail"}">{"pass" if ok else "FAIL"}</span>',
+            ]
+        )
+    return (
+        f'<section id="model-check"><h2>Model check ({d["n_states"]} random states, closed form '
+        f"{_esc(d.get('closed_form', ''))})</h2><p>{_esc(d.get('error_definition', ''))}. Tolerances: the report's "
+        f"choice (float64 round-off over the sample: relative {EQUAL_RTOL:g} for rows that must agree; "
+        f"{DIFFER_RTOL:g} for rows that must differ), unless the file gives one.</p>"
+        + _table(
+            ["quantity", "reference", "unit", "max |error| [unit]", "max relative error [-]", "tolerance", "result"],
+            rows,
+            numeric={3, 4},
+        )
+        + page.sources("model_check/consistency.csv", "model_check/consistency.json")
+        + page.figure("model_check/model_check", "error distributions; printed minus Christoffel C over q2")
+        + "</section>"
+    )
+
+
+def coupling_section(page: Page) -> str:
+    d = _json(page.results / "coupling" / "reference.json")
+    if not d:
+        return ""
+    keys = ["tau", "R", "inertial", "mismatch", "velocity", "gravity"]
+    names = {"tau": "τ_i", "R": "R_i"}
+    rows = [
+        [_esc(j["name"]), *[_fmt(j["peak"].get(k)) for k in keys], _fmt(100 * j["peak_ratio_R_tau"])]
+        for j in d["joints"]
+    ]
+    ref = d.get("reference", {})
+    parts = [
+        '<section id="coupling"><h2>Coupling term R<sub>i</sub> (eq. 3) and the bounds of eqs. 4–5</h2>',
+        f"<p>On q_d = {ref.get('amplitude', '?')} sin(2π·{_fmt(ref.get('frequency'))} t) rad for "
+        f"{_fmt(ref.get('duration'))} s; split {_esc(d.get('split', ''))}, q̄ = {_esc(d.get('nominal', ''))} rad, "
+        f"{_esc(d.get('coriolis', ''))} C.</p>",
+        _table(
+            ["joint", *[f"peak |{names.get(k, k)}| [N m]" for k in keys], "peak |R_i| / peak |τ_i| [%]"],
+            rows,
+            numeric=set(range(1, 8)),
+        ),
+        page.sources("coupling/reference.csv", "coupling/reference.json", "coupling/splits.csv", "coupling/check.json"),
+    ]
+    b = _json(page.results / "coupling" / "bounds.json")
+    if b:
+        rows = []
+        for kind, v in b.get("eq4_inertia", {}).items():
+            if isinstance(v, dict) and "lambda_l" in v:
+                rows.append([_esc(kind.replace("_", " ")), _fmt(v["lambda_l"]), _fmt(v["lambda_h"])])
+        parts.append(
+            "<h3>Eq. 4: λ_l ≤ M_i ≤ λ_h [kg m²] (joint 1, joint 2)</h3>"
+            + _table(["over", "λ_l [kg m²]", "λ_h [kg m²]"], rows)
+        )
+        rows = []
+        for name, e in b.get("eq5_rho_u", {}).items():
+            env = e.get("envelope", {})
+            rows.append(
+                [
+                    f"<b>{_esc(name)}</b><br><span class='src'>{_esc(e.get('envelope_source', ''))}</span>",
+                    f"q ∈ [{_fmt(env.get('q_lo'))}] – [{_fmt(env.get('q_hi'))}] rad, "
+                    f"|q'| ≤ {_fmt(env.get('V'))} rad/s, |q''| ≤ {_fmt(env.get('A'))} rad/s²",
+                    _fmt(e.get("rho_u")),
+                    _fmt(e.get("rigid_body_part")),
+                    _fmt(e.get("friction_part")),
+                    _esc(e.get("disturbance", "")),
+                ]
+            )
+        parts.append(
+            "<h3>Eq. 5: the bound ρ_u ≥ |F_u| over a stated envelope</h3>"
+            + _table(
+                [
+                    "envelope",
+                    "range",
+                    "ρ_u [rad/s²]",
+                    "rigid-body part [rad/s²]",
+                    "friction part [rad/s²]",
+                    "disturbance",
+                ],
+                rows,
+            )
+            + page.sources("coupling/bounds.json")
+        )
+    for stem, cap in (
+        ("coupling_joint1", "joint 1: τ, R and its parts"),
+        ("coupling_joint2", "joint 2: τ, R and its parts"),
+        ("sweep", "peak |R|/|τ| and dominant part over amplitude and frequency"),
+        ("nominal", "peak |R| against the nominal configuration q̄"),
+    ):
+        parts.append(page.figure(f"coupling/{stem}", cap))
+    parts.append(page.sources("coupling/sweep.json", "coupling/nominal.json"))
+    return "\n".join(parts) + "</section>"
+
+
+def _scalars(d, prefix="", depth=0):
+    """(key, value) of the numbers, strings and short number lists of a JSON tree (for summaries)."""
+    if isinstance(d, dict) and depth < 3:
+        for k, v in d.items():
+            yield from _scalars(v, f"{prefix}.{k}" if prefix else str(k), depth + 1)
+    elif isinstance(d, (int, float, str, bool)) or d is None:
+        yield prefix, d
+    elif isinstance(d, list) and len(d) <= 6 and all(isinstance(x, (int, float)) for x in d):
+        yield prefix, d
+
+
+def folder_section(page: Page, folder: Path, title: str, anchor: str) -> str:
+    """A section drawn from whatever a folder holds: its figures (PNG, click: SVG), a summary of each
+    JSON file's top-level numbers, and links to every other file."""
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and not p.name.startswith("."))
+    if not files:
+        return ""
+    rel = lambda p: p.relative_to(page.results).as_posix()  # noqa: E731
+    parts = [f'<section id="{anchor}"><h2>{_esc(title)}</h2>']
+    for p in files:
+        if p.suffix == ".json":
+            d = _json(p)
+            if isinstance(d, dict):
+                for key in ("title", "description", "summary", "question", "store"):
+                    if isinstance(d.get(key), str):
+                        parts.append(f"<p><b>{_esc(key)}</b>: {_esc(d[key])}</p>")
+                rows = [[_esc(k), _fmt(v)] for k, v in list(_scalars(d))[:40]]
+                if rows:
+                    parts.append(f"<h3>{page.link(rel(p))}</h3>" + _table(["key", "value"], rows, numeric={1}))
+    figs = [
+        page.figure(rel(p)[: -len(".png")], rel(p)[: -len(".png")], "fig half") for p in files if p.suffix == ".png"
+    ]
+    parts.extend(figs)
+    others = [p for p in files if p.suffix not in (".png", ".svg")]
+    if others:
+        parts.append('<p class="src">files: ' + " · ".join(page.link(rel(p), rel(p)) for p in others) + "</p>")
+    return "\n".join(parts) + "</section>"
+
+
+def bench_section(page: Page) -> str:
+    folder = page.results / "bench"
+    files = sorted(folder.glob("*.json")) if folder.is_dir() else []
+    if not files:
+        return ""
+    parts = [
+        '<section id="bench"><h2>Benchmarks</h2><p>From the benchmark scripts\' own output files '
+        "(<code>make bench</code>); the machine is the one recorded in each file.</p>"
+    ]
+    for p in files:
+        d = _json(p)
+        if not isinstance(d, dict):
+            continue
+        machine = d.get("machine")
+        rows = [[_esc(k), _fmt(v)] for k, v in _scalars({k: v for k, v in d.items() if k != "machine"})]
+        parts.append(
+            f"<h3>{page.link(p.relative_to(page.results).as_posix())}</h3>"
+            + (
+                f"<p class='src'>machine: {_esc(', '.join(f'{k} {v}' for k, v in machine.items()))}</p>"
+                if isinstance(machine, dict)
+                else "<p class='src'>machine: not recorded in the file</p>"
+            )
+            + _table(["quantity (unit in the key: _s seconds, _bytes bytes)", "value"], rows, numeric={1})
+        )
+    return "\n".join(parts) + "</section>"
+
+
+def files_section(page: Page) -> str:
+    files = sorted(
+        p for p in page.results.rglob("*") if p.is_file() and not p.name.startswith(".") and p.name != "index.html"
+    )
+    rows = [
+        [
+            page.link(p.relative_to(page.results).as_posix(), p.relative_to(page.results).as_posix()),
+            _fmt(p.stat().st_size / 1e3),
+        ]
+        for p in files
+    ]
+    return (
+        '<section id="files"><h2>Every output file</h2><details><summary>'
+        + f"{len(rows)} files</summary>"
+        + _table(["file", "size [kB]"], rows, numeric={1})
+        + "</details></section>"
+    )
+
+
+def _git(root: Path) -> str:
+    try:
+        sha = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "not a git checkout"
+    return sha + (" (with uncommitted changes)" if dirty else "")
+
+
+def _version(dist: str) -> str:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def footer(command: str) -> str:
+    import numpy
+    import pinocchio
+
+    root = Path(__file__).resolve().parents[1]
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    versions = (
+        f"Python {platform.python_version()}, Pinocchio {pinocchio.__version__}, numpy {numpy.__version__}, "
+        f"meshcat {_version('meshcat')}, matplotlib {_version('matplotlib')}, toolkit {__version__}"
+    )
+    return (
+        f"<footer><p>Made {now} by <code>{_esc(command)}</code>; git commit {_esc(_git(root))}.</p>"
+        f"<p>{_esc(versions)}; {_esc(platform.platform())}.</p>"
+        "<p>Rerun: <code>make run</code> (or <code>python analyses/main.py</code>); this page alone: "
+        "<code>python analyses/report.py --results results</code>.</p></footer>"
+    )
+
+
+def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
+    results = Path(results)
+    page = Page(results)
+    metrics = _json(results / "reproduction" / "metrics.json")
+    audit = _json(results / "audit" / "audit.json")
+    records = {}
+    runs_dir = results / "reproduction" / "runs"
+    if metrics:
+        for name in metrics.get("controllers", {}):
+            if (runs_dir / f"{name}.npz").is_file():
+                records[name] = load_record(runs_dir / f"{name}.npz")
+    claims = (claims_mod.reproduction_claims(metrics, records) if metrics else []) + (
+        claims_mod.audit_claims(audit) if audit else []
+    )
+    rp = write_replay(results, fps, records)
+    extra = sorted(p for p in results.iterdir() if p.is_dir() and p.name not in KNOWN_DIRS) if results.is_dir() else []
+    sections = [
+        ("summary", "Findings", findings_section(claims)),
+        ("reproduction", "Reproduction", reproduction_section(page, metrics, records, claims) if metrics else ""),
+        ("replay", "Replay", replay_section(page, rp)),
+        ("audit", "Audit", audit_section(page, audit, claims) if audit else ""),
+        ("parameters", "Parameters", parameters_section(page, records)),
+        ("model-check", "Model check", model_check_section(page)),
+        ("coupling", "Coupling", coupling_section(page)),
+    ]
+    for folder in extra:  # studies and any other analysis output added later: drawn from their files
+        anchor = "study-" + claims_mod.slug(folder.name)
+        sections.append((anchor, folder.name, folder_section(page, folder, f"Study: {folder.name}", anchor)))
+    sections += [("bench", "Benchmarks", bench_section(page)), ("files", "Files", files_section(page))]
+    nav = "<nav>" + "".join(f'<a href="#{a}">{_esc(t)}</a>' for a, t, body in sections if body) + "</nav>"
+    command = command or shlex.join(["python", *sys.argv])
+    body = "\n".join(b for _, _, b in sections if b)
+    doc = (
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Scorbot toolkit: what the paper's "
+        f"claims come to</title><style>{CSS}</style></head><body>"
+        f"<h1>Han, Cheong &amp; Lee (2013) on a simulated Scorbot: what holds</h1>"
+        "<p class='src'>S. I. Han, J. Y. Cheong, J. M. Lee, Barrier Lyapunov function-based sliding mode control "
+        "for guaranteed tracking performance of robot manipulator, Math. Probl. Eng. 2013, 978241 "
+        f"(doi:10.1155/2013/978241). Scorbot toolkit {__version__}; SI units throughout.</p>"
+        + nav
+        + body
+        + footer(command)
         + "</body></html>"
     )
-    return write_text(results / "index.html", page)
+    return write_text(results / "index.html", doc)
 
 
 def main(argv=None) -> int:
