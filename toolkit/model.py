@@ -20,6 +20,7 @@ Every problem is one :class:`~toolkit.errors.UrdfError` (or ``ModelStructureErro
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import hashlib
 import os
 import sys
@@ -145,22 +146,25 @@ def _continuous_to_revolute(root: etree._Element) -> tuple[tuple[str, ...], tupl
 @contextlib.contextmanager
 def _captured_stderr():
     """Send fd 2 (and fd 1) to temporary files while C++ code prints on them; yields a dict
-    whose "text" holds what was printed to fd 2, once the block ends."""
+    whose "text" holds what was printed to fd 2, once the block ends. Process-wide while it
+    lasts (any thread's output to fd 1/2 goes to the files); a closed fd is left alone."""
     out: dict = {"text": ""}
     for s in (sys.stdout, sys.stderr):
         with contextlib.suppress(Exception):
             s.flush()
-    saved = [os.dup(1), os.dup(2)]
+    saved = {}
+    for fd in (1, 2):
+        with contextlib.suppress(OSError):
+            saved[fd] = fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 3)  # never 1 or 2 (one may be closed)
     with tempfile.TemporaryFile() as err, tempfile.TemporaryFile() as sink:
         try:
-            os.dup2(sink.fileno(), 1)
-            os.dup2(err.fileno(), 2)
+            for fd in saved:
+                os.dup2((sink if fd == 1 else err).fileno(), fd)
             yield out
         finally:
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for fd in saved:
-                os.close(fd)
+            for fd, copy in saved.items():
+                os.dup2(copy, fd)
+                os.close(copy)
             err.seek(0)
             out["text"] = err.read(4000).decode("utf-8", "replace")
 
