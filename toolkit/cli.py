@@ -203,6 +203,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     i.add_argument("--json", action="store_true")
     i.set_defaults(func=cmd_inspect)
+
+    from .commands_study import add_study_parser
+
+    add_study_parser(sub, _Parser)
     return p
 
 

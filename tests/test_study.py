@@ -1,0 +1,177 @@
+"""Studies (issue 11): a spec's runs rebuilt alone, a resumable Parquet store, Dask execution that
+survives a killed worker with the same result, and the CLI."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from toolkit import InputError
+from toolkit.metrics import run_metrics
+from toolkit.record import load_record
+from toolkit.study import StudySpec, read_store, run_study
+
+SPEC = """
+[study]
+name = "test-study"
+runs = 4
+seed = 7
+[base]
+"controller.name" = "bsmc"
+duration = 0.3
+[grid]
+"controller.varsigma" = [3.0, 10.0]
+[random]
+"robot.link_mass.forearm" = { uniform = [1.795, 5.385] }
+"initial.q" = { uniform = [-0.1, 0.1] }
+"""
+
+
+def cli(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return StudySpec.from_toml(SPEC)
+
+
+@pytest.fixture(scope="module")
+def reference_store(tmp_path_factory, spec):
+    out = tmp_path_factory.mktemp("study") / "ref"
+    res = run_study(spec, out, chunk_size=2)
+    assert res.runs_done == spec.total == 8 and res.runs_new == 8
+    return out
+
+
+def test_runs_follow_from_the_spec_and_their_index(spec):
+    a, b = spec.axis_values(5), spec.axis_values(5)
+    assert a == b, "a run's values are a function of (spec, index)"
+    assert spec.axis_values(5)["controller.varsigma"] == 10.0 and spec.axis_values(3)["controller.varsigma"] == 3.0
+    draws = np.array([spec.axis_values(k)["robot.link_mass.forearm"] for k in range(spec.total)])
+    assert len(set(draws.tolist())) == spec.total, "independent draws per run"
+    assert np.all((draws >= 1.795) & (draws <= 5.385))
+    assert len(spec.axis_values(0)["initial.q"]) == 2, "a per-joint key draws one value per joint"
+
+
+@pytest.mark.parametrize(
+    "text,needle",
+    [
+        ("[study]\nruns = 0\n", "runs must be an integer >= 1"),
+        ("[study]\nname='x'\n[grid]\n'controller.varsigm' = [1.0]\n", "unknown key 'controller.varsigm'"),
+        ("[study]\nname='x'\n[random]\n'controller.varsigma' = { uniform = [2.0, 1.0] }\n", "lo < hi"),
+        ("[study]\nname='x'\n[random]\n'controller.varsigma' = { poisson = [2.0, 1.0] }\n", "must be one of"),
+        ("[study]\nname='x'\n[grid]\n'controller.varsigma' = [-1.0]\n", "must be positive"),
+        ("[study\n", "not valid TOML"),
+        ("[study]\nname='x'\nruns=100000000\n[grid]\nduration=[1.0,2.0]\n", "exceed the limit"),
+    ],
+)
+def test_bad_specs_refused(text, needle):
+    with pytest.raises(InputError) as exc:
+        StudySpec.from_toml(text)
+    assert needle in str(exc.value), str(exc.value)
+
+
+def test_a_run_rebuilt_alone_reproduces_its_metrics(tmp_path, reference_store, spec):
+    """scorbot study show DIR --run K --scenario, then scorbot simulate --scenario: same metrics."""
+    _, _, table = read_store(reference_store)
+    k = 5
+    res = cli("study", "show", str(reference_store), "--run", str(k), "--scenario", "--json")
+    assert res.returncode == 0, res.stderr
+    (tmp_path / "sc.json").write_text(res.stdout)
+    res = cli("simulate", "--scenario", str(tmp_path / "sc.json"), "--out", str(tmp_path / "r.npz"))
+    assert res.returncode in (0, 3), res.stderr
+    m = run_metrics(load_record(tmp_path / "r.npz"))
+    row = table.filter(np.asarray(table.column("run")) == k).to_pylist()[0]
+    for i in (1, 2):
+        for name in ("max_abs_xi", "rms_error", "max_abs_u", "total_variation_u"):
+            assert row[f"{name}_{i}"] == m[i - 1][name], (
+                f"{name}_{i}: store {row[f'{name}_{i}']} vs rerun {m[i - 1][name]}"
+            )
+
+
+def test_resume_runs_only_what_is_missing(tmp_path, reference_store, spec):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(reference_store, out)
+    os.unlink(out / "chunks" / "chunk-000001.parquet")
+    os.unlink(out / "chunks" / "chunk-000003.parquet")
+    res = run_study(spec, out, chunk_size=2)
+    assert res.runs_new == 4 and res.runs_done == 8
+    assert read_store(out)[2].equals(read_store(reference_store)[2]), "a resumed study equals an uninterrupted one"
+    again = run_study(spec, out, chunk_size=2)
+    assert again.runs_new == 0, "a finished study started again runs nothing"
+
+
+def test_a_store_holds_one_study(tmp_path, reference_store):
+    other = StudySpec.from_toml(SPEC.replace("seed = 7", "seed = 8"))
+    with pytest.raises(Exception, match="holds another study"):
+        run_study(other, reference_store, chunk_size=2)
+
+
+def test_two_studies_never_write_one_store(tmp_path, spec):
+    from toolkit.study import StudyStore
+
+    with StudyStore(tmp_path / "s", spec, 2):
+        with pytest.raises(Exception, match="in use by another study"):
+            with StudyStore(tmp_path / "s", spec, 2):
+                pass
+
+
+def test_killed_worker_is_survived_with_the_same_result(tmp_path, reference_store, spec):
+    """A worker of a local Dask cluster killed (SIGKILL) mid-study: its chunks run again, and the
+    store equals the one made with no fault."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    client = Client(cluster)
+    pids = list(client.run(os.getpid).values())
+    killed = []
+
+    def progress(done, total):
+        if 0 < done < total and not killed:
+            os.kill(pids[0], signal.SIGKILL)
+            killed.append(pids[0])
+
+    try:
+        res = run_study(spec, tmp_path / "faulty", scheduler=cluster.scheduler_address, progress=progress, chunk_size=1)
+    finally:
+        client.close()
+        cluster.close()
+    assert killed, "the worker was killed mid-study"
+    assert res.runs_done == spec.total
+    assert read_store(tmp_path / "faulty")[2].equals(read_store(reference_store)[2])
+
+
+def test_cli_study_run_json_and_example(tmp_path):
+    res = cli("study", "example")
+    assert res.returncode == 0 and "[grid]" in res.stdout and "[random]" in res.stdout
+    ex = StudySpec.from_toml(res.stdout)
+    assert ex.grid and ex.random
+    (tmp_path / "s.toml").write_text(SPEC)
+    res = cli("study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"), "--runs", "1", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    for key in (
+        "out",
+        "runs_total",
+        "runs_new",
+        "runs_done",
+        "runs_failed",
+        "sim_seconds",
+        "wall_time",
+        "engine",
+        "scheduler",
+        "workers",
+    ):
+        assert key in out, key
+    assert out["runs_total"] == 2 and out["runs_done"] == 2
+    res = cli("study", "show", str(tmp_path / "st"), "--json")
+    assert res.returncode == 0 and json.loads(res.stdout)["runs_done"] == 2
