@@ -80,8 +80,14 @@ def _signals_deferred():
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
-        for sig in dict.fromkeys(pending):
-            signal.raise_signal(sig)  # handled by the restored handler (KeyboardInterrupt by default)
+        first = None
+        for sig in dict.fromkeys(pending):  # each to its restored handler (KeyboardInterrupt for SIGINT)
+            try:
+                signal.raise_signal(sig)
+            except BaseException as exc:  # re-raised below, once every handler ran
+                first = first or exc
+        if first is not None:
+            raise first
 
 
 def _clean_stale(folder: Path) -> None:
