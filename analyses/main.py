@@ -8,6 +8,7 @@ every file is overwritten atomically.
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 
@@ -16,17 +17,24 @@ import coupling
 import model_check
 import report
 import reproduce_paper
+import robustness
 
 STEPS = [
     ("model check (10^4 states)", lambda: model_check.main([])),
     ("coupling: reference, 20 x 20 sweep, nominal configurations, bounds", lambda: coupling.main([])),
     ("reproduction of Figs. 3-6 (SMC, FTSMC, BSMC x 2 readings)", lambda: reproduce_paper.main([])),
     ("audit of the paper (reads the reproduction's records)", lambda: audit.main([])),
+    (
+        "robustness maps, reduced (1 s runs, 1 draw per point; --full: analyses/robustness.py)",
+        lambda: robustness.main([]),
+    ),
     ("replay of the three controllers and results/index.html", lambda: report.main([])),
 ]
 
 
 def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.parse_args(argv)  # no options: --help prints this and exits; anything else is refused
     t_all = time.perf_counter()
     for k, (name, step) in enumerate(STEPS, 1):
         print(f"[{k}/{len(STEPS)}] {name} ...", flush=True)

@@ -124,6 +124,6 @@ def cmd_study_show(args) -> dict:
             print(f"  random {k} ~ {v}")
         if "fraction_leaving_funnel" in out:
             print(
-                f"  fraction of runs leaving the funnel (max |xi| >= 1 or stopped): {out['fraction_leaving_funnel']:.3f}"
+                f"  fraction of runs leaving the funnel (|xi| >= 1 or stopped): {out['fraction_leaving_funnel']:.3f}"
             )
     return out

@@ -19,6 +19,7 @@ import pinocchio as pin
 from .errors import InputError
 from .friction import LuGre, LuGreParams
 from .model import RobotModel, load_model
+from .params import Param
 from .plant import IntegratorSettings, Plant
 from .reference import SineReference
 from .scenario import BUNDLED, Scenario
@@ -176,7 +177,16 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
     fr = scenario.plant.friction
     friction = None
     if fr.model.value == "lugre":
-        friction = LuGre(LuGreParams(**{k: getattr(fr, k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")}))
+        f = float(fr.scale)
+        params = {k: getattr(fr, k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")}
+        if f != 1.0:  # a torque scale: every torque parameter times f, the Stribeck velocity kept
+            params = {
+                k: v
+                if k == "vs"
+                else tuple(Param(p.value * f, p.unit, f"{p.source}; x {f:g} (plant.friction.scale)") for p in v)
+                for k, v in params.items()
+            }
+        friction = LuGre(LuGreParams(**params))
     period, duration = float(scenario.period), float(scenario.duration)
     integ = scenario.plant.integrator
     if integ.substeps is None:
@@ -186,7 +196,13 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
     settings = IntegratorSettings(
         substeps=substeps, refine=int(integ.refine.value), v_small=float(integ.v_small), dv_rel=float(integ.dv_rel)
     )
-    plant = Plant(robot, friction, settings=settings, substeps_rule=rule)
+    plant = Plant(
+        robot,
+        friction,
+        settings=settings,
+        substeps_rule=rule,
+        gravity_compensation=bool(scenario.plant.gravity_compensation.value),
+    )
     law = scenario.law
     controller = law.build(
         robot, scenario.controller, None if scenario.variant is None else scenario.variant.value, scenario.funnel

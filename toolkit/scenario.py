@@ -77,6 +77,13 @@ class FrictionSpec:
         choices=("lugre", "none"),
         doc="joint friction model",
     )
+    scale: Param = leaf(
+        Param(1.0, "1", "choice: 1 (Table 1 as printed)"),
+        "1",
+        "scalar",
+        "positive",
+        doc="multiplies every friction torque parameter (Fs, Fc, sigma0, sigma1, sigma2; not vs): a mismatch axis",
+    )
     Fs: tuple = leaf(_lugre("Fs"), "N m", check="positive", doc="stiction level")
     Fc: tuple = leaf(_lugre("Fc"), "N m", check="positive", doc="Coulomb level")
     vs: tuple = leaf(_lugre("vs"), "rad/s", check="positive", doc="Stribeck velocity")
@@ -116,7 +123,10 @@ class IntegratorSpec:
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """gravity: magnitude of g along -z of the world [m/s^2] (0: the arm in a horizontal plane)."""
+    """gravity: magnitude of g along -z of the world [m/s^2] (0: the arm in a horizontal plane);
+    gravity_compensation: true adds the model's G(q_k) [N m] to the held torque outside the
+    controller (the recorded u is then the controller's output, i.e. the plant's torque minus
+    G(q_k): the hypothesis that the paper's Fig. 6 plots u - G(q))."""
 
     gravity: Param = leaf(
         Param(9.81, "m/s^2", "reading: g is not given in the paper; standard gravity"),
@@ -124,6 +134,12 @@ class PlantSpec:
         "scalar",
         "nonnegative",
         doc="gravity along -z of the world",
+    )
+    gravity_compensation: Param = leaf(
+        Param(False, "1", "reading: eq. 1 as printed, no compensation outside the controller"),
+        "1",
+        "bool",
+        doc="add G(q) of the model to the held torque outside the controller (recorded u excludes it)",
     )
     friction: FrictionSpec = field(default_factory=FrictionSpec)
     disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
