@@ -269,10 +269,14 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0) -> lis
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--reproduction", default="results/reproduction")
-    p.add_argument("--out", default="results/audit")
-    p.add_argument("--duration", type=float, default=10.0, help="of the variant runs [s]")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument(
+        "--reproduction",
+        default="results/reproduction",
+        help="folder of reproduce_paper.py's outputs, run records under runs/ (default results/reproduction)",
+    )
+    p.add_argument("--out", default="results/audit", help="output folder (default results/audit)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated time of the variant runs [s] (default 10)")
     args = p.parse_args(argv)
     try:
         if not args.duration > 0:

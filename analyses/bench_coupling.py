@@ -22,9 +22,9 @@ from toolkit.io import write_json
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--repeat", type=int, default=3)
-    p.add_argument("--out", default="results/bench")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--repeat", type=int, default=3, help="timings per quantity; the median is reported (default 3)")
+    p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     args = p.parse_args(argv)
     if args.repeat < 1:
         print("bench_coupling: error: --repeat must be positive", file=sys.stderr)

@@ -86,10 +86,10 @@ def run(n: int = 100_000, repeat: int = 5) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--states", type=int, default=100_000)
-    p.add_argument("--repeat", type=int, default=5)
-    p.add_argument("--out", default="results/bench")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--states", type=int, default=100_000, help="random states per timing (default 100000)")
+    p.add_argument("--repeat", type=int, default=5, help="timings per quantity; the median is reported (default 5)")
+    p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     args = p.parse_args(argv)
     if args.states < 1 or args.repeat < 1:
         print("bench_model: error: --states and --repeat must be positive", file=sys.stderr)

@@ -23,10 +23,14 @@ from toolkit.replay import replay_html
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--runs", default="results/reproduction/runs")
-    p.add_argument("--repeat", type=int, default=5)
-    p.add_argument("--out", default="results/bench")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument(
+        "--runs",
+        default="results/reproduction/runs",
+        help="folder holding smc.npz, ftsmc.npz and bsmc.npz (default results/reproduction/runs)",
+    )
+    p.add_argument("--repeat", type=int, default=5, help="page loads; the median is reported (default 5)")
+    p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     args = p.parse_args(argv)
     names = ("smc", "ftsmc", "bsmc")
     try:

@@ -73,10 +73,10 @@ def run(duration: float = 10.0, repeat: int = 5) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--duration", type=float, default=10.0)
-    p.add_argument("--repeat", type=int, default=5)
-    p.add_argument("--out", default="results/bench")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=10.0, help="simulated time of each run [s] (default 10)")
+    p.add_argument("--repeat", type=int, default=5, help="runs per setting; the median is reported (default 5)")
+    p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
     args = p.parse_args(argv)
     if not (args.duration > 0 and args.repeat >= 1):
         print("bench_simulate: error: --duration and --repeat must be positive", file=sys.stderr)

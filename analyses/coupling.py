@@ -161,10 +161,10 @@ def run(out="results/coupling", duration=10.0, grid=20, quiet=False) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--out", default="results/coupling")
-    p.add_argument("--duration", type=float, default=10.0)
-    p.add_argument("--grid", type=int, default=20)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="results/coupling", help="output folder (default results/coupling)")
+    p.add_argument("--duration", type=float, default=10.0, help="length of each reference [s] (default 10, paper)")
+    p.add_argument("--grid", type=int, default=20, help="amplitudes and frequencies of the sweep, >= 2 (default 20)")
     args = p.parse_args(argv)
     try:
         if args.grid < 2:

@@ -62,11 +62,11 @@ def run(states: int = 10_000, seed: int = 0, urdf: str | None = None, out: str |
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--states", type=int, default=10_000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--urdf", default=None)
-    p.add_argument("--out", default="results/model_check")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--states", type=int, default=10_000, help="random states of the check (default 10000)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
+    p.add_argument("--urdf", default=None, help="URDF of a 2-DoF arm (default: the bundled Scorbot)")
+    p.add_argument("--out", default="results/model_check", help="output folder (default results/model_check)")
     args = p.parse_args(argv)
     try:
         if args.states < 1:

@@ -720,9 +720,9 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--results", default="results")
-    p.add_argument("--fps", type=float, default=30.0)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--results", default="results", help="the folder the other analyses wrote into (default results)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of the replay (default 30)")
     args = p.parse_args(argv)
     try:
         path = build(Path(args.results), args.fps)

@@ -97,8 +97,8 @@ def run(out="results/reproduction", duration=10.0, urdf=None) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--out", default="results/reproduction")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="results/reproduction", help="output folder (default results/reproduction)")
     p.add_argument("--duration", type=float, default=10.0, help="simulated time of each run [s] (paper: 10)")
     p.add_argument("--urdf", help="another 2-DoF arm (default: the bundled Scorbot; no friction unless given)")
     args = p.parse_args(argv)
