@@ -523,3 +523,42 @@ def test_json_output_is_finite_everywhere(tmp_path):
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout, parse_constant=lambda c: pytest.fail(f"non-finite {c} in JSON"))
     assert np.isfinite(out["joints"][0]["peak_ratio_R_tau"])
+
+
+ANALYSES = [
+    "audit",
+    "bench_coupling",
+    "bench_model",
+    "bench_replay",
+    "bench_simulate",
+    "coupling",
+    "main",
+    "model_check",
+    "report",
+    "reproduce_paper",
+]
+
+
+@pytest.mark.parametrize("name", ANALYSES)
+def test_analysis_help_is_complete_and_does_no_work(tmp_path, name):
+    script = Path(__file__).resolve().parents[1] / "analyses" / f"{name}.py"
+    res = subprocess.run(
+        [sys.executable, str(script), "--help"], capture_output=True, text=True, cwd=tmp_path, timeout=120
+    )
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith("usage:"), res.stdout[:200]
+    doc = __import__("ast").get_docstring(__import__("ast").parse(script.read_text()))
+    first_paragraph = " ".join(doc.split("\n\n")[0].split())
+    assert first_paragraph in " ".join(res.stdout.split()), f"{name}: the description is cut short"
+    lines = res.stdout.split("options:", 1)[1].splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("  -"):  # an option; its help on the same line or the next, indented
+            option = line.split("  ")[1]
+            same = line[2 + len(option) :].strip()
+            following = lines[k + 1] if k + 1 < len(lines) else ""
+            assert same or following.startswith(" " * 8), f"{name}: option without help: {line}"
+    assert list(tmp_path.iterdir()) == [], f"{name} --help wrote {list(tmp_path.iterdir())}"
+    bad = subprocess.run(
+        [sys.executable, str(script), "--no-such-option"], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert bad.returncode == 2 and list(tmp_path.iterdir()) == []
