@@ -4,7 +4,7 @@ Each joint i is written as its own subsystem (paper: eq. 2)
 
     M_i(q_i) q_i'' + C_i(q_i, q_i') q_i' + G_i(q_i) + R_i + F_fi + F_di = u_i
 
-with (paper: eq. 3, the second bracket corrected to (C_ii - C_i) q_i', see PAPER.md §3)
+with (paper: eq. 3, the second bracket corrected to (C_ii - C_i) q_i', see toolkit/PAPER.md §3)
 
     R_i = sum_{j != i} M_ij q_j''          inertial coupling
         + (M_ii - M_i) q_i''               inertia mismatch

@@ -1,6 +1,6 @@
 """Parameters of the paper's scenario, each value with its unit and provenance.
 
-Provenance strings follow ``../shared/PAPER.md`` (last section):
+Provenance strings follow ``toolkit/PAPER.md`` (last section):
 ``paper: <where>`` (printed in the paper), ``reading: <why>`` (the paper is ambiguous
 or silent and this is the natural reading), ``choice: <rule>`` (not in the paper).
 """

@@ -5,7 +5,7 @@
     sigma^'  = eta_s (r_s - eta_s' sigma^)                                 (eq. 29 form)
 
 The regressors r_W, r_s depend on the controller (and, for BSMC, on the reading of §7 of
-PAPER.md). The paper gives neither the input X_i, nor the units, centres or widths: see
+toolkit/PAPER.md). The paper gives neither the input X_i, nor the units, centres or widths: see
 :class:`RBFDesign` for the rule used.
 """
 
