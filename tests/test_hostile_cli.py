@@ -562,3 +562,21 @@ def test_analysis_help_is_complete_and_does_no_work(tmp_path, name):
         [sys.executable, str(script), "--no-such-option"], capture_output=True, text=True, cwd=tmp_path
     )
     assert bad.returncode == 2 and list(tmp_path.iterdir()) == []
+
+
+def test_check_writable_refuses_before_any_work(tmp_path):
+    """toolkit.io.check_writable: what atomic_write would refuse, refused up front; creates nothing."""
+    from toolkit.io import OutputError, check_writable
+
+    (tmp_path / "file").write_text("x")
+    os.mkfifo(tmp_path / "fifo")
+    for path, reason in [
+        (tmp_path / "file" / "x.npz", "Not a directory"),
+        (tmp_path / "fifo", "a FIFO"),
+        (tmp_path, "a folder"),
+        (tmp_path / ("n" * 240), "File name too long"),
+    ]:
+        with pytest.raises(OutputError, match=reason):
+            check_writable(path)
+    assert check_writable(tmp_path / "new" / "sub" / "x.npz") == tmp_path / "new" / "sub" / "x.npz"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo", "file"]

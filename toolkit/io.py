@@ -38,7 +38,7 @@ from pathlib import Path
 
 from .errors import ToolkitError
 
-__all__ = ["OutputError", "atomic_write", "write_text", "write_json", "write_csv", "TEMP_SUFFIX"]
+__all__ = ["OutputError", "atomic_write", "check_writable", "write_text", "write_json", "write_csv", "TEMP_SUFFIX"]
 
 TEMP_SUFFIX = ".scorbot-tmp"
 _DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -150,6 +150,30 @@ def _open_temp(path: Path, mode: int) -> tuple[int, Path]:
     (the umask applies)."""
     tmp = _temp_name(path)
     return os.open(tmp, os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), mode), tmp
+
+
+def check_writable(path: str | os.PathLike) -> Path:
+    """Refuse (:class:`OutputError`, one line) an output path that :func:`atomic_write` would
+    refuse or could not create, before any work is done: what is at the path (only a regular file
+    or nothing), the name's length (with the hidden temporary's decoration), and whether the nearest
+    existing folder above it is a writable folder. Creates nothing. A later save can still fail (a
+    full disk): it reports that itself."""
+    path = Path(path)
+    _check_target(path)
+    folder = path.parent
+    try:
+        while not folder.exists() and folder != folder.parent:
+            folder = folder.parent
+        if not folder.is_dir():
+            raise OutputError(f"cannot write {_show(path)}: {_show(folder)} is not a folder")
+        too_long = len(os.fsencode(path.name)) + 32 > os.pathconf(folder, "PC_NAME_MAX")
+    except OSError as exc:
+        raise OutputError(f"cannot write {_show(path)}: {_reason(exc)}") from None
+    if too_long:
+        raise OutputError(f"cannot write {_show(path)}: File name too long")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {_show(path)}: Permission denied (folder {_show(folder)})")
+    return path
 
 
 def atomic_write(path: str | os.PathLike, writer: Callable[[str], None]) -> Path:
