@@ -429,7 +429,7 @@ def cmd_coupling(args) -> dict:
 
 
 def cmd_replay(args) -> dict:
-    from .io import write_text
+    from .io import check_writable, write_text
     from .record import load_record
     from .replay import replay_html, serve
 
@@ -446,6 +446,8 @@ def cmd_replay(args) -> dict:
                 f"{html_path} exists in the current folder and is not replaced by default; "
                 f"name the output with --html (a regular file there is replaced)"
             )
+    if html_path is not None:
+        check_writable(html_path)  # before the records are read and the page is built
     records = {}
     for path in args.records:
         name = Path(path).stem
