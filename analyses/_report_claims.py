@@ -150,6 +150,7 @@ def reproduction_claims(metrics: dict, records: dict, src: str = "reproduction/m
                 "fig-adaptation",
                 "Bounded over the run (finite, run complete); the magnitudes are compared with the paper's axes.",
             )
+            out[-1]["source"] = f"reproduction/runs/{next(iter(bsmc))}.npz"  # the signals come from the record
     if bsmc and ftsmc:
         r_f = next(iter(ftsmc))
         tv_f = [j["total_variation_u"] for j in joints(r_f)]

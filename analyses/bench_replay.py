@@ -1,7 +1,7 @@
 """Benchmark of the replay (not a test): size of the exported HTML of the three reproduction runs
 (10 s each, 30 fps) and its load time in headless Chromium (from navigation until the scene and
-animation commands have run and two frames are drawn), median over repeats. Goals (issue 6):
-<= 3 MB and <= 5 s.
+animation commands have run and two frames are drawn), median over repeats, with the machine it
+ran on. Goals (issues 6, 13): <= 3 MB and <= 5 s.
 
     python analyses/bench_replay.py [--runs DIR] [--repeat R] [--out DIR]
 """
@@ -9,6 +9,8 @@ animation commands have run and two frames are drawn), median over repeats. Goal
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import statistics
 import sys
 import tempfile
@@ -43,7 +45,18 @@ def main(argv=None) -> int:
     build_s = time.perf_counter() - t0
     path = Path(tempfile.mkdtemp()) / "replay.html"
     path.write_text(page, encoding="utf-8")
-    res = {"size_bytes": len(page.encode("utf-8")), "build_s": build_s, "duration_s": info.duration}
+    res = {
+        "size_bytes": len(page.encode("utf-8")),
+        "build_s": build_s,
+        "duration_s": info.duration,
+        "runs": len(names),
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+        },
+    }
     browser = _browser.find_browser()
     if browser is None:
         print("bench_replay: no chromium/chromedriver; load time not measured", file=sys.stderr)

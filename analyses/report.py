@@ -18,6 +18,7 @@ import datetime as _dt
 import html
 import json
 import platform
+import re
 import shlex
 import subprocess
 import sys
@@ -35,42 +36,49 @@ REPLAY_RUNS = ("smc", "ftsmc", "bsmc")  # the paper's three controllers (Figs. 3
 EQUAL_RTOL = 1e-9  # model check: an "equal" row passes when max relative error <= this (choice)
 DIFFER_RTOL = 1e-6  # model check: a "differ" row passes when max relative error >= this (choice)
 
-# What the paper's figures show (PAPER.md §11: axes read off the paper's text layer; claims from its text)
-PAPER_FIGURES = {
-    "fig3_tracking_smc_ftsmc": (
+# What the paper's figures show (PAPER.md §11: axes read off the paper's text layer; claims from its text),
+# matched to the reproduction's figures by the words in their file names (first match wins)
+PAPER_FIGURES = (
+    (
+        ("tracking", "bsmc"),
+        "fig-tracking-bsmc",
+        "Fig. 4 (a), (b): q_1, q_2 of BSMC against q_d, axis ±0.15 rad.",
+        [],
+    ),
+    (
+        ("tracking",),
         "fig-tracking",
         "Fig. 3 (a), (b): q_1, q_2 of SMC (dashed) and FTSMC (solid) against q_d, axis ±0.15 rad. Claim: FTSMC "
         "tracks slightly better than SMC.",
         ["ftsmc-better"],
     ),
-    "fig4_tracking_bsmc": (
-        "fig-tracking-bsmc",
-        "Fig. 4 (a), (b): q_1, q_2 of BSMC against q_d, axis ±0.15 rad.",
-        [],
-    ),
-    "fig5a_errors": (
+    (
+        ("error",),
         "fig-errors",
         "Fig. 4 (c), (d): e_1, e_2 of SMC, FTSMC, BSMC with ±ρ_i(t) from t = 0, axis ±0.25 rad. Claim: SMC and "
         "FTSMC leave the funnel once it narrows, BSMC stays inside.",
         ["bsmc-funnel", "smc-leaves", "ftsmc-leaves"],
     ),
-    "fig5_xi": (
+    (
+        ("xi",),
         "fig-xi",
         "Fig. 5 (a): |ξ_1| (solid), |ξ_2| (dashed) of BSMC, axis 0 to 1.2. Claim: |ξ_i| < 1.",
         ["bsmc-funnel"],
     ),
-    "fig5bc_adaptation": (
+    (
+        ("adaptation",),
         "fig-adaptation",
         "Fig. 5 (b), (c): Ŵ_f1, Ŵ_f2 (axis 0 to 2.0) and σ̂_1, σ̂_2 (axis 0 to 1.0). Claim: the estimates stay bounded.",
         ["estimates-bounded"],
     ),
-    "fig6_inputs": (
+    (
+        ("input",),
         "fig-inputs",
         "Fig. 6: u_1, u_2 of SMC and FTSMC (axes −2 to 3 and −3 to 2 N m) and of BSMC (±1.5 N m). Claim: BSMC's "
         "inputs are smoother than FTSMC's.",
         ["bsmc-smoother"],
     ),
-}
+)
 
 METRIC_HEADERS = {  # metrics.json key -> (header with unit, scale)
     "max_abs_xi": ("max |ξ| [-]", 1.0),
@@ -82,7 +90,17 @@ METRIC_HEADERS = {  # metrics.json key -> (header with unit, scale)
     "total_variation_u": ("total variation of u [N m]", 1.0),
     "final_W_norm": ("final ‖Ŵ‖ [-]", 1.0),
     "final_sigma_hat": ("final σ̂ [rad/s²]", 1.0),
+    "chatter_tv_u": ("total variation of u over {win} [N m]", 1.0),
+    "chatter_hf_rms_u": ("high-frequency RMS of u [N m]", 1.0),
+    "chatter_jump_fraction": ("steps with a jump of u [%]", 100.0),
 }
+
+
+def _header(key: str, unit: str) -> str:
+    """A metric without a header of its own: its name in words and the unit before any explanation."""
+    short = unit.split(" (", 1)[0].strip()
+    return f"{key.replace('_', ' ')} [{'-' if short in ('1', '') else short}]"
+
 
 CSS = """
 body{font-family:system-ui,sans-serif;max-width:1120px;margin:auto;padding:0 1.2em 2em;color:#222;line-height:1.4}
@@ -101,7 +119,7 @@ border-left:3px solid #bbb}.fig{margin:1em 0}.fig.half{display:inline-block;widt
 figcaption{font-size:12px;color:#444}details summary{cursor:pointer;color:#2456a6}
 .prov{font-size:11px;padding:0 4px;border-radius:3px}.prov.paper{background:#d9f2dd}.prov.reading{background:#fff0c8}
 .prov.choice{background:#e3e8f8}footer{margin-top:3em;font-size:12px;color:#444;border-top:1px solid #ccc}
-#summary p{margin:.3em 0}nav a{margin-right:.8em}
+#summary p{margin:.3em 0}nav a{margin-right:.8em}.wide{overflow-x:auto}.wide table{font-size:12px}
 """
 
 
@@ -213,7 +231,7 @@ def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[
     header = ["run (law, reading)", "joint"]
     scales = []
     for k in keys:
-        h, s = METRIC_HEADERS.get(k, (f"{k} [{metrics['units'][k]}]", 1.0))
+        h, s = METRIC_HEADERS.get(k, (_header(k, metrics["units"][k]), 1.0))
         header.append(_esc(h.format(win=f"{win[0]:g}–{win[1]:g} s" if win else "the window")))
         scales.append(s)
     header.append("inside the funnel")
@@ -236,24 +254,31 @@ def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[
         "eq. 41, 1 kHz. Runs of the same law under another reading of the paper are listed apart (e.g. "
         "<i>bsmc_consistent</i>: BSMC with the Lyapunov-consistent reading of eqs. 27–28, PAPER.md §7). "
         "Every parameter of every run is in <a href='#parameters'>Parameters</a>.</p>",
-        _table(header, rows, numeric=set(range(2, 2 + len(keys)))),
+        '<div class="wide">' + _table(header, rows, numeric=set(range(2, 2 + len(keys)))) + "</div>",
+        "<details><summary>what each column measures (metrics.json's units)</summary><ul>"
+        + "".join(f"<li><code>{_esc(k)}</code>: {_esc(v)}</li>" for k, v in metrics.get("units", {}).items())
+        + "</ul></details>",
         page.sources("reproduction/metrics.csv", "reproduction/metrics.json")
         + '<p class="src">runs: '
         + " · ".join(page.link(f"reproduction/runs/{r}.npz") for r in metrics.get("controllers", {}))
         + "</p>",
     ]
-    for stem, (anchor, note, keys_) in PAPER_FIGURES.items():
-        fig = page.figure(f"reproduction/{stem}", stem.replace("_", " "))
-        if not fig:
-            continue
+    used = set()
+    for png in sorted((page.results / "reproduction").glob("*.png")):
+        stem = png.stem
+        match = next((f for f in PAPER_FIGURES if all(w in stem for w in f[0]) and f[1] not in used), None)
+        anchor, note, keys_ = match[1:] if match else (f"fig-{claims_mod.slug(stem)}", "", [])
+        used.add(anchor)
+        fig = page.figure(f"reproduction/{stem}", f"reproduced: {stem}")
         verdicts = "".join(
             f"<p>{_badge(by_key[k]['verdict'])} {_esc(by_key[k]['claim'])}: {_esc(by_key[k]['number'])}</p>"
             for k in keys_
             if k in by_key
         )
+        paper = f"<b>The paper shows</b> {_esc(note)}<br>" if note else "<b>No figure of the paper matched.</b><br>"
         parts.append(
-            f'<div class="figrow" id="{anchor}">{fig}<div class="note"><b>The paper shows</b> {_esc(note)}'
-            f"<br><b>Here</b>{verdicts or ' (no claim decided by this figure)'}</div></div>"
+            f'<div class="figrow" id="{anchor}">{fig}<div class="note">{paper}'
+            f"<b>Here</b>{verdicts or ' (no claim decided by this figure)'}</div></div>"
         )
     return "\n".join(parts) + "</section>"
 
@@ -300,17 +325,20 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
         rows.append(
             [
                 f'<span id="{sid}"><b>{_esc(it["item"])}</b></span>',
-                _esc(it.get("claim", "")),
-                (_badge(c["verdict"]) + "<br>" if c else "") + _esc(it.get("verdict", "")),
+                (f"{_esc(c['claim'])}<br>" if c and c["claim"] != it.get("claim") else "")
+                + f"<span class='src'>audit: {_esc(it.get('claim', ''))}</span>",
+                (f"{_badge(c['verdict'])}<br>{_esc(c['number'])}" if c else ""),
+                _esc(it.get("verdict", "")),
                 f"<details><summary>numbers</summary><pre style='font-size:11px;white-space:pre-wrap'>"
                 f"{_esc(measured)}</pre></details>",
             ]
         )
     parts = [
         '<section id="audit"><h2>Audit of the paper</h2>',
-        "<p>Each item: what the paper says or assumes, the audit's own sentence, and the verdict the report "
-        "computes from the item's numbers (PAPER.md §10).</p>",
-        _table(["item", "the paper says", "verdict", "measured"], rows),
+        "<p>Each item: the claim checked (in the audit's words below it), the verdict the report computes from "
+        "the item's numbers with the number that decides it, the audit's own sentence, and all its numbers "
+        "(PAPER.md §10).</p>",
+        _table(["item", "claim checked", "verdict and deciding number", "the audit says", "measured"], rows),
         page.sources("audit/audit.json", "audit/audit.csv"),
     ]
     study = next((it["measured"]["study"] for it in audit.get("items", []) if "study" in it.get("measured", {})), None)
@@ -362,11 +390,14 @@ def _params(meta: dict) -> dict:
 
 def _prov(source: str) -> str:
     kind = source.split(":", 1)[0].strip().lower() if ":" in source else ""
-    tag = f'<span class="prov {kind}">{_esc(kind)}</span> ' if kind in ("paper", "reading", "choice") else ""
-    return tag + _esc(source)
+    if kind not in ("paper", "reading", "choice"):
+        return _esc(source)
+    return f'<span class="prov {kind}">{_esc(kind)}</span> ' + _esc(source.split(":", 1)[1].strip())
 
 
 def _value(v) -> str:
+    if isinstance(v, (list, tuple)) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        return _fmt(list(v)) if len(v) <= 12 else _fmt(list(v[:12])) + ", …"
     if isinstance(v, (list, tuple)) and len(v) > 12:
         return _esc(json.dumps(v[:12])[:-1] + ", …]")
     if isinstance(v, (list, dict)):
@@ -557,6 +588,22 @@ def _scalars(d, prefix="", depth=0):
         yield prefix, d
 
 
+def _rows_of(p: Path) -> list[dict]:
+    """Rows of a table file: a CSV, or a JSON list of flat objects ([] for anything else)."""
+    import csv
+
+    if p.suffix == ".csv":
+        try:
+            with open(p, newline="", encoding="utf-8") as f:
+                return list(csv.DictReader(f))
+        except (OSError, csv.Error, UnicodeDecodeError):
+            return []
+    d = _json(p) if p.suffix == ".json" else None
+    if isinstance(d, list) and d and all(isinstance(r, dict) for r in d):
+        return [{k: v for k, v in r.items() if not isinstance(v, (dict, list))} for r in d]
+    return []
+
+
 def folder_section(page: Page, folder: Path, title: str, anchor: str) -> str:
     """A section drawn from whatever a folder holds: its figures (PNG, click: SVG), a summary of each
     JSON file's top-level numbers, and links to every other file."""
@@ -575,6 +622,18 @@ def folder_section(page: Page, folder: Path, title: str, anchor: str) -> str:
                 rows = [[_esc(k), _fmt(v)] for k, v in list(_scalars(d))[:40]]
                 if rows:
                     parts.append(f"<h3>{page.link(rel(p))}</h3>" + _table(["key", "value"], rows, numeric={1}))
+    for p in files:
+        rows = _rows_of(p)
+        if rows:
+            cols = list(dict.fromkeys(k for r in rows for k in r))[:12]
+            cell = lambda v: _fmt(v if not isinstance(v, str) or len(v) <= 60 else v[:57] + "…")  # noqa: E731
+            parts.append(
+                f"<h3>{page.link(rel(p))}</h3><details><summary>{len(rows)} rows"
+                + (" (the first 30 shown)" if len(rows) > 30 else "")
+                + '</summary><div class="wide">'
+                + _table([_esc(c) for c in cols], [[cell(r.get(c)) for c in cols] for r in rows[:30]])
+                + "</div></details>"
+            )
     figs = [
         page.figure(rel(p)[: -len(".png")], rel(p)[: -len(".png")], "fig half") for p in files if p.suffix == ".png"
     ]
@@ -699,8 +758,16 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
     ]
     for folder in extra:  # studies and any other analysis output added later: drawn from their files
         anchor = "study-" + claims_mod.slug(folder.name)
-        sections.append((anchor, folder.name, folder_section(page, folder, f"Study: {folder.name}", anchor)))
+        kind = "Study" if folder.name.startswith(("robustness", "study", "studies")) else "More results"
+        sections.append((anchor, folder.name, folder_section(page, folder, f"{kind}: {folder.name}", anchor)))
     sections += [("bench", "Benchmarks", bench_section(page)), ("files", "Files", files_section(page))]
+    ids = set(re.findall(r'id="([^"]+)"', "".join(b for _, _, b in sections)))
+    for c in claims:
+        if c["section"] not in ids:
+            c["section"] = (
+                "reproduction" if "reproduction" in ids and c["source"].startswith("reproduction") else "summary"
+            )
+    sections[0] = ("summary", "Findings", findings_section(claims))
     nav = "<nav>" + "".join(f'<a href="#{a}">{_esc(t)}</a>' for a, t, body in sections if body) + "</nav>"
     command = command or shlex.join(["python", *sys.argv])
     body = "\n".join(b for _, _, b in sections if b)

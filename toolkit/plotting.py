@@ -116,7 +116,7 @@ def _legend_above(fig, axes, ncol=None, **kw):
     """One legend for the figure, above the axes (outside the data), from the first axes' handles."""
     handles, labels = axes.get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="outside upper center", ncol=ncol or min(len(labels), 5), fontsize=9, **kw)
+        fig.legend(handles, labels, loc="outside upper center", ncol=ncol or min(len(labels), 6), fontsize=9, **kw)
 
 
 def save_figure(fig, stem: str | os.PathLike) -> list[Path]:
@@ -258,7 +258,7 @@ def tracking_figure(runs: dict, title: str):
             ax.plot(rec.t, rec.q[:, i], color=colour_of(name), lw=1, label=name)
         ax.set_ylabel(f"q{i + 1} [rad]")
     axes[-1, 0].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
+    axes[0, 0].set_title(title, fontsize=10)  # (a suptitle would sit under the legend)
     _legend_above(fig, axes[0, 0])
     return fig
 
@@ -316,7 +316,7 @@ def xi_figure(runs: dict, funnel=None):
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"|ξ{i + 1}| = |e{i + 1}|/ρ{i + 1} [-]")
     if left_out:
-        fig.suptitle(f"no funnel known for {', '.join(left_out)} (not drawn)", fontsize=9)
+        axes[0, 0].set_title(f"no funnel known for {', '.join(left_out)} (not drawn)", fontsize=9, loc="left")
     _legend_above(fig, axes[0, 0])
     return fig
 

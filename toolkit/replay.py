@@ -176,7 +176,7 @@ def _drop_static_clips(anim: Animation) -> None:
 def _floor(vis, n_runs: int, reach: float) -> None:
     """A floor plate under the arms with a 0.1 m grid, and Meshcat's own far grid and axes hidden."""
     x0, x1 = -0.3, reach + 0.25
-    y0, y1 = -0.3, SPACING * (n_runs - 1) + 0.3
+    y0, y1 = -0.25, SPACING * (n_runs - 1) + 0.3
     vis["floor/plate"].set_object(mg.Box([x1 - x0, y1 - y0, 0.01]), mg.MeshLambertMaterial(color=_FLOOR_COLOUR))
     vis["floor/plate"].set_transform(pin.SE3(np.eye(3), np.array([(x0 + x1) / 2, (y0 + y1) / 2, -0.0051])).homogeneous)
     segs = []
@@ -315,9 +315,9 @@ def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotMo
     _floor(vis, len(records), reach)
     # camera: looking at the middle of the arms from the front-left and above (world offset below)
     # camera (set by the page): looking at the middle of the arms from the front-left, above them
-    centre = np.array([0.5 * reach, SPACING * (len(records) - 1) / 2, 0.75 * top])
+    centre = np.array([0.5 * reach, SPACING * (len(records) - 1) / 2, 0.8 * top])
     width = max(reach, SPACING * (len(records) - 1) + 0.4)
-    eye = centre + np.array([0.25, -1.5, 0.7]) * 1.25 * width
+    eye = centre + np.array([0.25, -1.5, 0.7]) * 1.4 * width
     camera = {"target": centre.tolist(), "position": eye.tolist(), "fov": CAMERA_FOV}
     info = ReplayInfo(float(frame_idx[-1] / fps), float(fps), runs, camera=camera)
     return rec0, info, colours
