@@ -110,36 +110,37 @@ def cf_derive(m1, m2, I1, I2, c1x, c1y, px, py, c2x, c2y, s2, gx, gy):
 
 
 @njit(cache=True, inline="always")
-def _mass(cf, q1):
-    """(M11, M12, M22) [kg m^2] at joint 2 angle q1 [rad] (0-based joints)."""
-    k = cf[3] * math.cos(q1) - cf[5] * cf[4] * math.sin(q1)
+def _mass_sc(cf, c1, s1):
+    """(M11, M12, M22) [kg m^2] from cos q2, sin q2 (0-based: c1 = cos q[1])."""
+    k = cf[3] * c1 - cf[5] * cf[4] * s1
     return cf[0] + 2.0 * cf[2] * k, cf[5] * (cf[1] + cf[2] * k), cf[1]
+
+
+@njit(cache=True, inline="always")
+def _nle_sc(cf, c0, s0, c1, s1, v0, v1):
+    """C(q, v) v + G(q) [N m] (Christoffel C) from the cosines and sines of q; cos and sin of the
+    absolute angle q0 + s2 q1 by the angle-sum formulas (s2 = +-1)."""
+    h = cf[2] * (cf[3] * s1 + cf[5] * cf[4] * c1)
+    c, s = c0, s0
+    t1 = -(s * cf[6] + c * cf[7]) * cf[10] + (c * cf[6] - s * cf[7]) * cf[11]
+    c, s = c0 * c1 - cf[5] * s0 * s1, s0 * c1 + cf[5] * c0 * s1
+    t2 = -(s * cf[8] + c * cf[9]) * cf[10] + (c * cf[8] - s * cf[9]) * cf[11]
+    return -h * v1 * v0 - h * (v0 + cf[5] * v1) * v1 - (t1 + t2), h * v0 * v0 - cf[5] * t2
 
 
 @njit(cache=True, inline="always")
 def _gravity(cf, q0, q1):
     """G(q) [N m] = dV/dq."""
-    th2 = q0 + cf[5] * q1
-    c, s = math.cos(q0), math.sin(q0)
-    t1 = -(s * cf[6] + c * cf[7]) * cf[10] + (c * cf[6] - s * cf[7]) * cf[11]
-    c, s = math.cos(th2), math.sin(th2)
-    t2 = -(s * cf[8] + c * cf[9]) * cf[10] + (c * cf[8] - s * cf[9]) * cf[11]
-    return -(t1 + t2), -cf[5] * t2
-
-
-@njit(cache=True, inline="always")
-def _nle(cf, q0, q1, v0, v1):
-    """C(q, v) v + G(q) [N m] (Christoffel C)."""
-    h = cf[2] * (cf[3] * math.sin(q1) + cf[5] * cf[4] * math.cos(q1))
-    g0, g1 = _gravity(cf, q0, q1)
-    return -h * v1 * v0 - h * (v0 + cf[5] * v1) * v1 + g0, h * v0 * v0 + g1
+    n0, n1 = _nle_sc(cf, math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1), 0.0, 0.0)
+    return n0, n1
 
 
 @njit(cache=True, inline="always")
 def _fd(cf, q0, q1, v0, v1, t0, t1):
     """Forward dynamics q'' = M^-1 (tau - C v - G) [rad/s^2]."""
-    M11, M12, M22 = _mass(cf, q1)
-    n0, n1 = _nle(cf, q0, q1, v0, v1)
+    c0, s0, c1, s1 = math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
+    M11, M12, M22 = _mass_sc(cf, c1, s1)
+    n0, n1 = _nle_sc(cf, c0, s0, c1, s1, v0, v1)
     r0, r1 = t0 - n0, t1 - n1
     det = M11 * M22 - M12 * M12
     return (M22 * r0 - M12 * r1) / det, (M11 * r1 - M12 * r0) / det
@@ -148,8 +149,9 @@ def _fd(cf, q0, q1, v0, v1, t0, t1):
 @njit(cache=True, inline="always")
 def _id(cf, q0, q1, v0, v1, a0, a1):
     """Inverse dynamics M a + C v + G [N m] (what RNEA computes)."""
-    M11, M12, M22 = _mass(cf, q1)
-    n0, n1 = _nle(cf, q0, q1, v0, v1)
+    c0, s0, c1, s1 = math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
+    M11, M12, M22 = _mass_sc(cf, c1, s1)
+    n0, n1 = _nle_sc(cf, c0, s0, c1, s1, v0, v1)
     return M11 * a0 + M12 * a1 + n0, M12 * a0 + M22 * a1 + n1
 
 
@@ -161,9 +163,10 @@ def cf_eval(cf, q, v):
     nle = np.empty((n, 2))
     G = np.empty((n, 2))
     for i in range(n):
-        M11, M12, M22 = _mass(cf, q[i, 1])
+        c0, s0, c1, s1 = math.cos(q[i, 0]), math.sin(q[i, 0]), math.cos(q[i, 1]), math.sin(q[i, 1])
+        M11, M12, M22 = _mass_sc(cf, c1, s1)
         M[i, 0, 0], M[i, 0, 1], M[i, 1, 0], M[i, 1, 1] = M11, M12, M12, M22
-        nle[i, 0], nle[i, 1] = _nle(cf, q[i, 0], q[i, 1], v[i, 0], v[i, 1])
+        nle[i, 0], nle[i, 1] = _nle_sc(cf, c0, s0, c1, s1, v[i, 0], v[i, 1])
         G[i, 0], G[i, 1] = _gravity(cf, q[i, 0], q[i, 1])
     return M, nle, G
 
@@ -174,7 +177,9 @@ def cf_eval(cf, q, v):
 @njit(cache=True, inline="always")
 def _bristle(Fs, Fc, vs, s0, s1, v, z0, h):
     """(mean bristle torque over the step [N m], z at its end [rad]) at a frozen rate v [rad/s]."""
-    a = s0 * abs(v) / (Fc + (Fs - Fc) * math.exp(-((v / vs) ** 2)))
+    x2 = (v / vs) ** 2
+    # exp(-x2) is exactly 0.0 beyond 746 (below the smallest subnormal): skip the slow underflow path
+    a = s0 * abs(v) / (Fc + (Fs - Fc) * (math.exp(-x2) if x2 < 746.0 else 0.0))
     ah = a * h
     if ah < 1e-9:
         z1 = z0 + v * h
@@ -268,20 +273,45 @@ def _advance(W, sg, phi, rW, rS, dt, ef0, ef1, efl0, efl1, es0, es1, esl0, esl1)
 
 
 @njit(cache=True)
-def _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs):
-    """Phi_i(X_i) (in place, eqs. 11-12) and W^_i^T Phi_i per joint."""
-    U = cen.shape[0]
+def _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs, ex):
+    """Phi_i(X_i) (in place, eqs. 11-12) and W^_i^T Phi_i per joint. The Gaussian of the lattice
+    unit (a, b) is evaluated as exp(-da^2 k) exp(-db^2 k) (2 x grid exponentials per joint instead
+    of grid^2); it differs from toolkit.rbf's exp(-(da^2 + db^2) k) by a few ulp. ex: (4, grid)
+    work array."""
+    G = ex.shape[1]
     X00, X01, X10, X11 = q0 / qs, v0 / dqs, q1 / qs, v1 / dqs
+    for a in range(G):
+        c = cen[a * G, 0]  # the lattice's axis values (centres[u] = (g[u // G], g[u % G]))
+        d = X00 - c
+        ex[0, a] = math.exp(-(d * d) * inv2s2)
+        d = X10 - c
+        ex[2, a] = math.exp(-(d * d) * inv2s2)
+        c = cen[a, 1]
+        d = X01 - c
+        ex[1, a] = math.exp(-(d * d) * inv2s2)
+        d = X11 - c
+        ex[3, a] = math.exp(-(d * d) * inv2s2)
     F0 = 0.0
     F1 = 0.0
-    for u in range(U):
-        a, b = X00 - cen[u, 0], X01 - cen[u, 1]
-        phi[0, u] = math.exp(-(a * a + b * b) * inv2s2)
-        a, b = X10 - cen[u, 0], X11 - cen[u, 1]
-        phi[1, u] = math.exp(-(a * a + b * b) * inv2s2)
-        F0 += W[0, u] * phi[0, u]
-        F1 += W[1, u] * phi[1, u]
+    for a in range(G):
+        for b in range(G):
+            u = a * G + b
+            phi[0, u] = ex[0, a] * ex[1, b]
+            phi[1, u] = ex[2, a] * ex[3, b]
+            F0 += W[0, u] * phi[0, u]
+            F1 += W[1, u] * phi[1, u]
     return F0, F1
+
+
+@njit(cache=True)
+def _norms(W, sg, has_sigma, W_fin, s_fin):
+    """||W^_i|| and sigma^_i into W_fin, s_fin (NaN sigma^ for a law without one)."""
+    for i in range(2):
+        acc = 0.0
+        for j in range(W.shape[1]):
+            acc += W[i, j] * W[i, j]
+        W_fin[i] = math.sqrt(acc)
+        s_fin[i] = sg[i] if has_sigma else np.nan
 
 
 @njit(cache=True, inline="always")
@@ -326,6 +356,8 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
     U = cen.shape[0]
     W = np.zeros((2, U))
     phi = np.zeros((2, U))
+    grid = int(round(math.sqrt(U)))
+    rbf_ex = np.empty((4, grid))
     sg = np.zeros(2)
     rW = np.zeros(2)
     rS = np.zeros(2)
@@ -410,9 +442,20 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
                 code, cut = STOP_INITIAL, 0
                 break
         # ---- control at t_k --------------------------------------------------------------------------
+        stop = False
+        if law == 4:  # BSMC stops when |xi_i| >= 1 (before its estimates move: they stay those of k - 1)
+            for i in range(2):
+                if abs(e[i] / rho[i]) >= 1.0:
+                    stop = True
+        elif law == 6:  # logblf stops when D_i = rho_i^2 - e_i^2 <= 0
+            for i in range(2):
+                if rho[i] * rho[i] - e[i] * e[i] <= 0.0:
+                    stop = True
+        if stop:
+            code, cut = STOP_FUNNEL, k
+            break
         if adaptive and pending:
             _advance(W, sg, phi, rW, rS, tk - t_prev, ef0, ef1, efl0, efl1, es0, es1, esl0, esl1)
-        stop = False
         if law == 0:
             u[0] = 0.0
             u[1] = 0.0
@@ -422,7 +465,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
             u[1] = G1 - P[r, _KP + 1] * e[1] - P[r, _KD + 1] * de[1]
         elif law == 2:  # SMC, eq. 37
             ce = 1.0 if variant == 0 else 0.0
-            F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs)
+            F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs, rbf_ex)
             Fh[0], Fh[1] = F0, F1
             for i in range(2):
                 c, vs = P[r, _GC + i], P[r, _VSG + i]
@@ -434,7 +477,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
                 rW[i] = s
                 rS[i] = s * s / (abs(s) + vs)
         elif law == 3:  # FTSMC, eqs. 36-39
-            F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs)
+            F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs, rbf_ex)
             Fh[0], Fh[1] = F0, F1
             for i in range(2):
                 be, ga = P[r, _BE + i], P[r, _GA + i]
@@ -452,7 +495,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
                 if abs(e[i] / rho[i]) >= 1.0:
                     stop = True
             if not stop:
-                F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs)
+                F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs, rbf_ex)
                 Fh[0], Fh[1] = F0, F1
                 b = 2.0 if variant == 1 else 1.0
                 for i in range(2):
@@ -510,7 +553,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
                         acc[i] = ddqd[i] + da[i] - P[r, _LK2 + i] * z2[i] - e[i] / Dm[i]
                     u[0], u[1] = _id(cf, q0, q1, v0, v1, acc[0], acc[1])
                 else:
-                    F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs)
+                    F0, F1 = _estimate(W, phi, cen, inv2s2, q0, q1, v0, v1, qs, dqs, rbf_ex)
                     Fh[0], Fh[1] = F0, F1
                     for i in range(2):
                         vs = P[r, _VSG + i]
@@ -529,14 +572,8 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
         if not math.isfinite(u[0] + u[1]):
             code, cut = STOP_TORQUE, k
             break
-        if adaptive:
-            for i in range(2):
-                acc2 = 0.0
-                for j in range(U):
-                    acc2 += W[i, j] * W[i, j]
-                W_fin[i] = math.sqrt(acc2)
-                if has_sigma:
-                    s_fin[i] = sg[i]
+        if adaptive and every > 0 and k % every == 0:
+            _norms(W, sg, has_sigma, W_fin, s_fin)
         d0 = P[r, _DC] + P[r, _DA] * math.sin(2.0 * math.pi * P[r, _DF] * tk)
         d1 = P[r, _DC + 1] + P[r, _DA + 1] * math.sin(2.0 * math.pi * P[r, _DF + 1] * tk)
         # ---- metrics of u -------------------------------------------------------------------------------
@@ -587,6 +624,8 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
         j = cut // every
         trx[tr_row, j, 0], trx[tr_row, j, 1], trx[tr_row, j, 2] = q0, q1, v0
         trx[tr_row, j, 3], trx[tr_row, j, 4], trx[tr_row, j, 5] = v1, z0, z1
+    if adaptive and cut > 0:  # the estimates of the last control sample (those used at step cut - 1)
+        _norms(W, sg, has_sigma, W_fin, s_fin)
     n_samples = cut + 1
     for i in range(2):
         outf[r, _OXI + i] = xmax[i]

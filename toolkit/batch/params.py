@@ -3,7 +3,8 @@
 Every parameter is an array with one row per run: ``scalar`` -> (N,), ``joint`` -> (N, 2) (joint 1,
 joint 2), ``plane`` -> (N, 2) (a vector in the arm's plane, in the coordinates of
 :func:`toolkit.closed_form.planar2r_from_model`). A value given as a scalar or one row is broadcast
-to every run. The names are those of the toolkit's dataclasses (the scenario's keys, last part):
+to every run; a joint parameter given as (N,) with N != 2 is one value per run on both joints
+(a (2,) array is always per joint). The names are those of the toolkit's dataclasses (the scenario's keys, last part):
 
 * robot (closed form of the planar 2R, :class:`toolkit.closed_form.Planar2R`): ``m1, m2`` [kg],
   ``I1, I2`` [kg m^2] (about each link's centre of mass), ``c1, c2`` [m] (centres of mass from
@@ -145,6 +146,8 @@ def broadcast(name: str, value, n: int) -> np.ndarray:
         raise InputError(f"unknown batch parameter {name!r} (known: {', '.join(sorted(PARAMS))})")
     a = np.asarray(value, dtype=float)
     shape = (n,) if info.kind == "scalar" else (n, 2)
+    if info.kind != "scalar" and a.ndim == 1 and a.shape[0] == n and n != 2:
+        a = a[:, None]  # one value per run, the same on both joints ((2,) stays per joint)
     try:
         out = np.broadcast_to(a, shape).astype(float, copy=True)
     except ValueError:
@@ -162,7 +165,7 @@ def n_runs(params: dict) -> int:
         info = PARAMS.get(name)
         if info is None:
             raise InputError(f"unknown batch parameter {name!r} (known: {', '.join(sorted(PARAMS))})")
-        lead = a.ndim >= (1 if info.kind == "scalar" else 2)
+        lead = a.ndim >= (1 if info.kind == "scalar" else 2) or (info.kind != "scalar" and a.ndim == 1 and a.size != 2)
         if lead:
             if n > 1 and a.shape[0] not in (1, n):
                 raise InputError(f"batch parameter {name!r} has {a.shape[0]} rows, others {n}")

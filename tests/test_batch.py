@@ -1,0 +1,234 @@
+"""The batch engine (toolkit.batch) against the toolkit's single-run path.
+
+Reference: ``simulate(Plant(robot, LuGre(...)), law)`` with Pinocchio's ABA (the "python" engine
+builds exactly these objects per run; one test builds them by hand). Tolerances: trajectories
+max |q - q_run| <= 1e-12 rad and the same stop step; metrics rtol 1e-9 (sums over thousands of
+samples accumulated in another order). Short horizons (0.4-1 s) except one 10 s BSMC run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from toolkit import load_model
+from toolkit.batch import STOP_REASONS, batch_structure, check_closed_form, simulate_batch
+from toolkit.batch.reference import model_variant
+from toolkit.closed_form import planar2r_from_model
+from toolkit.errors import InputError, ModelStructureError
+
+Q_TOL = 1e-12  # rad
+M_RTOL = 1e-9
+
+CASES = [
+    ("zero", None),
+    ("pd", None),
+    ("smc", "consistent"),
+    ("smc", "printed"),
+    ("ftsmc", "consistent"),
+    ("ftsmc", "printed"),
+    ("bsmc", "printed"),
+    ("bsmc", "consistent"),
+    ("known_model", None),
+    ("logblf", "rbf"),
+    ("logblf", "exact"),
+]
+
+# three runs that differ in everything a run holds
+VARIED = {
+    "m2": [3.59, 4.6, 2.7],
+    "m1": [12.1, 11.0, 13.0],
+    "sigma1": [[5.4, 6.2], [4.0, 5.0], [8.0, 9.0]],
+    "Fc": [[0.061, 0.06], [0.08, 0.05], [0.061, 0.07]],
+    "period": [1e-3, 2e-3, 5e-4],
+    "q0": [[-0.05, 0.05], [0.02, -0.03], [-0.04, 0.06]],
+    "dq0": [[0.0, 0.0], [0.1, -0.2], [0.0, 0.05]],
+    "dist_constant": [[0.0, 0.0], [0.5, -0.3], [0.0, 0.2]],
+    "dist_amplitude": [[0.0, 0.0], [0.3, 0.2], [0.1, 0.0]],
+    "dist_frequency": [[0.0, 0.0], [2.0, 3.0], [5.0, 0.0]],
+    "duration": [1.0, 0.8, 0.4],
+}
+LAW_VARIED = {
+    "pd": {"kp": [[300.0, 60.0], [200.0, 80.0], [400.0, 40.0]]},
+    "smc": {"c": [[70.0, 50.0], [50.0, 40.0], [90.0, 60.0]], "varsigma": [0.05, 0.1, 0.02]},
+    "ftsmc": {"K1": [[140.0, 100.0], [100.0, 80.0], [200.0, 150.0]]},
+    # BSMC at 2 ms chatters into a runaway (see test_runaway_run_same_stop_step): 1.25 ms instead
+    "bsmc": {"varsigma": [10.0, 20.0, 3.0], "k": [[2.0, 2.0], [3.0, 1.0], [1.0, 2.5]], "period": [1e-3, 1.25e-3, 5e-4]},
+    "known_model": {"c": [[70.0, 50.0], [40.0, 30.0], [90.0, 70.0]], "friction": 0.0},
+    "logblf": {"k1": [[70.0, 50.0], [40.0, 30.0], [90.0, 70.0]], "varsigma": [0.05, 0.1, 0.02]},
+}
+
+
+@pytest.fixture(scope="module")
+def st(scorbot):
+    return batch_structure(scorbot)
+
+
+def _compare(a, b, what):
+    assert a.traces is not None and b.traces is not None
+    np.testing.assert_array_equal(a.stop_step, b.stop_step, err_msg=f"{what}: stop steps")
+    np.testing.assert_array_equal(a.stop_code, b.stop_code, err_msg=f"{what}: stop codes")
+    dq = np.abs(a.traces.q - b.traces.q)
+    assert np.array_equal(np.isnan(a.traces.q), np.isnan(b.traces.q)), f"{what}: traced samples differ"
+    worst = float(np.nanmax(dq)) if np.any(np.isfinite(dq)) else 0.0
+    assert worst <= Q_TOL, f"{what}: max |q - q_run| = {worst:.3g} rad > {Q_TOL:g}"
+    for name in a.metrics:
+        np.testing.assert_allclose(
+            a.metrics[name], b.metrics[name], rtol=M_RTOL, atol=1e-14, equal_nan=True, err_msg=f"{what}: {name}"
+        )
+    return worst
+
+
+@pytest.mark.parametrize("law,variant", CASES, ids=[f"{law}-{v}" for law, v in CASES])
+def test_batch_equals_single_run(st, law, variant):
+    params = dict(VARIED, **LAW_VARIED.get(law.split("_")[0] if law != "known_model" else law, {}))
+    a = simulate_batch(st, params, law, variant, traces=1, threads=1)
+    b = simulate_batch(st, params, law, variant, traces=1, engine="python")
+    assert a.engine == "numba" and b.engine == "python"
+    _compare(a, b, f"{law} {variant}")
+    assert a.completed.all(), [a.stop_reason(i) for i in range(a.n)]
+
+
+def test_hand_built_reference_bsmc(st, scorbot):
+    """The python engine's objects are those of the toolkit: one BSMC run built by hand."""
+    from toolkit.controllers.bsmc import BSMC, BSMCParams
+    from toolkit.friction import PAPER_LUGRE, LuGre
+    from toolkit.plant import Plant
+    from toolkit.simulate import simulate
+    from toolkit.spec import joint
+
+    params = dataclasses.replace(BSMCParams(), varsigma=joint(3.0, "1/s", "test"))
+    lugre = dataclasses.replace(PAPER_LUGRE, sigma1=joint((4.0, 5.0), "N m s/rad", "test"))
+    rec = simulate(Plant(scorbot, LuGre(lugre)), BSMC(scorbot, params, "consistent"), duration=1.0, q0=[0.02, -0.03])
+    a = simulate_batch(
+        st, {"varsigma": 3.0, "sigma1": [4.0, 5.0], "duration": 1.0, "q0": [0.02, -0.03]}, "bsmc", "consistent",
+        traces=1, threads=1,
+    )  # fmt: skip
+    np.testing.assert_allclose(a.traces.q[0], rec.q, rtol=0, atol=Q_TOL, err_msg="batch BSMC vs hand-built simulate")
+    np.testing.assert_allclose(a.traces.u[0, : len(rec.u)], rec.u, rtol=1e-12, atol=1e-12, err_msg="torques")
+    np.testing.assert_allclose(
+        a.traces.W_norm[0, : len(rec.u)], rec.signals["W_norm"], rtol=1e-12, atol=1e-15, err_msg="||W^||"
+    )
+
+
+def test_bsmc_10s(st):
+    """The paper's 10 s BSMC run (both readings' default, printed) agrees over its whole length."""
+    a = simulate_batch(st, {}, "bsmc", "printed", traces=1, threads=1)
+    b = simulate_batch(st, {}, "bsmc", "printed", traces=1, engine="python")
+    assert a.steps[0] == 10_000 and a.completed[0]
+    _compare(a, b, "bsmc 10 s")
+
+
+def test_runs_that_leave_the_funnel(st):
+    """BSMC at 5 ms sampling with heavier forearms and logblf at 5 ms stop when the error leaves the
+    funnel; SMC in the printed form leaves it without stopping: same stop steps, same first
+    violation times, trajectories to 1e-12 rad."""
+    p = {"period": 5e-3, "m2": [3.59, 5.5, 6.0], "duration": 1.0}
+    for law, variant in (("bsmc", "printed"), ("logblf", "rbf")):
+        a = simulate_batch(st, p, law, variant, traces=1, threads=1)
+        b = simulate_batch(st, p, law, variant, traces=1, engine="python")
+        assert (a.stop_code == 1).all(), f"{law}: expected every run to leave the funnel, got {a.stop_code}"
+        assert STOP_REASONS[1].startswith("the error left the funnel")
+        _compare(a, b, f"{law} leaving the funnel")
+    p = {"dist_constant": [[0.0, 2.0], [0.0, 6.0]], "duration": 0.5}
+    a = simulate_batch(st, p, "smc", "printed", traces=1, threads=1)
+    b = simulate_batch(st, p, "smc", "printed", traces=1, engine="python")
+    assert np.all(a.metrics["violation_fraction"] > 0), "printed SMC should leave the funnel"
+    _compare(a, b, "smc printed leaving the funnel")
+
+
+def test_initial_error_outside_the_funnel(st):
+    a = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", threads=1)
+    b = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", engine="python")
+    np.testing.assert_array_equal(a.stop_code, [4, 0], err_msg="refused start")
+    np.testing.assert_array_equal(b.stop_code, [4, 0], err_msg="refused start (python)")
+
+
+def test_parallel_equals_serial_and_traces_decimate(st):
+    rng = np.random.default_rng(3)
+    n = 8
+    p = {"m2": rng.uniform(2.0, 5.0, n), "varsigma": rng.uniform(1.0, 30.0, n), "duration": 0.5}
+    s = simulate_batch(st, p, "bsmc", threads=1, traces=1)
+    par = simulate_batch(st, p, "bsmc", threads=2, traces=10, trace_runs=[1, 5])
+    for name in s.metrics:
+        np.testing.assert_array_equal(s.metrics[name], par.metrics[name], err_msg=f"parallel {name}")
+    np.testing.assert_array_equal(par.traces.q, s.traces.q[[1, 5], ::10], err_msg="decimated traces")
+    np.testing.assert_array_equal(par.traces.u[:, :50], s.traces.u[[1, 5], ::10][:, :50], err_msg="decimated u")
+    assert par.traces.q.shape == (2, 51, 2)
+
+
+def test_closed_form_check_and_variants(st, scorbot):
+    assert max(st.check.values()) < 1e-12, st.check
+    cf = {"m1": 11.0, "m2": 5.0, "I1": 0.01, "I2": 0.02, "c1": [0.2, 0.01], "p": [0.3, 0.0], "c2": [0.35, -0.02]}
+    robot = model_variant(scorbot, **cf, gravity=9.81)
+    back = planar2r_from_model(robot)
+    for k in ("m1", "m2", "I1", "I2", "c1", "p", "c2"):
+        np.testing.assert_allclose(getattr(back, k), cf[k], rtol=0, atol=1e-12, err_msg=f"variant {k}")
+    err = check_closed_form(robot, dict(cf, s2=1.0), st.g_down, 9.81)
+    assert max(err.values()) < 1e-12, err
+    with pytest.raises(ModelStructureError, match="disagrees with Pinocchio"):
+        check_closed_form(robot, dict(cf, m2=5.001, s2=1.0), st.g_down, 9.81)
+
+
+def test_non_planar_model_runs_through_pinocchio(tmp_path):
+    """A 2-DoF arm with perpendicular axes: no closed form, the batch falls back to simulate."""
+    link = '<link name="{n}"><inertial><origin xyz="{x} 0 0"/><mass value="{m}"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>'  # noqa: E501
+    joint = '<joint name="{n}" type="revolute"><parent link="{p}"/><child link="{c}"/><origin xyz="{x} 0 0"/><axis xyz="{a}"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>'  # noqa: E501
+    urdf = (
+        '<robot name="bent">'
+        + '<link name="base"/>'
+        + link.format(n="l1", x=0.15, m=2.0)
+        + link.format(n="l2", x=0.2, m=1.0)
+        + joint.format(n="j1", p="base", c="l1", x=0, a="0 0 1")
+        + joint.format(n="j2", p="l1", c="l2", x=0.3, a="0 1 0")
+        + "</robot>"
+    )
+    path = tmp_path / "bent.urdf"
+    path.write_text(urdf)
+    robot = load_model(path, geometry=False)
+    st = batch_structure(robot)
+    assert st.planar is None and "parallel" in st.reason
+    p = {"duration": 0.2, "friction": 0.0, "kp": [[50.0, 20.0], [80.0, 30.0]]}
+    res = simulate_batch(st, p, "pd", traces=1)
+    assert res.engine == "python" and res.completed.all()
+    from toolkit.controllers.pd import PDGravity, PDParams
+    from toolkit.plant import Plant
+    from toolkit.simulate import simulate
+    from toolkit.spec import joint as jp
+
+    rec = simulate(Plant(robot), PDGravity(robot, PDParams(kp=jp((80.0, 30.0), "N m/rad", "t"))), duration=0.2)
+    np.testing.assert_allclose(res.traces.q[1], rec.q, rtol=0, atol=0, err_msg="fallback = simulate")
+    with pytest.raises(InputError, match="planar 2R"):
+        simulate_batch(st, {"m2": 2.0, "duration": 0.1}, "pd")
+
+
+def test_bad_parameters(st):
+    with pytest.raises(InputError, match="unknown batch parameter"):
+        simulate_batch(st, {"varsgima": 1.0}, "bsmc")
+    with pytest.raises(InputError, match="takes no parameter"):
+        simulate_batch(st, {"kp": 1.0}, "bsmc")
+    with pytest.raises(InputError, match="whole number of periods"):
+        simulate_batch(st, {"duration": 0.0105}, "bsmc")
+    with pytest.raises(InputError, match="variant"):
+        simulate_batch(st, {}, "bsmc", "sideways")
+
+
+def test_runaway_run_same_stop_step(st):
+    """A BSMC run that goes unstable at 2 ms sampling (varsigma 3 1/s, k = (3, 1) 1/s) before it
+    leaves the funnel: the torque grows ~20x per step, which amplifies the few-ulp difference of the
+    closed form and Pinocchio's ABA just as fast, so no two implementations can agree to 1e-12 in its
+    last steps (measured: 1.4e-12 rad two steps before the stop, and the state at the stop sample,
+    ~1e60 rad, differs entirely). What holds, and is checked: the same stop step and code, and
+    1e-12 rad until 5 steps before the stop."""
+    p = {"period": 2e-3, "varsigma": 3.0, "k": [3.0, 1.0], "m2": 4.6, "m1": 11.0, "sigma1": [4.0, 5.0],
+         "Fc": [0.08, 0.05], "q0": [0.02, -0.03], "dq0": [0.1, -0.2], "dist_constant": [0.5, -0.3],
+         "dist_amplitude": [0.3, 0.2], "dist_frequency": [2.0, 3.0], "duration": 0.8}  # fmt: skip
+    a = simulate_batch(st, p, "bsmc", "printed", traces=1, threads=1)
+    b = simulate_batch(st, p, "bsmc", "printed", traces=1, engine="python")
+    assert a.stop_code[0] == 1 and b.stop_code[0] == 1
+    assert a.stop_step[0] == b.stop_step[0], (a.stop_step, b.stop_step)
+    k = int(a.stop_step[0])
+    worst = float(np.abs(a.traces.q[0, : k - 4] - b.traces.q[0, : k - 4]).max())
+    assert worst <= Q_TOL, f"runaway run: {worst:.3g} rad before its last 5 steps"
