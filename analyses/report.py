@@ -644,6 +644,23 @@ def folder_section(page: Page, folder: Path, title: str, anchor: str) -> str:
     return "\n".join(parts) + "</section>"
 
 
+_UNIT_TOKENS = {"s": ("s", 1.0), "ms": ("ms", 1.0), "us": ("µs", 1.0), "bytes": ("MB", 1e-6), "hz": ("Hz", 1.0)}
+
+
+def _bench_row(key: str, value):
+    """(label with unit, value) of a benchmark key: the unit is the key's unit word (``load_s_median``:
+    "load median [s]"; ``size_bytes``: "size [MB]")."""
+    words = key.replace(".", " ").replace("_", " ").split()
+    unit = next((w for w in words if w.lower() in _UNIT_TOKENS), None)
+    if unit is None:
+        return key.replace("_", " "), value
+    name, scale = _UNIT_TOKENS[unit.lower()]
+    label = " ".join(w for w in words if w is not unit) + f" [{name}]"
+    if isinstance(value, list):
+        return label, [v * scale if isinstance(v, (int, float)) else v for v in value]
+    return label, value * scale if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+
+
 def bench_section(page: Page) -> str:
     folder = page.results / "bench"
     files = sorted(folder.glob("*.json")) if folder.is_dir() else []
@@ -658,7 +675,10 @@ def bench_section(page: Page) -> str:
         if not isinstance(d, dict):
             continue
         machine = d.get("machine")
-        rows = [[_esc(k), _fmt(v)] for k, v in _scalars({k: v for k, v in d.items() if k != "machine"})]
+        rows = [
+            [_esc(lab), _fmt(v)]
+            for lab, v in (_bench_row(k, v) for k, v in _scalars({k: v for k, v in d.items() if k != "machine"}))
+        ]
         parts.append(
             f"<h3>{page.link(p.relative_to(page.results).as_posix())}</h3>"
             + (
@@ -666,7 +686,7 @@ def bench_section(page: Page) -> str:
                 if isinstance(machine, dict)
                 else "<p class='src'>machine: not recorded in the file</p>"
             )
-            + _table(["quantity (unit in the key: _s seconds, _bytes bytes)", "value"], rows, numeric={1})
+            + _table(["quantity [unit]", "value"], rows, numeric={1})
         )
     return "\n".join(parts) + "</section>"
 

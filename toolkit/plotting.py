@@ -135,7 +135,9 @@ def model_check_figure(report, q2: np.ndarray, h: np.ndarray):
     """Left: per-state error distributions of the 'equal' rows of a ConsistencyReport (log10).
     Right: C_printed - C_christoffel per unit rate over q2: D11/dq2 = -h(q2), D12/dq1 = +h(q2),
     h = m2 L1 L2 sin q2 [kg m^2]. Legends below the axes."""
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(WIDTH + 1, 4.6), layout="constrained")
+    fig, (ax1, ax2) = plt.subplots(
+        1, 2, figsize=(WIDTH + 1, 4.8), layout="constrained", gridspec_kw={"width_ratios": [1.7, 1]}
+    )
     floor = 1e-18
     bins = np.linspace(-18, -11, 57)
     for k, r in enumerate(x for x in report.rows if x.expect == "equal" and x.per_state is not None):
