@@ -79,21 +79,24 @@ def test_bad_specs_refused(text, needle):
 
 
 def test_a_run_rebuilt_alone_reproduces_its_metrics(tmp_path, reference_store, spec):
-    """scorbot study show DIR --run K --scenario, then scorbot simulate --scenario: same metrics."""
+    """scorbot study show DIR --run K --scenario, then scorbot simulate --scenario (the Pinocchio
+    single-run path): the same metrics as the store's (batch kernels), to 1e-9 relative (the two
+    paths agree to 1e-12 rad in q; tests/test_batch.py)."""
     _, _, table = read_store(reference_store)
-    k = 5
-    res = cli("study", "show", str(reference_store), "--run", str(k), "--scenario", "--json")
-    assert res.returncode == 0, res.stderr
-    (tmp_path / "sc.json").write_text(res.stdout)
-    res = cli("simulate", "--scenario", str(tmp_path / "sc.json"), "--out", str(tmp_path / "r.npz"))
-    assert res.returncode in (0, 3), res.stderr
-    m = run_metrics(load_record(tmp_path / "r.npz"))
-    row = table.filter(np.asarray(table.column("run")) == k).to_pylist()[0]
-    for i in (1, 2):
-        for name in ("max_abs_xi", "rms_error", "max_abs_u", "total_variation_u"):
-            assert row[f"{name}_{i}"] == m[i - 1][name], (
-                f"{name}_{i}: store {row[f'{name}_{i}']} vs rerun {m[i - 1][name]}"
-            )
+    for k in (1, 6):
+        res = cli("study", "show", str(reference_store), "--run", str(k), "--scenario", "--json")
+        assert res.returncode == 0, res.stderr
+        (tmp_path / "sc.json").write_text(res.stdout)
+        res = cli("simulate", "--scenario", str(tmp_path / "sc.json"), "--out", str(tmp_path / "r.npz"))
+        assert res.returncode in (0, 3), res.stderr
+        rec = load_record(tmp_path / "r.npz")
+        m = run_metrics(rec)
+        row = table.filter(np.asarray(table.column("run")) == k).to_pylist()[0]
+        assert row["completed"] == rec.complete
+        for i in (1, 2):
+            for name in ("max_abs_xi", "rms_error", "max_abs_u", "total_variation_u"):
+                a, b = row[f"{name}_{i}"], m[i - 1][name]
+                assert abs(a - b) <= 1e-9 * max(abs(b), 1e-12), f"run {k} {name}_{i}: store {a} vs rerun {b}"
 
 
 def test_resume_runs_only_what_is_missing(tmp_path, reference_store, spec):

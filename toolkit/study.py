@@ -229,32 +229,27 @@ def _unravel(g, sizes):
 
 
 # -- one chunk of runs (what a Dask task does) -------------------------------------------------------
-def run_chunk(spec_text: str, indices: list[int]) -> list[dict]:
+def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1) -> list[dict]:
     """Rows (one per run) of the runs ``indices`` of the study: its axis values, completion, stop
-    time and reason, and the run's metrics per joint. Pure: the same indices give the same rows."""
-    from .metrics import run_metrics
-    from .runner import load_robot, run
+    time and reason, and the run's metrics per joint, from the batch engine (compiled kernels on
+    the planar closed form; Pinocchio's ABA for another 2-DoF model, or with engine="python").
+    Pure: the same indices give the same rows. threads: numba threads (1 inside a Dask worker)."""
+    from .study_engine import run_scenarios
 
     st = StudySpec.from_toml(spec_text)
-    rows, robot = [], None
+    scs, ok, rows = [], [], {}
     for k in indices:
-        sc = st.scenario(k)
-        if robot is None or sc.robot != _robot_of[0]:
-            robot = load_robot(sc)
-            _robot_of[0] = sc.robot
         try:
-            rec = run(sc, robot=robot)
-        except InputError as exc:  # e.g. a drawn initial error outside the funnel: a failed run, kept
-            rows.append(_row(st, k, None, str(exc), sc))
-            continue
-        rows.append(_row(st, k, rec, None, sc, run_metrics(rec)))
-    return rows
+            scs.append(st.scenario(k))
+            ok.append(k)
+        except InputError as exc:  # e.g. a drawn value the scenario refuses: a failed run, kept
+            rows[k] = _row(st, k, None, str(exc))
+    for k, res in zip(ok, run_scenarios(scs, threads=threads, engine=engine) if scs else [], strict=True):
+        rows[k] = _row(st, k, res, None)
+    return [rows[k] for k in indices]
 
 
-_robot_of = [None]
-
-
-def _row(st: StudySpec, k: int, rec, error, sc, metrics=None) -> dict:
+def _row(st: StudySpec, k: int, res, error) -> dict:
     g, r = divmod(k, st.runs)
     row = {"run": k, "grid_point": g, "draw": r}
     for key, v in st.axis_values(k).items():
@@ -263,21 +258,16 @@ def _row(st: StudySpec, k: int, rec, error, sc, metrics=None) -> dict:
                 row[f"{key}[{i + 1}]"] = float(x)
         else:
             row[key] = v if isinstance(v, str) else float(v)
-    if rec is None:
-        row.update(completed=False, failed=True, stop_time=0.0, stop_reason=error, sim_seconds=0.0)
+    if res is None:
+        row.update(completed=False, failed=True, stop_time=0.0, stop_reason=error, sim_seconds=0.0, engine="")
         return row
+    completed, stop_time, reason, sim, metrics, engine = res
     row.update(
-        completed=bool(rec.complete),
-        failed=False,
-        stop_time=float(rec.t[-1]),
-        stop_reason=rec.meta.get("stop_reason") or "",
-        sim_seconds=float(rec.t[-1] - rec.t[0]),
+        completed=completed, failed=False, stop_time=stop_time, stop_reason=reason, sim_seconds=sim, engine=engine
     )
-    for i, m in enumerate(metrics, 1):
-        for name, v in m.items():
-            if isinstance(v, list):
-                continue
-            row[f"{name}_{i}"] = None if v is None else float(v)
+    for name, per_joint in metrics.items():
+        for i, v in enumerate(per_joint, 1):
+            row[f"{name}_{i}"] = v
     return row
 
 
@@ -401,15 +391,22 @@ class StudyResult:
         return dataclasses.asdict(self) | {"units": {"sim_seconds": "s (simulated run-seconds)", "wall_time": "s"}}
 
 
-IN_PROCESS_BELOW = 8  # choice: a study of fewer chunks than this runs in the calling process
+KERNEL_STEP_COST = 5e-7  # s per step and run of the compiled kernels (BSMC, measured by analyses/bench_study.py)
+IN_PROCESS_BELOW = 3.0  # choice: s of estimated work under which a local cluster (~3 s to start) is not worth it
+
+
+def work_estimate(st: StudySpec) -> float:
+    """Estimated wall time [s] of the study's runs on one core of the compiled kernels."""
+    sc = st.scenario(0)
+    return st.total * float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
 
 
 def chunk_size_for(st: StudySpec) -> int:
-    """Runs per task: about 20 s of work at the reference path's ~0.1 s per simulated second... kept
-    between 1 and 256 so that Dask's ~1 ms per task is negligible against a chunk."""
+    """Runs per task: about 2 s of kernel work (Dask's ~1 ms per task is then negligible), and at
+    most 1/8 of the study, so that the chunks spread over the workers; between 1 and 10000."""
     sc = st.scenario(0)
-    per_run = float(sc.duration) / float(sc.period) * 8e-5  # s of wall per run at ~80 us per step
-    return int(min(256, max(1, round(20.0 / max(per_run, 1e-6)))))
+    per_run = float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
+    return int(min(10_000, max(1, min(round(2.0 / per_run), math.ceil(st.total / 8)))))
 
 
 def run_study(
@@ -431,16 +428,21 @@ def run_study(
         todo = store.missing()
         n_new = sum(len(chunks[c]) for c in todo)
         done0 = st.total - n_new
-        engine, sched, nw = "toolkit.runner (Pinocchio ABA + per-step laws)", "none", 1
+        engine, sched, nw = (
+            "toolkit.batch (numba kernels on the planar closed form; Pinocchio ABA otherwise)",
+            "none",
+            1,
+        )
         interrupted = False
         finished = done0
         if progress:
             progress(finished, st.total)
         try:
-            if todo and scheduler is None and len(todo) < IN_PROCESS_BELOW and not workers:
-                sched = f"in-process (a study of {len(todo)} chunk(s) is too small for a cluster)"
+            est = work_estimate(st) * n_new / max(st.total, 1)
+            if todo and scheduler is None and est < IN_PROCESS_BELOW and not workers:
+                sched = f"in-process (about {est:.2g} s of work: too small for a cluster)"
                 for c in todo:
-                    store.write_chunk(c, run_chunk(st.text, chunks[c]))
+                    store.write_chunk(c, run_chunk(st.text, chunks[c], threads=None))
                     finished += len(chunks[c])
                     if progress:
                         progress(finished, st.total)
