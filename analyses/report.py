@@ -201,8 +201,13 @@ def findings_section(claims: list[dict]) -> str:
     counts = {}
     for c in claims:
         counts[claims_mod.verdict_class(c["verdict"])] = counts.get(claims_mod.verdict_class(c["verdict"]), 0) + 1
-    words = {"holds": "hold", "fails": "do not hold", "depends": "depend on a reading", "stated": "stated only"}
-    summary = ", ".join(f"{n} {words[k]}" for k, n in counts.items())
+    words = {  # (one, several)
+        "holds": ("holds", "hold"),
+        "fails": ("does not hold", "do not hold"),
+        "depends": ("depends on a reading", "depend on a reading"),
+        "stated": ("is only stated", "are only stated"),
+    }
+    summary = ", ".join(f"{n} {words[k][n != 1]}" for k, n in counts.items())
     rows = [
         [
             f'<a href="#{_esc(c["section"])}">{_esc(c["claim"])}</a><br><span class="src">{_esc(c["where"])}</span>',
@@ -352,11 +357,11 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
         where = f"(here {min(peaks):.3g} to {max(peaks):.3g} for ς = {which} 1/s)" if stopped else "(none stopped)"
         note = (
             "Each point is the run's recorded max |ξ|. A run stops at the first sample with |ξ| ≥ 1, and its error "
-            f"there is already past the barrier, so a stopped run's max |ξ| exceeds 1 {where}. The audit's own "
-            f"figure ({page.link('audit/varsigma.svg', 'audit/varsigma.svg')}) draws a stopped run at 1 on its "
-            "whole-run line and at its value on the t ≥ 1 s line, which is why one line seemed clipped at 1 while "
-            "the other went past it; this one draws both at their value, on a log axis, open markers for stopped "
-            "runs."
+            f"there is already past the barrier, so a stopped run's max |ξ| exceeds 1 {where}. A figure that draws "
+            "a stopped run at 1 on one line and at its recorded value on another (as the audit's own figure, "
+            f"{page.link('audit/varsigma.svg', 'audit/varsigma.svg')}, did when this page was written) shows one "
+            "line clipped at 1 while the other goes past it; this one draws every point at its recorded value, on "
+            "a log axis, with open markers for the stopped runs."
         )
         parts.append(
             f'<div class="figrow" id="varsigma">{page.figure("report/varsigma", "max |ξ| against ς (from audit.json)")}'

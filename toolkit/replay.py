@@ -41,7 +41,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from ._replay_page import render_page
 from .errors import InputError, ToolkitError
 from .model import TIP_FRAME, RobotModel, bundled_urdf, load_model
-from .plotting import PALETTE, rho_of
+from .plotting import colour_of, rho_of
 from .record import RecordError, RunRecord
 
 __all__ = ["SceneRecorder", "replay_html", "serve", "model_for_records", "run_colours"]
@@ -55,10 +55,11 @@ _ERROR_COLOUR = 0x111111
 
 
 def run_colours(names) -> dict:
-    """{name: (r, g, b) in [0, 1]}: the runs in order, from the plotting palette (no per-name cases)."""
+    """{name: (r, g, b) in [0, 1]}: each run's colour from the plotting palette (:func:`colour_of`: in
+    the order runs are first drawn in the process, so the same as the job's figures; no per-name cases)."""
     import matplotlib.colors as mcolors
 
-    return {n: mcolors.to_rgb(PALETTE[k % len(PALETTE)]) for k, n in enumerate(names)}
+    return {n: mcolors.to_rgb(colour_of(n)) for n in names}
 
 
 class SceneRecorder:
@@ -355,8 +356,13 @@ def replay_html(
         "Arms left to right in the legend's order (front to back). Grey ghosts: the desired trajectory "
         "q<sub>d</sub>; black segment: from the tip to the desired tip (white ball), to scale; lines: tip paths. "
         f"Floor grid 0.1 m. Duration {info.duration:.3f} s at {fps:g} frames/s. "
-        "Plot: min and max of each 1/{n} of the time; click it to jump there; drag the 3-D view to turn it, "
-        "scroll to zoom.".format(n=PLOT_BUCKETS)
+        + (
+            f"|ξ| beyond {XI_LIMIT:g} is drawn at the plot's edge (the readout gives the value). "
+            if plot["mode"] == "xi"
+            else ""
+        )
+        + f"Plot: min and max of each 1/{PLOT_BUCKETS} of the time; click it to jump there; drag the 3-D view "
+        "to turn it, scroll to zoom."
         + (f" No funnel is known for {html.escape(', '.join(unknown))}: the plot shows e, not e/ρ." if unknown else "")
     )
     data = {"duration": info.duration, "fps": info.fps, "camera": info.camera, **plot}
