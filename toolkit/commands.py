@@ -482,13 +482,15 @@ def cmd_replay(args) -> dict:
         host, port = server.server_address[:2]
         url = f"http://{host}:{port}/"
         out["url"] = url
-        print(f"serving the replay at {url} (127.0.0.1 only); Ctrl-C stops", file=sys.stderr, flush=True)
-        if args.open and not webbrowser.open(url):
-            print(f"no web browser found: open {url} yourself", file=sys.stderr, flush=True)
-        try:
+        try:  # from here on, Ctrl-C or SIGTERM is the normal way to stop serving (exit 0)
+            print(f"serving the replay at {url} (127.0.0.1 only); Ctrl-C stops", file=sys.stderr, flush=True)
+            if args.open and not webbrowser.open(url):
+                print(f"no web browser found: open {url} yourself", file=sys.stderr, flush=True)
             while True:
                 time.sleep(3600)
-        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the normal way to stop serving (exit 0)
+        except KeyboardInterrupt:
+            pass
+        finally:
             server.shutdown()
             server.server_close()
     return out
