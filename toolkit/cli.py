@@ -33,6 +33,7 @@ from .commands import (
     cmd_scenario,
     cmd_simulate,
 )
+from . import __version__
 from .errors import ToolkitError
 
 __all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
@@ -223,14 +224,21 @@ def main(argv=None) -> int:
     (module docstring: 0, 2, EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE)."""
     caught = {"signal": signal.SIGINT}
 
-    def on_sigterm(signum, frame):
+    def on_sigterm(signum, frame):  # SIGTERM (timeout, kill, job schedulers) stops a run like Ctrl-C
         caught["signal"] = signal.SIGTERM
-        _sigterm(signum, frame)
+        raise KeyboardInterrupt
 
     try:
-        signal.signal(signal.SIGTERM, on_sigterm)
+        previous = signal.signal(signal.SIGTERM, on_sigterm)
     except ValueError:  # not the main thread (main() called from a thread): leave signals alone
-        pass
+        return _main(argv, caught)
+    try:
+        return _main(argv, caught)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv, caught: dict) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = "scorbot"
     try:
