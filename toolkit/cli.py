@@ -33,7 +33,6 @@ from .commands import (
     cmd_scenario,
     cmd_simulate,
 )
-from . import __version__
 from .errors import ToolkitError
 
 __all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
@@ -209,10 +208,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_study_parser(sub, _Parser)
     return p
-
-
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt  # SIGTERM (timeout, kill, job schedulers) stops a run like Ctrl-C
 
 
 def _one_line(x) -> str:
