@@ -136,6 +136,23 @@ def _urdf_inertia(inertial) -> pin.Inertia:
     return pin.Inertia(m, xyz, R @ Ic @ R.T)
 
 
+def rule_grid(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    """The configurations [rad] over which :func:`auto_substeps` looks for the lightest inertia:
+    7 x 37 points over the joint range (a full turn for a joint with no range given)."""
+    ranged = np.isfinite(robot.lower) & np.isfinite(robot.upper) & (robot.upper > robot.lower)
+    lo = np.where(ranged, robot.lower, -np.pi)
+    hi = np.where(ranged, robot.upper, np.pi)
+    return np.linspace(lo[0], hi[0], 7), np.linspace(lo[1], hi[1], 37)
+
+
+def substeps_for(lam: float, s0, s1, s2, period: float) -> tuple[int, float]:
+    """(substeps, rate [1/s]) of the rule of :func:`auto_substeps` for the lightest inertia lam [kg m^2]
+    and the LuGre sigma0 [N m/rad], sigma1, sigma2 [N m s/rad] per joint."""
+    s0, s1, s2 = (np.asarray(x, dtype=float) for x in (s0, s1, s2))
+    rate = max(float(np.max(s1 + s2)) / lam, math.sqrt(float(np.max(s0)) / lam))
+    return max(1, math.ceil(period * rate / STABLE_STAGE)), rate
+
+
 def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> tuple[int, str]:
     """Substeps per period so that every explicit stage is stable: h * r <= STABLE_STAGE for the
     stiffest rate r against the lightest inertia lambda_min of M(q) over the joint range (sampled):
@@ -145,20 +162,13 @@ def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> t
         return 1, "choice: 1 substep (no friction: no stiff term)"
     m = robot.model
     d = m.createData()
-    ranged = np.isfinite(robot.lower) & np.isfinite(robot.upper) & (robot.upper > robot.lower)
-    lo = np.where(ranged, robot.lower, -np.pi)  # no range given (continuous, or lower = upper): a full turn
-    hi = np.where(ranged, robot.upper, np.pi)
-    lam = min(
-        float(np.linalg.eigvalsh(pin.crba(m, d, np.array([a, b])))[0])
-        for a in np.linspace(lo[0], hi[0], 7)
-        for b in np.linspace(lo[1], hi[1], 37)
-    )
+    g1, g2 = rule_grid(robot)
+    lam = min(float(np.linalg.eigvalsh(pin.crba(m, d, np.array([a, b])))[0]) for a in g1 for b in g2)
     if not lam > 0:
         raise InputError(
             f"the mass matrix of {robot.urdf_path.name} is singular in the joint range (lambda_min {lam:.3g})"
         )
-    rate = max(float(np.max(friction.s1 + friction.s2)) / lam, math.sqrt(float(np.max(friction.s0)) / lam))
-    n = max(1, math.ceil(period * rate / STABLE_STAGE))
+    n, rate = substeps_for(lam, friction.s0, friction.s1, friction.s2, period)
     rule = (
         f"choice: h * max((sigma1 + sigma2) / lambda_min, sqrt(sigma0 / lambda_min)) <= {STABLE_STAGE}, "
         f"lambda_min = {lam:.4g} kg m^2, rate {rate:.4g} 1/s"

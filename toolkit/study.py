@@ -159,6 +159,14 @@ class StudySpec:
         return self.grid_points * self.runs
 
     def _base_scenario(self):
+        key = self.base
+        if key not in _BASES:
+            if len(_BASES) > 32:
+                _BASES.clear()
+            _BASES[key] = self._make_base()
+        return _BASES[key]
+
+    def _make_base(self):
         from .scenario import paper_scenario
 
         base = dict(self.base)
@@ -176,8 +184,7 @@ class StudySpec:
             vals[k] = values[j]
         if self.random:
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(index,)))
-            sc = self._base_scenario()
-            kinds = {k: info.kind for k, info, _ in sc.keys()}
+            kinds = _kinds(self._base_scenario())
             for k, dist, (a, b) in self.random:
                 n = 2 if kinds.get(k) == "joint" else 1
                 if dist == "uniform":
@@ -195,6 +202,17 @@ class StudySpec:
         for k, v in self.axis_values(index).items():
             sc = sc.set(k, v, f"study '{self.name}' run {index}: axis {k}")
         return sc
+
+
+_BASES: dict = {}
+_KINDS: dict = {}
+
+
+def _kinds(sc) -> dict:
+    """{key: leaf kind} of a scenario (cached per scenario)."""
+    if id(sc) not in _KINDS:
+        _KINDS[id(sc)] = (sc, {k: info.kind for k, info, _ in sc.keys()})
+    return _KINDS[id(sc)][1]
 
 
 def _is_num(x) -> bool:

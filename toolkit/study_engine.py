@@ -45,33 +45,112 @@ def group_key(sc: Scenario) -> tuple:
     return (sc.robot.urdf.value, sc.controller_name.value, None if sc.variant is None else sc.variant.value, grid)
 
 
-_robots: dict = {}
+_bases: dict = {}
 
 
-def _robot(sc: Scenario):
-    """(robot, closed-form parameters or None) of the scenario's robot (cached per robot spec and gravity)."""
+def _base(sc: Scenario):
+    """(robot without link-mass changes, its Planar2R or None, {link: (m_old [kg], delta)}) of the
+    scenario's URDF and gravity, cached."""
     from .closed_form import planar2r_from_model
     from .errors import ToolkitError
     from .runner import load_robot
 
-    key = (sc.robot, float(sc.plant.gravity))
-    if key not in _robots:
-        robot = load_robot(sc)
+    key = (sc.robot.urdf.value, sc.robot.sha256, float(sc.plant.gravity))
+    if key not in _bases:
+        robot = load_robot(_without_masses(sc))
         try:
-            p = planar2r_from_model(robot)
-            cf = {"m1": p.m1, "m2": p.m2, "I1": p.I1, "I2": p.I2, "c1": np.array(p.c1), "p": np.array(p.p)}
-            cf["c2"] = np.array(p.c2)
+            planar = planar2r_from_model(robot)
         except ToolkitError:
-            cf = None
-        if len(_robots) > 256:
-            _robots.clear()
-        _robots[key] = (robot, cf)
-    return _robots[key]
+            planar = None
+        if len(_bases) > 64:
+            _bases.clear()
+        _bases[key] = (robot, planar, {})
+    return _bases[key]
+
+
+def _lin(pl) -> dict:
+    """The closed form's parameters as quantities linear in every link's mass: mass m, first
+    moment h = m c [kg m], inertia about the joint J = I + m |c|^2 [kg m^2] of each body."""
+    out = {"p": np.array(pl.p, dtype=float)}
+    for i, (m, I, c) in enumerate(((pl.m1, pl.I1, pl.c1), (pl.m2, pl.I2, pl.c2)), 1):
+        c = np.asarray(c, dtype=float)
+        out[f"m{i}"], out[f"h{i}"], out[f"J{i}"] = float(m), float(m) * c, float(I) + float(m) * float(c @ c)
+    return out
+
+
+def _link_delta(sc: Scenario, link: str):
+    """(m_old [kg], the change of :func:`_lin` when the link's mass doubles) for one link."""
+    import dataclasses
+
+    import pinocchio as pin
+
+    from .closed_form import planar2r_from_model
+    from .runner import _set_link_masses
+
+    robot, planar, links = _base(sc)
+    if link not in links:
+        from lxml import etree
+
+        root = etree.fromstring(robot.xml.encode("utf-8"))
+        el = next((e for e in root.iter("link") if e.get("name") == link), None)
+        mass = None if el is None else el.find("inertial/mass")
+        m_old = float(mass.get("value")) if mass is not None else 0.0
+        model = pin.Model(robot.model)
+        _set_link_masses(model, robot, {link: 2.0 * m_old})  # refuses an unknown or massless link
+        twice = _lin(planar2r_from_model(dataclasses.replace(robot, model=model)))
+        base = _lin(planar)
+        links[link] = (m_old, {k: twice[k] - base[k] for k in base})
+    return links[link]
+
+
+def _cf(sc: Scenario):
+    """(closed-form parameters {m1, m2, I1, I2, c1, p, c2} or None, the Planar2R) of the scenario's
+    robot: the base model's, with each changed link mass added through the linear quantities of
+    :func:`_lin` (exact: the dynamic parameters are linear in a link's mass when its inertia is
+    scaled with it, as toolkit.runner does)."""
+    import dataclasses
+
+    robot, planar, _ = _base(sc)
+    if planar is None:
+        if sc.robot.link_mass:
+            raise InputError("robot.link_mass needs the planar closed form in a batch")
+        return None, None
+    lin = _lin(planar)
+    for link, p in sc.robot.link_mass:
+        m_old, delta = _link_delta(sc, link)
+        r = float(p) / m_old - 1.0
+        lin = {k: lin[k] + r * delta[k] for k in lin}
+    out = {"p": lin["p"]}
+    for i in (1, 2):
+        m, h, J = lin[f"m{i}"], lin[f"h{i}"], lin[f"J{i}"]
+        c = h / m if m > 0 else np.zeros(2)
+        I = J - m * float(c @ c)
+        if -1e-12 * max(J, 1e-300) <= I < 0.0:  # a point mass: zero up to the rounding of J - m |c|^2
+            I = 0.0
+        out[f"m{i}"], out[f"c{i}"], out[f"I{i}"] = m, c, I
+    pl = dataclasses.replace(planar, m1=out["m1"], m2=out["m2"], I1=out["I1"], I2=out["I2"], c1=out["c1"], c2=out["c2"])
+    return out, pl
+
+
+_grids: dict = {}
+
+
+def _lambda_min(sc: Scenario, pl) -> float:
+    """The lightest inertia [kg m^2] over the substep rule's configurations (toolkit.runner.rule_grid),
+    from the closed form (M of a planar 2R does not depend on q1; the grid is kept as the rule's)."""
+    from .runner import rule_grid
+
+    robot, _, _ = _base(sc)
+    key = robot.urdf_sha256
+    if key not in _grids:
+        g1, g2 = rule_grid(robot)
+        _grids[key] = np.array([[a, b] for a in g1 for b in g2])
+    return float(np.linalg.eigvalsh(pl.mass_matrix(_grids[key]))[:, 0].min())
 
 
 def batch_inputs(scenarios: list[Scenario]):
     """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`)."""
-    from .runner import auto_substeps
+    from .runner import auto_substeps, substeps_for
 
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
@@ -80,12 +159,10 @@ def batch_inputs(scenarios: list[Scenario]):
     structure = _structure(scenarios[0], grid)
     rows = defaultdict(list)
     for sc in scenarios:
-        robot, cf = _robot(sc)
+        cf, pl = _cf(sc)
         if structure.planar is not None:
             for k, v in cf.items():
                 rows[k].append(v)
-        elif sc.robot.link_mass:
-            raise InputError("robot.link_mass needs the planar closed form in a batch; run such a study per scenario")
         fr = sc.plant.friction
         on = fr.model.value == "lugre"
         f = float(fr.scale)
@@ -94,15 +171,17 @@ def batch_inputs(scenarios: list[Scenario]):
         for k, v in lug.items():
             rows[k].append(v)
         integ = sc.plant.integrator
-        if integ.substeps is None:
-            friction = None
-            if on:
-                from .params import Param
-
-                friction = LuGre(LuGreParams(**{k: tuple(Param(float(x), "", "") for x in v) for k, v in lug.items()}))
-            n_sub = auto_substeps(robot, friction, float(sc.period))[0]
-        else:
+        if integ.substeps is not None:
             n_sub = int(integ.substeps.value)
+        elif not on:
+            n_sub = 1
+        elif pl is not None:
+            n_sub = substeps_for(_lambda_min(sc, pl), lug["sigma0"], lug["sigma1"], lug["sigma2"], float(sc.period))[0]
+        else:
+            from .params import Param
+
+            friction = LuGre(LuGreParams(**{k: tuple(Param(float(x), "", "") for x in v) for k, v in lug.items()}))
+            n_sub = auto_substeps(_base(sc)[0], friction, float(sc.period))[0]
         rows["substeps"].append(n_sub)
         rows["refine"].append(int(integ.refine.value))
         rows["v_small"].append(float(integ.v_small))
@@ -140,8 +219,7 @@ def _structure(sc: Scenario, grid: int):
 
     key = (sc.robot.urdf.value, sc.robot.sha256, grid)
     if key not in _structures:
-        robot, _ = _robot(_without_masses(sc))
-        _structures[key] = batch_structure(robot, rbf_grid=int(grid))
+        _structures[key] = batch_structure(_base(sc)[0], rbf_grid=int(grid))
     return _structures[key]
 
 
