@@ -1,4 +1,4 @@
-"""Audit of the paper (PAPER.md §10 and findings of this project), each item with a numeric
+"""Audit of the paper (toolkit/PAPER.md §10 and findings of this project), each item with a numeric
 verdict. Reads the reproduction's run records (run ``reproduce_paper.py`` first; they are made
 here if missing) and runs only the variants it needs.
 
