@@ -32,6 +32,8 @@ bench: $(STAMP)
 	$(PY) analyses/bench_simulate.py
 	$(PY) analyses/bench_coupling.py
 	$(PY) analyses/bench_replay.py
+	$(PY) analyses/bench_study.py
+	$(PY) analyses/bench_dask.py
 
 clean:
 	rm -rf results

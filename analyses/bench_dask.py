@@ -114,12 +114,11 @@ def main(argv=None) -> int:
             for n_runs in sizes:
                 sst = StudySpec.from_toml(SPEC.format(runs=n_runs))
                 t0 = time.perf_counter()
-                r = run_study(sst, tmp / f"scale{n_runs}", scheduler=cluster.scheduler_address)
+                run_study(sst, tmp / f"scale{n_runs}", scheduler=cluster.scheduler_address)
                 wall = time.perf_counter() - t0
-                out["scaling"].append(
-                    {"runs": n_runs, "wall_s": wall, "runs_per_s": n_runs / wall, **_peak_mb(client),
-                     "store_MB": sum(f.stat().st_size for f in (tmp / f"scale{n_runs}").rglob("*") if f.is_file()) / 1e6}
-                )  # fmt: skip
+                files = [f for f in (tmp / f"scale{n_runs}").rglob("*") if f.is_file()]
+                row = {"runs": n_runs, "wall_s": wall, "runs_per_s": n_runs / wall, **_peak_mb(client)}
+                out["scaling"].append(row | {"store_MB": sum(f.stat().st_size for f in files) / 1e6})
                 shutil.rmtree(tmp / f"scale{n_runs}", ignore_errors=True)
                 print(json.dumps(out["scaling"][-1]), flush=True)
         finally:
