@@ -108,9 +108,12 @@ def test_hand_built_reference_bsmc(st, scorbot):
     )  # fmt: skip
     np.testing.assert_allclose(a.traces.q[0], rec.q, rtol=0, atol=Q_TOL, err_msg="batch BSMC vs hand-built simulate")
     np.testing.assert_allclose(a.traces.u[0, : len(rec.u)], rec.u, rtol=1e-12, atol=1e-12, err_msg="torques")
-    np.testing.assert_allclose(
-        a.traces.W_norm[0, : len(rec.u)], rec.signals["W_norm"], rtol=1e-12, atol=1e-15, err_msg="||W^||"
-    )
+    arr = a.record_arrays(0)  # what run(scenario) on the kernel would record
+    for k in ("t", "q", "dq", "z", "q_des", "dq_des", "ddq_des", "u", "tau_dist"):
+        np.testing.assert_allclose(arr[k], getattr(rec, k), rtol=1e-12, atol=1e-12, err_msg=f"record {k}")
+    assert set(arr["signals"]) == set(rec.signals), (set(arr["signals"]), set(rec.signals))
+    for k, v in rec.signals.items():
+        np.testing.assert_allclose(arr["signals"][k], v, rtol=1e-10, atol=1e-12, err_msg=f"signal {k}")
 
 
 def test_bsmc_10s(st):

@@ -80,7 +80,8 @@ NOUT = 2 * len(OUT_FIELDS) + 1  # per joint pairs, then stop_time
 (_OXI, _OVF, _OFV, _ORMS, _OXW, _OU, _OTV, _OHF, _ODU, _OW, _OSG) = (2 * i for i in range(len(OUT_FIELDS)))
 _OSTOP = 2 * len(OUT_FIELDS)
 OUT_INT = ("stop_step", "stop_code", "steps", "refined_steps")
-# trace channels: states (q, dq, z) at samples; per step (u, F_d, s, F_hat, W_norm, sigma_hat, aux)
+# trace channels: states (q, dq, z) at samples; per step (u, F_d, s, F_hat, W_norm, sigma_hat, aux);
+# aux: V of BSMC (0.5 s^2 / (1 - xi^2)) and of logblf, ds_target of the known model
 TRACE_STATE = ("q", "dq", "z")
 TRACE_STEP = ("u", "tau_dist", "s", "F_hat", "W_norm", "sigma_hat", "aux")
 
@@ -509,6 +510,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
                     robust = sg[i] * s / (bar * (abs(s) + vs))
                     barrier = b * rho[i] * s * xi * dxi / bar
                     u[i] = P[r, _MN + i] * (-Fh[i] - P[r, _GK + i] * rho[i] * s + ddqd[i] - theta - robust - barrier)
+                    aux[i] = 0.5 * s * s / bar  # V, the barrier part of eq. 24 (recorded by BSMC)
                     rW[i] = s / rho[i] if variant == 1 else s / (rho[i] * bar)
                     rS[i] = s * s / (rho[i] * bar * (abs(s) + vs))
         elif law == 5:  # known model, eq. 20 (computed torque)

@@ -353,7 +353,8 @@ class BatchResult:
     total_variation_u [N m], hf_rms_u [N m] (RMS of u about its centred moving average over
     hf_window), du_fraction [1] (share of steps with |u_k - u_k-1| > du_threshold), final_W_norm
     [1], final_sigma_hat [rad/s^2 or as the law's sigma^] (NaN: the law has none). engine: "numba"
-    or "python"; wall_time [s]; threads used; traces: :class:`BatchTraces` or None."""
+    or "python"; wall_time [s]; threads used; traces: :class:`BatchTraces` or None; params: the
+    resolved per-run parameters (name -> (N,) or (N, 2), :func:`resolve_params`)."""
 
     law: str
     variant: str | None
@@ -368,10 +369,50 @@ class BatchResult:
     wall_time: float
     threads: int
     traces: BatchTraces | None = None
+    params: dict = field(default_factory=dict, repr=False)
 
     @property
     def n(self) -> int:
         return len(self.completed)
+
+    def record_arrays(self, i: int) -> dict:
+        """The arrays of a :class:`~toolkit.record.RunRecord` of run i, traced with ``traces=1``:
+        t (K+1,) [s]; q, dq, z, q_des, dq_des, ddq_des (K+1, 2); u, tau_dist (K, 2) [N m]; signals
+        {name: (K, 2)} for the law's declared signals (``LAWS[law].signals``: e, xi, s or z2, rho,
+        F_hat, W_norm, sigma_hat, ds_target, V). K: the run's stop step."""
+        tr = self.traces
+        if tr is None or tr.every != 1 or i not in set(tr.runs.tolist()):
+            raise InputError(f"run {i} was not traced with traces=1 (pass traces=1, trace_runs=[{i}])")
+        j = int(np.flatnonzero(tr.runs == i)[0])
+        K = int(self.stop_step[i])
+        p = self.params
+        t = tr.t[j, : K + 1]
+        A, w, c = (np.asarray(p[k][i], dtype=float)[None, :] for k in ("ref_amplitude", "ref_omega", "ref_offset"))
+        sn, cs = np.sin(w * t[:, None]), np.cos(w * t[:, None])
+        r0, rs, al = (np.asarray(p[k][i], dtype=float) for k in ("rho_0", "rho_ss", "alpha"))
+        rho = (r0 - rs) * np.exp(-al * t[:K, None]) + rs
+        q = tr.q[j, : K + 1]
+        e = q[:K] - (c + A * sn)[:K]
+        from ..controllers import LAWS
+
+        law = self.law
+        avail = {"e": e, "xi": e / rho, "rho": rho, "s": tr.s[j, :K], "z2": tr.s[j, :K]}
+        avail["V" if law in ("bsmc", "logblf") else "ds_target"] = tr.aux[j, :K]
+        if not (law == "logblf" and self.variant == "exact"):
+            avail |= {"F_hat": tr.F_hat[j, :K], "W_norm": tr.W_norm[j, :K], "sigma_hat": tr.sigma_hat[j, :K]}
+        sig = {name: avail[name] for name in LAWS[law].signals if name in avail}
+        return {
+            "t": t,
+            "q": q,
+            "dq": tr.dq[j, : K + 1],
+            "z": tr.z[j, : K + 1],
+            "q_des": c + A * sn,
+            "dq_des": A * w * cs,
+            "ddq_des": -A * w**2 * sn,
+            "u": tr.u[j, :K],
+            "tau_dist": tr.tau_dist[j, :K],
+            "signals": sig,
+        }
 
     def stop_reason(self, i: int) -> str:
         return STOP_REASONS[int(self.stop_code[i])]
@@ -489,7 +530,7 @@ def _traces(every, tidx, trx, trs, full):
     return BatchTraces(every, runs, t, trx[:, :, 0:2], trx[:, :, 2:4], trx[:, :, 4:6], **step)
 
 
-def _result(law, v, engine, outf, outi, wall, threads, traces):
+def _result(law, v, engine, outf, outi, wall, threads, traces, full=None):
     metrics = {name: outf[:, 2 * i : 2 * i + 2].copy() for i, name in enumerate(kr.OUT_FIELDS)}
     return BatchResult(
         law=law,
@@ -505,6 +546,7 @@ def _result(law, v, engine, outf, outi, wall, threads, traces):
         wall_time=wall,
         threads=threads,
         traces=traces,
+        params=full or {},
     )
 
 
@@ -533,7 +575,7 @@ def _run_numba(structure, full, law, v, vcode, N, every, tidx, threads):
         finally:
             numba.set_num_threads(before)
     wall = time.perf_counter() - t0
-    return _result(law, v, "numba", outf, outi, wall, used, _traces(every, tidx, trx, trs, full))
+    return _result(law, v, "numba", outf, outi, wall, used, _traces(every, tidx, trx, trs, full), full)
 
 
 def _row(full: dict, i: int) -> dict:
@@ -581,7 +623,7 @@ def _run_python(structure, full, law, v, N, every, tidx):
         if every and tidx[i] >= 0:
             _fill_trace(trx, trs, tidx[i], every, rec, law)
     wall = time.perf_counter() - t0
-    return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full))
+    return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full), full)
 
 
 def _fill_trace(trx, trs, r, every, rec, law):

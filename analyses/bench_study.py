@@ -1,0 +1,239 @@
+"""Benchmark of the batch engine (issue 11; numbers are reported, not asserted).
+
+Question: how fast do the compiled kernels of :mod:`toolkit.batch` run studies of the paper's BSMC
+(eq. 27-29) against the reference path (Pinocchio's ABA with the per-step numpy laws, one run after
+another, ``simulate(Plant(robot, LuGre), BSMC)``), and do they keep the reference's numbers?
+
+1. 1000 BSMC runs x 10 s with varied forearm mass (x0.5-1.5), friction (all LuGre levels and
+   dampings x0.5-2) and varsigma (log-uniform 1-100 1/s), seeded: wall time of the batch engine on
+   ``--threads`` threads (median of ``--repeat``); wall time of the reference path measured on
+   ``--ref-runs`` of those runs and extrapolated to all of them (stated as such); the ratio.
+   Issue bar: <= 5 s wall, >= 100x the reference path.
+2. One run: the paper's 10 s BSMC run on the kernel (one thread) against real time (bar >= 1000x),
+   its max |q - q_python| [rad] (bar 1e-12), and max |q - q_Radau| over the first
+   ``--radau-seconds`` (the held torques replayed by scipy's Radau, rtol 1e-10; bar 1e-6 rad).
+3. Scaling 1e2 .. 1e4 runs (1e5 with ``--with-1e5``), each in a fresh process: wall time, time
+   per run and peak resident memory (resource.getrusage ru_maxrss).
+
+    python analyses/bench_study.py [--runs N] [--threads T] [--repeat R] [--ref-runs M] [--with-1e5] [--out DIR]
+
+Writes ``results/bench/study.json``. The machine is shared: quote medians and ratios of one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from toolkit.io import write_json
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def study_params(n: int, seed: int = 1, duration: float = 10.0) -> dict:
+    """Per-run parameters of the benchmark study (seeded): forearm mass x U(0.5, 1.5) of the
+    bundled 3.59 kg, every LuGre level and damping x U(0.5, 2) (one factor per run), varsigma
+    log-uniform on [1, 100] 1/s."""
+    from toolkit.friction import PAPER_LUGRE
+
+    rng = np.random.default_rng(seed)
+    fm = rng.uniform(0.5, 1.5, n)
+    ff = rng.uniform(0.5, 2.0, n)[:, None]
+    vs = np.exp(rng.uniform(np.log(1.0), np.log(100.0), n))
+    p = {"m2": 3.59 * fm, "varsigma": vs, "duration": duration}
+    for k in ("Fs", "Fc", "sigma1", "sigma2"):
+        p[k] = PAPER_LUGRE.array(k)[None, :] * ff
+    return p
+
+
+def _batch(st, p, threads, cpu=None):
+    """(wall time [s], result); cpu, if a list, gets the process CPU time [s] (all threads)."""
+    from toolkit.batch import simulate_batch
+
+    c0 = time.process_time()
+    t0 = time.perf_counter()
+    res = simulate_batch(st, p, "bsmc", "printed", threads=threads)
+    wall = time.perf_counter() - t0
+    if cpu is not None:
+        cpu.append(time.process_time() - c0)
+    return wall, res
+
+
+def _scale_child(n: int, threads: int) -> None:
+    """One scaling point in this (fresh) process: prints a JSON line."""
+    from toolkit.batch import batch_structure
+
+    st = batch_structure()
+    _batch(st, study_params(4, duration=0.01), threads)  # load the compiled kernels from the cache
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    cpu: list = []
+    wall, res = _batch(st, study_params(n), threads, cpu)
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(
+        json.dumps(
+            {
+                "runs": n,
+                "wall_s": wall,
+                "us_per_run": 1e6 * wall / n,
+                "cpu_s": cpu[0],
+                "cpu_us_per_run": 1e6 * cpu[0] / n,
+                "peak_rss_MiB": rss / 1024,
+                "rss_before_MiB": rss0 / 1024,
+                "completed_fraction": float(res.completed.mean()),
+            }
+        )
+    )
+
+
+def run(runs=1000, threads=2, repeat=3, ref_runs=3, scaling=(100, 1000, 10000), radau_seconds=2.0) -> dict:
+    from toolkit.batch import batch_structure, get_threads, simulate_batch
+
+    out: dict = {"machine": {"cpus": os.cpu_count(), "numba_threads_max": None}, "notes": []}
+    import numba
+
+    out["machine"]["numba_threads_max"] = numba.config.NUMBA_NUM_THREADS
+    out["machine"]["threading_layer"] = None
+    t0 = time.perf_counter()
+    st = batch_structure()
+    warm = study_params(4, duration=0.01)
+    _batch(st, warm, 1)
+    _batch(st, warm, threads)
+    out["compile_or_cache_load_s"] = time.perf_counter() - t0
+    try:
+        out["machine"]["threading_layer"] = numba.threading_layer()
+    except ValueError:
+        pass
+    out["closed_form_check"] = st.check
+
+    # 1. the study
+    p = study_params(runs)
+    walls, cpus, res = [], [], None
+    for _ in range(repeat):
+        w, res = _batch(st, p, threads, cpus)
+        walls.append(w)
+    wall = statistics.median(walls)
+    ref = {k: (v[:ref_runs] if np.ndim(v) else v) for k, v in p.items()}
+    t0 = time.perf_counter()
+    simulate_batch(st, ref, "bsmc", "printed", engine="python")
+    ref_wall = time.perf_counter() - t0
+    ref_per_run = ref_wall / ref_runs
+    out["study"] = {
+        "runs": runs,
+        "duration_s": 10.0,
+        "threads": threads,
+        "threads_used": res.threads,
+        "wall_s_median": wall,
+        "wall_s_all": walls,
+        "us_per_run": 1e6 * wall / runs,
+        "cpu_s_median": statistics.median(cpus),
+        "wall_s_if_cores_free": statistics.median(cpus) / max(res.threads, 1),
+        "load_average_1min_before": os.getloadavg()[0],
+        "completed_fraction": float(res.completed.mean()),
+        "reference_runs_measured": ref_runs,
+        "reference_s_per_run": ref_per_run,
+        "reference_s_extrapolated": ref_per_run * runs,
+        "speedup": ref_per_run * runs / wall,
+        "bar": "<= 5 s wall and >= 100x the reference path (issue 11)",
+        "meets_bar": bool(wall <= 5.0 and ref_per_run * runs / wall >= 100.0),
+    }
+    out["notes"].append(
+        f"reference path time measured on {ref_runs} runs of the study and extrapolated linearly to {runs}"
+    )
+
+    # 2. one run
+    singles, single_cpu = [], []
+    for _ in range(5):
+        c0 = time.process_time()
+        t0 = time.perf_counter()
+        one = simulate_batch(st, {}, "bsmc", "printed", threads=1, traces=1)
+        singles.append(time.perf_counter() - t0)
+        single_cpu.append(time.process_time() - c0)
+    py = simulate_batch(st, {}, "bsmc", "printed", engine="python", traces=1)
+    dev = float(np.nanmax(np.abs(one.traces.q - py.traces.q)))
+    single = {
+        "wall_s_median": statistics.median(singles),
+        "real_time_factor": 10.0 / statistics.median(singles),
+        "cpu_s_median": statistics.median(single_cpu),
+        "real_time_factor_cpu": 10.0 / statistics.median(single_cpu),
+        "python_wall_s": py.wall_time,
+        "max_abs_q_minus_python_rad": dev,
+        "bar": ">= 1000x real time, 1e-12 rad to the Python path, 1e-6 rad to a stiff reference",
+    }
+    if radau_seconds > 0:
+        from toolkit import load_model
+        from toolkit.friction import LuGre
+        from toolkit.plant import Plant
+        from toolkit.reference_integrator import replay_reference
+
+        K = int(round(radau_seconds / 1e-3))
+        tr = one.traces
+        rec = SimpleNamespace(
+            steps=K, t=tr.t[0, : K + 1], q=tr.q[0], dq=tr.dq[0], z=tr.z[0], u=tr.u[0], tau_dist=tr.tau_dist[0]
+        )
+        t0 = time.perf_counter()
+        X = replay_reference(Plant(load_model(geometry=False), LuGre()), rec, steps=K)
+        single["radau_seconds"] = radau_seconds
+        single["radau_wall_s"] = time.perf_counter() - t0
+        single["max_abs_q_minus_radau_rad"] = float(np.abs(X[:, :2] - tr.q[0, : K + 1]).max())
+    out["single_run"] = single
+
+    # 3. scaling, each point in a fresh process (clean peak memory)
+    pts = []
+    out["load_average_1min_before_scaling"] = os.getloadavg()[0]
+    for n in scaling:
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--_scale-child", str(n), "--threads", str(threads)]
+        r = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT)
+        pts.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    out["scaling"] = pts
+    out["threads_in_this_process"] = get_threads()
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--ref-runs", type=int, default=3)
+    ap.add_argument("--radau-seconds", type=float, default=2.0, help="0: skip the stiff reference")
+    ap.add_argument("--scaling", default="100,1000,10000", help="comma-separated run counts")
+    ap.add_argument("--with-1e5", action="store_true", help="add 100000 runs to the scaling")
+    ap.add_argument("--out", default=str(ROOT / "results" / "bench"))
+    ap.add_argument("--_scale-child", type=int, default=None, help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a._scale_child is not None:
+        _scale_child(a._scale_child, a.threads)
+        return 0
+    scaling = [int(x) for x in a.scaling.split(",") if x] + ([100000] if a.with_1e5 else [])
+    out = run(a.runs, a.threads, a.repeat, a.ref_runs, scaling, a.radau_seconds)
+    path = write_json(Path(a.out) / "study.json", out)
+    s, o = out["study"], out["single_run"]
+    print(
+        f"{s['runs']} BSMC runs x 10 s: {s['wall_s_median']:.2f} s on {s['threads_used']} threads "
+        f"({s['cpu_s_median']:.2f} s CPU, load {s['load_average_1min_before']:.1f}) "
+        f"(reference path ~{s['reference_s_extrapolated']:.0f} s, extrapolated: {s['speedup']:.0f}x); "
+        f"one run {o['wall_s_median'] * 1e3:.1f} ms ({o['real_time_factor']:.0f}x real time, "
+        f"{o['max_abs_q_minus_python_rad']:.1e} rad from the Python path)"
+    )
+    for pt in out["scaling"]:
+        print(
+            f"  {pt['runs']:>7d} runs: {pt['wall_s']:.2f} s, {pt['us_per_run']:.0f} us/run "
+            f"({pt['cpu_us_per_run']:.0f} us CPU), "
+            f"{pt['peak_rss_MiB']:.0f} MiB"
+        )
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
