@@ -7,9 +7,10 @@ parameter's provenance is in each run's metadata (``scorbot inspect RUN --scenar
 Writes ``results/reproduction/``:
   runs/smc.npz, runs/ftsmc.npz, runs/bsmc.npz (BSMC as printed), runs/bsmc_consistent.npz,
   runs/logblf.npz
-  fig3_tracking_smc_ftsmc, fig4_tracking_bsmc, fig5a_errors, fig5_xi, fig5bc_adaptation,
-  fig6_inputs (.png, .svg)
-  metrics.csv, metrics.json
+  fig3_tracking_smc_ftsmc (Fig. 3), fig4ab_tracking_bsmc (Fig. 4a, b), fig4cd_errors (Fig. 4c, d),
+  fig5a_xi (Fig. 5a), fig5bc_adaptation (Fig. 5b, c), fig6_inputs (Fig. 6) (.png, .svg), each from
+  t = 0 to the run's end (the paper's 0-10 s)
+  metrics.csv (windowed columns labelled with their window), metrics.json
 
     python analyses/reproduce_paper.py [--out DIR] [--duration S]
 """
@@ -23,7 +24,7 @@ from pathlib import Path
 
 from toolkit import ToolkitError
 from toolkit.io import write_csv, write_json
-from toolkit.metrics import METRIC_UNITS, record_funnel, run_metrics
+from toolkit.metrics import METRIC_UNITS, record_funnel, run_metrics, window_label
 from toolkit.plotting import (
     adaptation_figure,
     error_funnel_figure,
@@ -79,7 +80,9 @@ def run(out="results/reproduction", duration=10.0, urdf=None) -> dict:
             rows.append([name, scs[name].name, jn, *[("" if m[k] is None else m[k]) for k in METRIC_UNITS]])
     metrics["rms_window"] = joints[0]["rms_window"]
     write_json(out / "metrics.json", metrics)
-    write_csv(out / "metrics.csv", ["run", "controller", "joint", *METRIC_UNITS], rows)
+    win = window_label(metrics["rms_window"])
+    cols = [f"{k} ({win})" if "rms_window" in u else k for k, u in METRIC_UNITS.items()]
+    write_csv(out / "metrics.csv", ["run", "controller", "joint", *cols], rows)
     funnel = record_funnel(runs["bsmc"])
     main3 = {k: runs[k] for k in ("smc", "ftsmc", "bsmc", "logblf")}
     save_figure(
@@ -87,10 +90,11 @@ def run(out="results/reproduction", duration=10.0, urdf=None) -> dict:
         out / "fig3_tracking_smc_ftsmc",
     )
     save_figure(
-        tracking_figure({"bsmc": runs["bsmc"]}, "Fig. 4: tracking of BSMC (as printed)"), out / "fig4_tracking_bsmc"
+        tracking_figure({"bsmc": runs["bsmc"]}, "Fig. 4 (a, b): tracking of BSMC (as printed)"),
+        out / "fig4ab_tracking_bsmc",
     )
-    save_figure(error_funnel_figure(main3, funnel), out / "fig5a_errors")
-    save_figure(xi_figure(runs, funnel), out / "fig5_xi")
+    save_figure(error_funnel_figure(main3, funnel), out / "fig4cd_errors")
+    save_figure(xi_figure(runs, funnel), out / "fig5a_xi")
     save_figure(adaptation_figure(runs), out / "fig5bc_adaptation")
     save_figure(input_figure(main3), out / "fig6_inputs")
     return {"metrics": metrics, "walls": walls}

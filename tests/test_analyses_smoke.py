@@ -73,6 +73,9 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
         "rms_window",
         "max_abs_u",
         "total_variation_u",
+        "chatter_tv_u",
+        "chatter_hf_rms_u",
+        "chatter_jump_fraction",
         "final_W_norm",
         "final_sigma_hat",
     }
@@ -84,9 +87,9 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
         assert (repro / "runs" / f"{name}.npz").is_file()
     for fig in (
         "fig3_tracking_smc_ftsmc",
-        "fig4_tracking_bsmc",
-        "fig5a_errors",
-        "fig5_xi",
+        "fig4ab_tracking_bsmc",
+        "fig4cd_errors",
+        "fig5a_xi",
         "fig5bc_adaptation",
         "fig6_inputs",
     ):

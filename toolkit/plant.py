@@ -54,7 +54,9 @@ class IntegratorSettings:
 
 class Plant:
     """robot: the model; friction: :class:`LuGre` or None; gravity: False zeroes the model's
-    gravity (for energy tests); settings: :class:`IntegratorSettings`."""
+    gravity (for energy tests); settings: :class:`IntegratorSettings`; gravity_compensation: True
+    adds G(q_k) of the plant's model, at the state of the step's start, to the held torque u
+    (compensation outside the controller; the caller records u without it)."""
 
     def __init__(
         self,
@@ -63,7 +65,9 @@ class Plant:
         gravity: bool = True,
         settings: IntegratorSettings | None = None,
         substeps_rule: str = "choice: default IntegratorSettings",
+        gravity_compensation: bool = False,
     ):
+        self.gravity_compensation = bool(gravity_compensation)
         self.robot = robot
         self.model = pin.Model(robot.model)
         if not gravity:
@@ -148,6 +152,9 @@ class Plant:
         Returns lists (q, dq, z)."""
         st = self.settings
         ud = (float(u[0]) - float(d[0]), float(u[1]) - float(d[1]))
+        if self.gravity_compensation:  # G(q_k) held over the step, outside the controller
+            G = pin.computeGeneralizedGravity(self.model, self.data, np.array([float(q[0]), float(q[1])]))
+            ud = (ud[0] + float(G[0]), ud[1] + float(G[1]))
         q, dq, z = [float(q[0]), float(q[1])], [float(dq[0]), float(dq[1])], [float(z[0]), float(z[1])]
         h = period / st.substeps
         for _ in range(st.substeps):
@@ -172,5 +179,8 @@ class Plant:
             "gravity_unit": "m/s^2",
             "friction": self.friction.params.as_dict() if self.friction is not None else None,
             "substeps_rule": self.substeps_rule,
+            "gravity_compensation": "G(q_k) added to the held u outside the controller; recorded u excludes it"
+            if self.gravity_compensation
+            else None,
             "equation": "M q'' + C q' + G + F_f + F_d = u (paper: eq. 1)",
         }

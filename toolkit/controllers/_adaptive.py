@@ -69,7 +69,7 @@ class RBFParams:
         "kg m^2",
         check="positive",
         optional=True,
-        doc="nominal inertia M^_i (eq. 27) / M_ni (eqs. 37, 39); unset: M_ii(q = 0) of the loaded model",
+        doc="nominal inertia M^_i (eq. 27) / M_ni (eqs. 35, 39); unset: M_ii(q = 0) of the loaded model",
     )
 
 

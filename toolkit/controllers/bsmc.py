@@ -13,6 +13,10 @@ Two readings (PAPER.md §7):
   Eq. 29 is kept: with sigma^ >= 0 its mismatch with the 1/(1 - xi^2) of eq. 27's sigma^ term
   only makes V' smaller (sigma^ s^2/(rho (1-xi^2)^2 (|s|+vs)) >= sigma^ s^2/(rho (1-xi^2)(|s|+vs))).
 
+Recorded signal ``V`` [1/s^2]: the barrier part of eq. 24 at each sample,
+V_s,i = 1/2 s_i^2 / (1 - xi_i^2); the W~ and sigma~ parts of eq. 24 need the unknown W*, sigma*
+(:mod:`toolkit.theory` adds them for a least-squares W*).
+
 If |xi_i| >= 1 at a sample the barrier is meaningless: the controller raises
 :class:`~toolkit.errors.ControllerStop` and the simulator stops the run there, recording when
 and why (never a NaN or inf torque).
@@ -50,11 +54,11 @@ class BSMCParams(SigmaParams):
     )
     varsigma: tuple = leaf(
         joint(
-            10.0,
+            5.0,
             "1/s",
-            "choice: not in the paper; rule: the linear-region gain of the sigma^ term, "
-            "sigma^ / (rho_ss varsigma), times the 1 ms period at most 0.1 for sigma^ ~ 5 rad/s^2: "
-            "varsigma = 10 * 5 * 1e-3 / 0.005 = 10; max |xi| against varsigma: results/audit/",
+            "choice: not in the paper; criterion (analyses/audit_gains.py): of a sweep 0.3-100 1/s on the paper's "
+            "scenario (reading printed, 10 s), the smallest TV(u) over 2-10 s among runs that complete with "
+            "max |xi| (t >= 1 s) <= 0.5 and whose next smaller sweep value also does; results/audit/varsigma.csv",
         ),
         "1/s",
         check="positive",
@@ -69,7 +73,7 @@ class BSMC(RBFSlidingMode):
     name = "bsmc"
     variant_key = "reading"
     variants = ("printed", "consistent")
-    signal_names = ("e", "xi", "s", "rho", "W_norm", "sigma_hat", "F_hat")
+    signal_names = ("e", "xi", "s", "rho", "V", "W_norm", "sigma_hat", "F_hat")
     law = (
         "eq. 27 (barrier term factor b = 2 printed / 1 consistent), eq. 28 (s Phi / rho printed, "
         "s Phi / (rho (1 - xi^2)) consistent), eq. 29; stops the run when |xi_i| >= 1 at a sample"
@@ -119,7 +123,8 @@ class BSMC(RBFSlidingMode):
         r_W = s / rho if self.reading == "printed" else s / (rho * bar)
         r_s = s * s / (rho * bar * (np.abs(s) + self.vs))
         self.adaptive.remember(t, phi, r_W, r_s)
-        return u, {"e": e, "xi": xi, "s": s, "rho": rho, "F_hat": F_hat, **self.adaptive.signals()}
+        V = 0.5 * s * s / bar  # the barrier part of eq. 24 [1/s^2]
+        return u, {"e": e, "xi": xi, "s": s, "rho": rho, "V": V, "F_hat": F_hat, **self.adaptive.signals()}
 
 
 LAW = Law(

@@ -2,7 +2,7 @@
 sign-consistent form (PAPER.md §8).
 
     S = e + beta sig(e')^gamma,   1 < gamma < 2                                (eq. 36)
-    reaching law S' = -K1 S - K2 sig(S)^zeta,   0 < zeta < 1                   (eq. 38; printed sig(e)^zeta)
+    reaching law S' = -K1 S - K2 sig(S)^zeta,   0 < zeta < 1                   (eq. 37; printed sig(e)^zeta)
     u = M_n [ q_d'' - W^T Phi - (beta gamma)^-1 sig(e')^(2 - gamma) - K1 S - K2 sig(S)^zeta ]   (eq. 39, signs fixed)
     W^' = Gamma (S Phi - eta' W^)   (the same adaptive law; no sigma^ term in eq. 39)
 
@@ -68,9 +68,9 @@ class FTSMCParams(RBFParams):
 
     beta: tuple = leaf(_D["beta"], "s^gamma rad^(1-gamma)", check="positive", doc="beta of eq. 36")
     gamma: tuple = leaf(_D["gamma"], "1", check="open12", doc="gamma of eq. 36, 1 < gamma < 2")
-    K1: tuple = leaf(_D["K1"], "1/s^2", check="positive", doc="K1 of the reaching law eq. 38")
-    K2: tuple = leaf(_D["K2"], "rad^(1-zeta)/s^2", check="positive", doc="K2 of the reaching law eq. 38")
-    zeta: tuple = leaf(_D["zeta"], "1", check="open01", doc="zeta of eq. 38, 0 < zeta < 1")
+    K1: tuple = leaf(_D["K1"], "1/s^2", check="positive", doc="K1 of the reaching law eq. 37")
+    K2: tuple = leaf(_D["K2"], "rad^(1-zeta)/s^2", check="positive", doc="K2 of the reaching law eq. 37")
+    zeta: tuple = leaf(_D["zeta"], "1", check="open01", doc="zeta of eq. 37, 0 < zeta < 1")
 
 
 PAPER_FTSMC = FTSMCParams()

@@ -1,10 +1,10 @@
-"""Conventional decentralized SMC with RBF compensation (paper: eq. 37), surface s = e' + c e
+"""Conventional decentralized SMC with RBF compensation (paper: eq. 35), surface s = e' + c e
 (eq. 10), for comparison with BSMC.
 
     u = M_n [ -W^T Phi - k s - c e' + q_d'' - sigma^ s / (|s| + varsigma) ]
     W^' = Gamma (s Phi - eta' W^),   sigma^' = eta_s (s^2 / (|s| + varsigma) - eta_s' sigma^)
 
-Reading (PAPER.md §8): eq. 37 prints -c_i s_i and no -c e' term; with q'' = F_u + M^-1 u the
+Reading (PAPER.md §8): eq. 35 prints -c_i s_i and no -c e' term; with q'' = F_u + M^-1 u the
 term -c e' is what makes s' = -k s - ... (it is BSMC's Theta), so it is included here; the RBF's
 inputs (q_i, q_i') could not learn it. The adaptive laws are eqs. 28-29 with rho = 1 and
 1 - xi^2 = 1 ("the same adaptive laws").
@@ -29,7 +29,7 @@ _SAME = "choice: not in the paper; equal to BSMC's {} so that SMC and BSMC diffe
 
 @dataclass(frozen=True)
 class SMCParams(SigmaParams):
-    """Conventional SMC of eq. 37 with the surface s = e' + c e of eq. 10. c: slope [1/s];
+    """Conventional SMC of eq. 35 with the surface s = e' + c e of eq. 10. c: slope [1/s];
     k: reaching gain [1/s]; varsigma: boundary layer of the sigma^ term [rad/s]."""
 
     c: tuple = leaf(
@@ -45,7 +45,12 @@ class SMCParams(SigmaParams):
         doc="reaching gain of -k s",
     )
     varsigma: tuple = leaf(
-        joint(0.05, "rad/s", "choice: BSMC's varsigma scaled by rho_ss (s_SMC ~ rho s_BSMC): 10 * 0.005"),
+        joint(
+            0.05,
+            "rad/s",
+            "choice: BSMC's earlier varsigma (10 1/s) scaled by rho_ss (s_SMC ~ rho s_BSMC): 10 * 0.005; "
+            "not swept (BSMC's is now 5 1/s by analyses/audit_gains.py's criterion)",
+        ),
         "rad/s",
         check="positive",
         doc="boundary layer of the sigma^ term",
@@ -61,7 +66,7 @@ class SMC(RBFSlidingMode):
     variants = ("consistent", "printed")
     signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
     law = (
-        "eq. 37 (form 'consistent': with -c e' added, toolkit/PAPER.md §8; 'printed': without), surface eq. 10, "
+        "eq. 35 (form 'consistent': with -c e' added, toolkit/PAPER.md §8; 'printed': without), surface eq. 10, "
         "laws eqs. 28-29 with rho = 1"
     )
 
@@ -91,5 +96,5 @@ LAW = Law(
     variant_key="form",
     variants=SMC.variants,
     signals=SMC.signal_names,
-    summary="conventional SMC with RBF compensation (eq. 37), forms consistent / printed",
+    summary="conventional SMC with RBF compensation (eq. 35), forms consistent / printed",
 )

@@ -1,0 +1,63 @@
+"""Chattering in three measures (toolkit.metrics: TV(u), high-frequency RMS of u about a 51 ms
+moving average, fraction of steps with |du| > 1 N m; all over 2-10 s) for every law under every
+plant hypothesis, and the paper's claim (Fig. 6: "the proposed BSMC does not undergo severe
+chattering inputs unlike the FTSMC system") judged per measure."""
+
+from __future__ import annotations
+
+from audit_common import Context, fmt, item
+from audit_hypotheses import hypothesis_runs
+
+from toolkit.io import write_csv
+from toolkit.metrics import HF_WINDOW, JUMP_THRESHOLD, run_metrics
+
+MEASURES = ("chatter_tv_u", "chatter_hf_rms_u", "chatter_jump_fraction")
+UNITS = {"chatter_tv_u": "N m", "chatter_hf_rms_u": "N m", "chatter_jump_fraction": "1"}
+
+
+def item_chattering(ctx: Context) -> dict:
+    runs = hypothesis_runs(ctx)
+    rows, table = [], {}
+    for h, rr in runs.items():
+        table[h] = {}
+        for name, rec in rr.items():
+            m = run_metrics(rec)
+            table[h][name] = {k: [x[k] for x in m] for k in MEASURES}
+            for j in range(2):
+                rows.append([h, name, j + 1, rec.complete, *[m[j][k] for k in MEASURES]])
+    write_csv(
+        ctx.out / "chattering.csv",
+        ["hypothesis", "run", "joint", "complete", "tv_u_2_10s_N_m", f"hf_rms_u_{HF_WINDOW}ms_2_10s_N_m"]
+        + [f"jump_fraction_du_gt_{JUMP_THRESHOLD:g}_N_m_2_10s"],
+        rows,
+    )
+    verdicts = {}
+    for h, t in table.items():
+        verdicts[h] = {
+            k: {
+                "bsmc_below_ftsmc": [t["bsmc"][k][j] < t["ftsmc"][k][j] for j in range(2)],
+                "bsmc_below_smc": [t["bsmc"][k][j] < t["smc"][k][j] for j in range(2)],
+            }
+            for k in MEASURES
+        }
+    lines = []
+    for h, v in verdicts.items():
+        per = []
+        for k in MEASURES:
+            ok = all(v[k]["bsmc_below_ftsmc"])
+            b, f = table[h]["bsmc"][k], table[h]["ftsmc"][k]
+            per.append(
+                f"{k.removeprefix('chatter_')} {'holds' if ok else 'fails'} (BSMC {fmt(b, 3)} vs FTSMC {fmt(f, 3)})"
+            )
+        lines.append(f"{h[0]}: " + ", ".join(per))
+    return item(
+        "chattering, three measures (Fig. 6)",
+        "BSMC's inputs chatter less than FTSMC's (Fig. 6); measured over 2-10 s: TV(u) [N m], RMS of u about its "
+        f"{HF_WINDOW}-sample moving average [N m], fraction of steps with |du| > {JUMP_THRESHOLD:g} N m [1]",
+        {"measures": table, "verdicts": verdicts},
+        "BSMC below FTSMC on both joints, per measure and hypothesis: " + "; ".join(lines),
+        table="chattering.csv",
+    )
+
+
+ITEMS = (item_chattering,)

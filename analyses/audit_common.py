@@ -1,0 +1,146 @@
+"""What the audit's items share: the context (robot, the reproduction's records, a cache of
+variant runs), the item record and a few measures. See ``analyses/audit.py``."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.metrics import record_funnel
+from toolkit.progress import Progress
+from toolkit.record import load_record
+from toolkit.runner import build, load_robot
+from toolkit.scenario import paper_scenario
+from toolkit.simulate import simulate
+
+REPRO_RUNS = ("smc", "ftsmc", "bsmc", "bsmc_consistent", "logblf")
+
+LAWS = {  # run name: (law, variant changes); the laws every hypothesis is run with
+    "smc": ("smc", ()),
+    "ftsmc": ("ftsmc", ()),
+    "bsmc": ("bsmc", ()),
+    "bsmc_consistent": ("bsmc", ("controller.reading=consistent",)),
+    "logblf": ("logblf", ()),
+}
+
+
+@dataclass
+class Run:
+    """A run made by the audit: its record and the controller at its end (for W^)."""
+
+    rec: object
+    controller: object = None
+
+
+@dataclass
+class Context:
+    """repro: the reproduction's folder; out: the audit's; duration: of the variant runs [s]."""
+
+    repro: Path
+    out: Path
+    duration: float = 10.0
+    quiet: bool = False
+    _robot: object = None
+    _repro_runs: dict | None = None
+    _cache: dict = field(default_factory=dict)
+    _robots: dict = field(default_factory=dict)
+
+    @property
+    def robot(self):
+        if self._robot is None:
+            self._robot = load_robot(paper_scenario("bsmc"))
+        return self._robot
+
+    @property
+    def runs(self) -> dict:
+        """The reproduction's records (made here if missing)."""
+        if self._repro_runs is None:
+            names = REPRO_RUNS
+            if not all((self.repro / "runs" / f"{n}.npz").is_file() for n in names):
+                import reproduce_paper
+
+                reproduce_paper.run(self.repro, self.duration)
+            self._repro_runs = {n: load_record(self.repro / "runs" / f"{n}.npz") for n in names}
+        return self._repro_runs
+
+    def robot_for(self, sc):
+        """The scenario's robot (its URDF, link masses and gravity), loaded once per distinct one."""
+        key = json.dumps([sc.to_dict()["robot"], float(sc.plant.gravity)], sort_keys=True)
+        if key not in self._robots:
+            self._robots[key] = load_robot(sc)
+        return self._robots[key]
+
+    def scenario(self, law: str, changes=()):
+        return paper_scenario(law).with_changes([f"duration={self.duration}", *changes])
+
+    def variant(self, law: str, *changes, label: str | None = None) -> Run:
+        """Run the paper's scenario with ``law`` and the dotted-key changes (cached by both); the
+        controller is kept, so that its final estimates can be read."""
+        key = (law, tuple(changes))
+        if key not in self._cache:
+            sc = self.scenario(law, changes)
+            b = build(sc, self.robot_for(sc))
+            prog = None if self.quiet else Progress(label or f"{law} {' '.join(changes)}"[:40])
+            rec = simulate(
+                b.plant,
+                b.controller,
+                duration=b.duration,
+                sample_period=b.period,
+                reference=b.reference,
+                q0=b.q0,
+                dq0=b.dq0,
+                z0=b.z0,
+                disturbance=b.disturbance,
+                progress=prog,
+            )
+            rec.meta["scenario"] = sc.to_dict()
+            rec.meta["funnel"] = sc.funnel.as_dict()
+            self._cache[key] = Run(rec, b.controller)
+        return self._cache[key]
+
+
+def item(key: str, claim: str, measured: dict, verdict: str, **extra) -> dict:
+    """One audit item: what is checked (claim), the numbers (measured) and the verdict computed
+    from them."""
+    return {"item": key, "claim": claim, "measured": clean(measured), "verdict": verdict, **extra}
+
+
+def clean(x):
+    """JSON-safe copy: numpy scalars and arrays to Python, non-finite floats to None."""
+    if isinstance(x, dict):
+        return {str(k): clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return clean(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def late_xi(rec, t0: float = 1.0) -> np.ndarray:
+    """max |xi_i| [1] for t >= t0 [s] (after half the run if it is shorter than 2 t0)."""
+    t0 = min(t0, 0.5 * float(rec.t[-1]))
+    xi = np.abs(rec.q - rec.q_des) / record_funnel(rec)(rec.t)[0]
+    return xi[rec.t >= t0].max(axis=0)
+
+
+def late(rec, frac: float = 0.2):
+    """Boolean masks of the samples (K+1,) and the steps (K,) with t >= frac * T [s]."""
+    T = float(rec.meta.get("duration", rec.t[-1]))
+    m = rec.t >= frac * T - 1e-12
+    return m, m[: len(rec.u)]
+
+
+def fmt(x, digits: int = 3):
+    """Numbers rounded for a verdict line."""
+    a = np.asarray(x, dtype=float)
+    return np.round(a, digits).tolist() if a.ndim else round(float(a), digits)

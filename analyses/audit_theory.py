@@ -1,0 +1,156 @@
+"""The theory along the runs (issue 12): V of eq. 24 with the known model against the bound of
+eqs. 30-34, eq. 32 for Section 4's gains, and the network's best weights W* for F_Lambda along
+the reference with their residual (eqs. 13-15), against the adapted W^."""
+
+from __future__ import annotations
+
+import numpy as np
+from audit_common import Context, clean, fmt, item
+
+from toolkit import theory
+from toolkit.controllers import PAPER_BSMC
+from toolkit.controllers._adaptive import nominal_inertia
+from toolkit.friction import LuGre
+from toolkit.io import write_csv, write_json
+from toolkit.rbf import RBFNetwork
+from toolkit.spec import plain
+
+KNOWN_DURATION = 0.5  # s: the known-model run (s has decayed by exp(-25) by then)
+KNOWN_PERIOD = 1e-4
+"""s: the known-model run is sampled at 10 kHz, so that the hold's first-order error on s' (k T,
+0.7 % for k = 70 1/s) is below the 5 % tolerance of the check of a continuous-time bound."""
+
+
+def item_known_model_V(ctx: Context) -> dict:
+    """V_s = 1/2 s^2 / (1 - xi^2) (eq. 24 with W~ = sigma~ = 0) along the known-model law on a
+    frictionless plant, against eq. 21's prediction and eq. 31's bound."""
+    ch = ("plant.friction.model=none", f"duration={KNOWN_DURATION}", f"period={KNOWN_PERIOD}")
+    sc = ctx.scenario("known_model", ch)
+    run = ctx.variant("known_model", *ch, label="known model")
+    rec = run.rec
+    p = sc.controller
+    c, k, g = (np.array(plain(x)) for x in (p.c, p.k, p.g))
+    K = len(rec.u)
+    chk = theory.known_model_check(rec.t[:K], rec.signals["s"], rec.signals["xi"], c, k, g)
+    s_floor = float(20.0 * np.max(g) * sc.period.value)  # 20x the chatter band g T of the sampled sgn term
+    summ = chk.summary(s_floor)
+    write_json(ctx.out / "theory_known_model.json", clean({"gains": {"c": c, "k": k, "g": g}, **summ}))
+    gap = summ["median_relative_gap_dV_measured_vs_eq21"]
+    frac = summ["fraction_dV_above_eq31_bound"]
+    coinc = summ["fraction_of_exceedances_with_cross_term_positive"]
+    ratio = summ["max_V_over_eq34_bound"]
+    return item(
+        "V of eq. 24 with the known model",
+        "eqs. 30-31: V' <= -sum c s^2 / (1 - xi^2) (+ the W~, sigma~ terms, zero with the known model); eq. 34: "
+        "V(t) <= V(0) e^(-C t) + mu / C",
+        {
+            "gains": {"c_1_s": c, "k_1_s": k, "g_1_s2": g},
+            "duration_s": KNOWN_DURATION,
+            "period_s": KNOWN_PERIOD,
+            **summ,
+        },
+        f"on the {summ['samples_used']} samples with |s| >= {s_floor:g} 1/s "
+        f"(until t = {fmt(summ['last_time_used_s'], 3)} s), "
+        f"the recorded V_s follows eq. 21 (median relative gap of its central-difference V' {fmt(gap, 3)}); "
+        + (
+            "eq. 31's bound -(k s^2 + g|s|)/(1 - xi^2) holds at all of them (within 5 %; max V' - bound "
+            f"{fmt(summ['max_excess_over_eq31_bound_1_s3'], 4)} 1/s^3)"
+            if max(frac) == 0.0
+            else "eq. 31's bound -(k s^2 + g|s|)/(1 - xi^2) is exceeded (by > 5 %) at "
+            f"{fmt(100 * np.array(frac), 1)} % "
+            f"of them (max excess {fmt(summ['max_excess_over_eq31_bound_1_s3'], 3)} 1/s^3; share with a positive "
+            f"cross term {fmt(coinc, 3)})"
+        )
+        + f"; the cross term s^2 xi xi'/(1 - xi^2)^2, which eq. 20 leaves (eq. 27's last term cancels it), is positive "
+        f"at {fmt(100 * np.array(summ['fraction_cross_term_positive']), 1)} % of them; "
+        + (
+            "V stays below eq. 34's V(0) e^(-2 k t)"
+            if max(ratio) <= 1.0 + 1e-9
+            else f"V exceeds eq. 34's V(0) e^(-2 k t) by up to {fmt(ratio, 3)}x"
+        ),
+    )
+
+
+def _eq32_for_paper():
+    p = PAPER_BSMC
+    gains = [plain(x) for x in (p.eta_f, p.eta_f_leak, p.eta_s, p.eta_s_leak)]
+    return {
+        "c = k (reaching gain, toolkit reading)": theory.eq32(plain(p.k), *gains),
+        "c = surface slope (70, 50)": theory.eq32(plain(p.c), *gains),
+    }
+
+
+def item_eq32(ctx: Context) -> dict:
+    reps = _eq32_for_paper()
+    verdicts = []
+    for name, r in reps.items():
+        verdicts.append(
+            f"with {name}: C_i = {fmt(r.C, 4)} 1/s, "
+            + ("eq. 32 holds" if r.all_hold else "eq. 32 FAILS")
+            + f" (needs c = C: {fmt(r.c, 3)} vs {fmt(r.C, 4)}; "
+            f"eta'_f = 2C: {fmt(r.eta_f_leak, 3)} vs {fmt(2 * r.C, 4)}; "
+            f"eta'_sigma = 2C: {fmt(r.eta_s_leak, 4)} vs {fmt(2 * r.C, 4)}); eq. 33's C = {r.C_paper:.4g} 1/s, "
+            f"the rate eq. 31 supports (with Gamma, eta_sigma) {r.rate:.3g} 1/s"
+        )
+    return item(
+        "eq. 32 for Section 4's gains",
+        "eq. 32: c_i = C_i, eta'_f = 2 C_i, eta'_sigma = 2 C_i with C_i = min[c_i, eta'_f, eta'_sigma]",
+        {n: r.as_dict() for n, r in reps.items()},
+        "; ".join(verdicts),
+    )
+
+
+def _fit(ctx: Context, changes=()):
+    sc = ctx.scenario("bsmc", changes)
+    robot = ctx.robot_for(sc)
+    t = np.arange(0, int(round(ctx.duration * 1000)) + 1, 10) * 1e-3  # every 10th sample [s]
+    from toolkit.runner import build
+
+    b = build(sc, robot)
+    q_d, dq_d, ddq_d = b.reference(t)
+    M_n, _ = nominal_inertia(robot)
+    fr = LuGre() if sc.plant.friction.model.value == "lugre" else None
+    F = theory.reference_target(robot.model, fr, M_n, q_d, dq_d, ddq_d)
+    net = RBFNetwork(sc.controller.rbf)
+    phi = np.array([net.phi(a, v) for a, v in zip(q_d, dq_d, strict=True)])
+    return phi, F, theory.network_fit(phi, F)
+
+
+def item_network_fit(ctx: Context) -> dict:
+    out, rows = {}, []
+    for h, changes in (("a printed (vertical plane)", ()), ("b horizontal plane", ("plant.gravity=0",))):
+        phi, F, fit = _fit(ctx, changes)
+        W_hat = ctx.variant("bsmc", *changes, label=f"{h[0]}: bsmc").controller.adaptive.state.W
+        cmp = fit.compare(phi, F, W_hat)
+        out[h] = {**fit.as_dict(), **cmp}
+        for j in range(2):
+            rows.append(
+                [h, j + 1, fit.F_rms[j], fit.W_norm[j], fit.eps_max[j], fit.eps_rms[j], fit.rank[j]]
+                + [cmp["W_hat_norm"][j], cmp["distance_W_hat_to_W_star"][j], cmp["rms_output_error_W_hat_rad_s2"][j]]
+            )
+    write_csv(
+        ctx.out / "network_fit.csv",
+        ["hypothesis", "joint", "F_rms_rad_s2", "W_star_norm", "eps_max_rad_s2", "eps_rms_rad_s2", "rank"]
+        + ["W_hat_norm_final", "W_hat_minus_W_star_norm", "rms_W_hat_output_error_rad_s2"],
+        rows,
+    )
+    lines = [
+        f"{h[0]}: F_Lambda RMS {fmt(v['F_rms_rad_s2'], 2)} rad/s^2, ||W*|| {fmt(v['W_star_norm'], 2)}, residual "
+        f"eps max {fmt(v['eps_max_rad_s2'], 3)} / RMS {fmt(v['eps_rms_rad_s2'], 3)} rad/s^2; final ||W^|| "
+        f"{fmt(v['W_hat_norm'], 2)}, ||W^ - W*|| {fmt(v['distance_W_hat_to_W_star'], 2)}, RMS of Phi W^ - F "
+        f"{fmt(v['rms_output_error_W_hat_rad_s2'], 3)} rad/s^2"
+        for h, v in out.items()
+    ]
+    return item(
+        "network residual (eqs. 13-15)",
+        "F_Lambda = W*^T Phi + eps with |eps| <= sigma* (eqs. 13-15, 22); least-squares W* along the reference "
+        "(e = 0: F = q_d'' - u*/M^, u* the inverse dynamics with steady LuGre)",
+        out,
+        "; ".join(lines)
+        + "; Fig. 5(b)'s 0-2 needs ||W*|| <= 2: "
+        + ", ".join(f"{h[0]} {'yes' if max(v['W_star_norm']) <= 2 else 'no'}" for h, v in out.items()),
+        table="network_fit.csv",
+    )
+
+
+ITEMS = (item_known_model_V, item_eq32, item_network_fit)
