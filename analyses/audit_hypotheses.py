@@ -193,6 +193,17 @@ def item_plant_hypotheses(ctx: Context) -> dict:
         + "; ".join(f"{h[0]} {fmt(v['smc'], 4)}/{fmt(v['ftsmc'], 4)} rad" for h, v in rms3.items())
         + ")"
     )
+    rec = runs[next(iter(runs))]["bsmc"]
+    s2 = np.array(rec.meta["scenario"]["plant"]["friction"]["sigma2"]["value"], dtype=float)
+    floor = s2 * np.abs(rec.dq_des).max(axis=0)  # viscous torque at the reference's peak rate [N m]
+    friction = rec.meta["scenario"]["plant"]["friction"]["model"]["value"] == "lugre"
+    if friction:
+        lines.append(
+            f"Table 1's viscous friction alone needs sigma2 |q_d'|max = {fmt(floor, 2)} N m at the reference's "
+            "peak rate, "
+            + ("more than" if floor.max() > 1.5 else "within")
+            + " Fig. 6(c)'s +-1.5 N m under every hypothesis"
+        )
     return item(
         "plant hypotheses vs Figs. 3-6",
         "the paper's axes (Fig. 3 +-0.15 rad, Fig. 5b 0-2, 5c 0-1, Fig. 6 about +-3 and +-1.5 N m) and claims "
