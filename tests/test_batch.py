@@ -235,3 +235,37 @@ def test_runaway_run_same_stop_step(st):
     k = int(a.stop_step[0])
     worst = float(np.abs(a.traces.q[0, : k - 4] - b.traces.q[0, : k - 4]).max())
     assert worst <= Q_TOL, f"runaway run: {worst:.3g} rad before its last 5 steps"
+
+
+def test_cache_dir_fallback(monkeypatch, tmp_path):
+    """Where the package folder is read-only and NUMBA_CACHE_DIR is unset, the cache goes to
+    $XDG_CACHE_HOME/scorbot-toolkit/numba (numba's config too, since numba is imported)."""
+    import os
+
+    import numba
+
+    import toolkit.batch as tb
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode: False if "batch" in str(p) else real_access(p, mode))
+    tb._cache_dir()
+    want = str(tmp_path / "scorbot-toolkit" / "numba")
+    assert os.environ["NUMBA_CACHE_DIR"] == want and numba.config.CACHE_DIR == want
+    assert (tmp_path / "scorbot-toolkit" / "numba").is_dir()
+
+
+def test_threads_setting(st):
+    from toolkit.batch import get_threads, set_threads
+
+    before = get_threads()
+    try:
+        assert set_threads(1) == 1
+        r = simulate_batch(st, {"duration": 0.05, "m2": [3.0, 4.0, 5.0]}, "pd")
+        assert r.threads == 1 and r.completed.all()
+    finally:
+        set_threads(before)
+    r = simulate_batch(st, {"duration": 0.05, "m2": [3.0, 4.0, 5.0]}, "pd", threads=1)
+    assert r.threads == 1

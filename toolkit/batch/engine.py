@@ -1,6 +1,6 @@
-"""The batch engine's Python API: :func:`batch_structure` (one robot, its closed form checked
-against Pinocchio), :func:`simulate_batch` (many runs of one law, per-run parameters as arrays),
-:class:`BatchResult` (bounded per-run outputs, optional decimated traces).
+"""The batch engine's entry point: :func:`simulate_batch` (many runs of one law on one
+:class:`~toolkit.batch.structure.BatchStructure`, per-run parameters as arrays) returning a
+:class:`~toolkit.batch.result.BatchResult`; :func:`resolve_params`; :func:`set_threads`.
 
 Two engines give the same numbers: ``"numba"`` (compiled kernels on the planar 2R closed form,
 parallel over runs) and ``"python"`` (each run through ``simulate(Plant(robot, LuGre), law)`` with
@@ -11,16 +11,15 @@ form does not cover). ``engine="auto"`` picks the first when the model allows it
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
-from ..closed_form import Planar2R, planar2r_from_model
-from ..errors import InputError, ModelStructureError, ToolkitError
-from ..model import RobotModel, load_model
+from ..errors import InputError, ModelStructureError
 from . import _kernels as kr
+from ._plant import cf_eval
 from .params import (
     DEFAULT_DU_THRESHOLD,
     DEFAULT_HF_WINDOW,
@@ -29,7 +28,9 @@ from .params import (
     broadcast,
     n_runs,
 )
-from .reference import model_variant, plane_basis, python_run, record_metrics
+from .reference import model_variant, python_run, record_metrics
+from .result import STOP_REASONS, BatchResult, BatchTraces
+from .structure import CHECK_RTOL, BatchStructure, _cf_array, _nominal_cf, batch_structure, check_closed_form
 
 __all__ = [
     "BatchStructure",
@@ -46,14 +47,6 @@ __all__ = [
     "CHECK_RTOL",
 ]
 
-CHECK_RTOL = 1e-10  # closed form against Pinocchio, relative to the largest entry
-STOP_REASONS = {
-    kr.STOP_NONE: "completed",
-    kr.STOP_FUNNEL: "the error left the funnel (|e| >= rho at a sample; the barrier law stops)",
-    kr.STOP_TORQUE: "non-finite torque from the controller",
-    kr.STOP_STATE: "non-finite plant state (or a numerical failure of the plant)",
-    kr.STOP_INITIAL: "initial error outside the funnel (|e(0)| >= rho(0)); refused",
-}
 VARIANTS = {
     "smc": ("consistent", "printed"),
     "ftsmc": ("consistent", "printed"),
@@ -81,95 +74,6 @@ def get_threads() -> int:
     import numba
 
     return numba.get_num_threads()
-
-
-# ------------------------------------------------------------------------------------------------
-# structure
-# ------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class BatchStructure:
-    """One robot for a batch. planar: its closed form (None if the model is not a planar 2R: the
-    batch then runs through Pinocchio); g_down: world -z projected on the plane [1] (gravity of
-    magnitude g is g * g_down); rbf_grid: RBF lattice points per axis (one per batch); check:
-    max relative error of the closed form against Pinocchio at the check states (M, C v + G, G);
-    reason: why the closed form does not apply (None if it does)."""
-
-    robot: RobotModel
-    planar: Planar2R | None
-    g_down: np.ndarray | None
-    rbf_grid: int = 5
-    check: dict = field(default_factory=dict)
-    reason: str | None = None
-
-
-def _cf_array(cf: dict, gravity: float, g_down) -> np.ndarray:
-    c1, p, c2 = (np.asarray(cf[k], dtype=float) for k in ("c1", "p", "c2"))
-    g = gravity * np.asarray(g_down)
-    return kr.cf_derive(
-        float(cf["m1"]), float(cf["m2"]), float(cf["I1"]), float(cf["I2"]), c1[0], c1[1], p[0], p[1], c2[0], c2[1],
-        float(cf["s2"]), g[0], g[1],
-    )  # fmt: skip
-
-
-def check_closed_form(robot: RobotModel, cf: dict, g_down, gravity: float, states: int = 32, seed: int = 0) -> dict:
-    """Compare the kernels' closed form (parameters cf, gravity [m/s^2]) with Pinocchio's CRBA,
-    RNEA(q, v, 0) and G of ``robot`` at ``states`` seeded random states (q inside the joint
-    limits, |v| <= 3 rad/s). Returns {"M", "nle", "G"}: max |difference| / max |Pinocchio| [1];
-    raises ModelStructureError above CHECK_RTOL."""
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
-    q = rng.uniform(lo, hi, size=(states, 2))
-    v = rng.uniform(-3.0, 3.0, size=(states, 2))
-    M, nle, G = kr.cf_eval(_cf_array(cf, gravity, g_down), q, v)
-    m = robot.model
-    d = m.createData()
-    Mp, Np, Gp = np.empty_like(M), np.empty_like(nle), np.empty_like(G)
-    for i in range(states):
-        A = pin.crba(m, d, q[i]).copy()
-        Mp[i] = np.triu(A) + np.triu(A, 1).T
-        Np[i] = pin.rnea(m, d, q[i], v[i], np.zeros(2))
-        Gp[i] = pin.computeGeneralizedGravity(m, d, q[i])
-    out = {}
-    for name, a, b in (("M", M, Mp), ("nle", nle, Np), ("G", G, Gp)):
-        scale = max(float(np.abs(b).max()), 1e-300)
-        out[name] = float(np.abs(a - b).max()) / scale if np.abs(b).max() > 0 else float(np.abs(a).max())
-    bad = {k: v for k, v in out.items() if not v <= CHECK_RTOL}
-    if bad:
-        raise ModelStructureError(
-            f"the planar closed form of {robot.urdf_path.name} disagrees with Pinocchio: relative errors "
-            + ", ".join(f"{k} {v:.3g}" for k, v in bad.items())
-            + f" (limit {CHECK_RTOL:g})"
-        )
-    return out
-
-
-def batch_structure(robot: RobotModel | None = None, *, rbf_grid: int = 5, check_states: int = 32) -> BatchStructure:
-    """The batch structure of ``robot`` (default: the bundled Scorbot). A planar 2R arm gets its
-    closed form, read off the model and checked against Pinocchio's M, C v + G and G (raises
-    ModelStructureError beyond CHECK_RTOL); any other 2-DoF model runs through Pinocchio."""
-    robot = robot or load_model(geometry=False)
-    if robot.model.nq != 2 or robot.model.nv != 2:
-        raise InputError(f"{robot.urdf_path.name}: a batch needs a 2-DoF arm (nq = {robot.model.nq})")
-    if not (isinstance(rbf_grid, (int, np.integer)) and 2 <= rbf_grid <= 30):
-        raise InputError(f"rbf_grid must be an integer in [2, 30], got {rbf_grid!r}")
-    try:
-        planar = planar2r_from_model(robot)
-    except ToolkitError as exc:
-        return BatchStructure(robot, None, None, int(rbf_grid), {}, str(exc))
-    _, e1, e2, _ = plane_basis(robot)
-    down = np.array([0.0, 0.0, -1.0])
-    g_down = np.array([down @ e1, down @ e2])
-    gravity = float(np.linalg.norm(robot.model.gravity.linear))
-    check = check_closed_form(robot, _nominal_cf(planar), g_down, gravity, check_states)
-    return BatchStructure(robot, planar, g_down, int(rbf_grid), check, None)
-
-
-def _nominal_cf(planar: Planar2R) -> dict:
-    return {
-        "m1": planar.m1, "m2": planar.m2, "I1": planar.I1, "I2": planar.I2,
-        "c1": np.array(planar.c1), "p": np.array(planar.p), "c2": np.array(planar.c2), "s2": planar.s2,
-    }  # fmt: skip
 
 
 # ------------------------------------------------------------------------------------------------
@@ -294,7 +198,7 @@ def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
     z = np.zeros((1, 2))
     for i in range(N):
         cf = {k: out[k][i] for k in (*_CF, "s2")}
-        M, _, _ = kr.cf_eval(_cf_array(cf, 0.0, structure.g_down), z, z)
+        M, _, _ = cf_eval(_cf_array(cf, 0.0, structure.g_down), z, z)
         M0[i] = M[0, 0, 0], M[0, 1, 1]
     return M0
 
@@ -310,112 +214,6 @@ def _pack(structure: BatchStructure, full: dict, N: int) -> np.ndarray:
         elif name in full and full[name] is not None:
             P[:, at : at + width] = np.asarray(full[name]).reshape(N, width)
     return P
-
-
-# ------------------------------------------------------------------------------------------------
-# results
-# ------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class BatchTraces:
-    """Every ``every``-th sample of the traced runs ``runs`` (R,), J = K_max // every + 1 slots,
-    NaN where a run has no such sample. t: (R, J) [s]. States at t_j: q (R, J, 2) [rad], dq
-    [rad/s], z [rad]. Values held on [t_j, t_j + T) (steps j * every < K): u [N m], tau_dist [N m],
-    s (the law's surface: s, S, or z2 of logblf), F_hat [rad/s^2], W_norm [1], sigma_hat, aux
-    (known model: ds_target; logblf: V), each (R, J, 2)."""
-
-    every: int
-    runs: np.ndarray
-    t: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    z: np.ndarray
-    u: np.ndarray
-    tau_dist: np.ndarray
-    s: np.ndarray
-    F_hat: np.ndarray
-    W_norm: np.ndarray
-    sigma_hat: np.ndarray
-    aux: np.ndarray
-
-    @property
-    def nbytes(self) -> int:
-        return sum(getattr(self, f).nbytes for f in ("t", "q", "dq", "z", "u", "tau_dist", "s", "F_hat", "W_norm",
-                                                      "sigma_hat", "aux"))  # fmt: skip
-
-
-@dataclass(frozen=True)
-class BatchResult:
-    """Per run (N runs): completed (N,) bool; stop_step (N,) int (steps done: the run's samples are
-    0..stop_step); stop_code (N,) int (:data:`STOP_REASONS`); stop_time (N,) [s]; steps (N,) planned
-    K; refined_steps (N,) substeps the plant refined. metrics: name -> (N, 2) per joint: max_abs_xi
-    [1], violation_fraction [1], first_violation_time [s] (NaN: none), rms_error [rad] (over
-    rms_window), max_abs_xi_window [1] (max |xi| over rms_window), max_abs_u [N m],
-    total_variation_u [N m], hf_rms_u [N m] (RMS of u about its centred moving average over
-    hf_window), du_fraction [1] (share of steps with |u_k - u_k-1| > du_threshold), final_W_norm
-    [1], final_sigma_hat [rad/s^2 or as the law's sigma^] (NaN: the law has none). engine: "numba"
-    or "python"; wall_time [s]; threads used; traces: :class:`BatchTraces` or None; params: the
-    resolved per-run parameters (name -> (N,) or (N, 2), :func:`resolve_params`)."""
-
-    law: str
-    variant: str | None
-    engine: str
-    completed: np.ndarray
-    stop_step: np.ndarray
-    stop_code: np.ndarray
-    stop_time: np.ndarray
-    steps: np.ndarray
-    refined_steps: np.ndarray
-    metrics: dict
-    wall_time: float
-    threads: int
-    traces: BatchTraces | None = None
-    params: dict = field(default_factory=dict, repr=False)
-
-    @property
-    def n(self) -> int:
-        return len(self.completed)
-
-    def record_arrays(self, i: int) -> dict:
-        """The arrays of a :class:`~toolkit.record.RunRecord` of run i, traced with ``traces=1``:
-        t (K+1,) [s]; q, dq, z, q_des, dq_des, ddq_des (K+1, 2); u, tau_dist (K, 2) [N m]; signals
-        {name: (K, 2)} for the law's declared signals (``LAWS[law].signals``: e, xi, s or z2, rho,
-        F_hat, W_norm, sigma_hat, ds_target, V). K: the run's stop step."""
-        tr = self.traces
-        if tr is None or tr.every != 1 or i not in set(tr.runs.tolist()):
-            raise InputError(f"run {i} was not traced with traces=1 (pass traces=1, trace_runs=[{i}])")
-        j = int(np.flatnonzero(tr.runs == i)[0])
-        K = int(self.stop_step[i])
-        p = self.params
-        t = tr.t[j, : K + 1]
-        A, w, c = (np.asarray(p[k][i], dtype=float)[None, :] for k in ("ref_amplitude", "ref_omega", "ref_offset"))
-        sn, cs = np.sin(w * t[:, None]), np.cos(w * t[:, None])
-        r0, rs, al = (np.asarray(p[k][i], dtype=float) for k in ("rho_0", "rho_ss", "alpha"))
-        rho = (r0 - rs) * np.exp(-al * t[:K, None]) + rs
-        q = tr.q[j, : K + 1]
-        e = q[:K] - (c + A * sn)[:K]
-        from ..controllers import LAWS
-
-        law = self.law
-        avail = {"e": e, "xi": e / rho, "rho": rho, "s": tr.s[j, :K], "z2": tr.s[j, :K]}
-        avail["V" if law in ("bsmc", "logblf") else "ds_target"] = tr.aux[j, :K]
-        if not (law == "logblf" and self.variant == "exact"):
-            avail |= {"F_hat": tr.F_hat[j, :K], "W_norm": tr.W_norm[j, :K], "sigma_hat": tr.sigma_hat[j, :K]}
-        sig = {name: avail[name] for name in LAWS[law].signals if name in avail}
-        return {
-            "t": t,
-            "q": q,
-            "dq": tr.dq[j, : K + 1],
-            "z": tr.z[j, : K + 1],
-            "q_des": c + A * sn,
-            "dq_des": A * w * cs,
-            "ddq_des": -A * w**2 * sn,
-            "u": tr.u[j, :K],
-            "tau_dist": tr.tau_dist[j, :K],
-            "signals": sig,
-        }
-
-    def stop_reason(self, i: int) -> str:
-        return STOP_REASONS[int(self.stop_code[i])]
 
 
 def _variant_code(law: str, variant: str | None) -> tuple[str | None, int]:
@@ -502,6 +300,7 @@ def _check_rows(structure, full, N, count):
         check_closed_form(robot, cf, structure.g_down, float(full["gravity"][i]), states=16, seed=int(i))
 
 
+@functools.lru_cache(maxsize=8)
 def _centres(grid: int):
     from ..params import Param
     from ..rbf import RBFDesign, RBFNetwork

@@ -1,0 +1,109 @@
+"""The robot of a batch: its planar 2R closed form read off the Pinocchio model and checked against
+Pinocchio's M, C v + G and G at random states (:func:`batch_structure`, :func:`check_closed_form`).
+Units: SI (kg, m, kg m^2, m/s^2, N m)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..closed_form import Planar2R, planar2r_from_model
+from ..errors import InputError, ModelStructureError, ToolkitError
+from ..model import RobotModel, load_model
+from ._plant import cf_derive, cf_eval
+from .reference import plane_basis
+
+__all__ = ["BatchStructure", "batch_structure", "check_closed_form", "CHECK_RTOL"]
+
+CHECK_RTOL = 1e-10  # closed form against Pinocchio, relative to the largest entry
+
+
+# ------------------------------------------------------------------------------------------------
+# structure
+# ------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BatchStructure:
+    """One robot for a batch. planar: its closed form (None if the model is not a planar 2R: the
+    batch then runs through Pinocchio); g_down: world -z projected on the plane [1] (gravity of
+    magnitude g is g * g_down); rbf_grid: RBF lattice points per axis (one per batch); check:
+    max relative error of the closed form against Pinocchio at the check states (M, C v + G, G);
+    reason: why the closed form does not apply (None if it does)."""
+
+    robot: RobotModel
+    planar: Planar2R | None
+    g_down: np.ndarray | None
+    rbf_grid: int = 5
+    check: dict = field(default_factory=dict)
+    reason: str | None = None
+
+
+def _cf_array(cf: dict, gravity: float, g_down) -> np.ndarray:
+    c1, p, c2 = (np.asarray(cf[k], dtype=float) for k in ("c1", "p", "c2"))
+    g = gravity * np.asarray(g_down)
+    return cf_derive(
+        float(cf["m1"]), float(cf["m2"]), float(cf["I1"]), float(cf["I2"]), c1[0], c1[1], p[0], p[1], c2[0], c2[1],
+        float(cf["s2"]), g[0], g[1],
+    )  # fmt: skip
+
+
+def check_closed_form(robot: RobotModel, cf: dict, g_down, gravity: float, states: int = 32, seed: int = 0) -> dict:
+    """Compare the kernels' closed form (parameters cf, gravity [m/s^2]) with Pinocchio's CRBA,
+    RNEA(q, v, 0) and G of ``robot`` at ``states`` seeded random states (q inside the joint
+    limits, |v| <= 3 rad/s). Returns {"M", "nle", "G"}: max |difference| / max |Pinocchio| [1];
+    raises ModelStructureError above CHECK_RTOL."""
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    q = rng.uniform(lo, hi, size=(states, 2))
+    v = rng.uniform(-3.0, 3.0, size=(states, 2))
+    M, nle, G = cf_eval(_cf_array(cf, gravity, g_down), q, v)
+    m = robot.model
+    d = m.createData()
+    Mp, Np, Gp = np.empty_like(M), np.empty_like(nle), np.empty_like(G)
+    for i in range(states):
+        A = pin.crba(m, d, q[i]).copy()
+        Mp[i] = np.triu(A) + np.triu(A, 1).T
+        Np[i] = pin.rnea(m, d, q[i], v[i], np.zeros(2))
+        Gp[i] = pin.computeGeneralizedGravity(m, d, q[i])
+    out = {}
+    for name, a, b in (("M", M, Mp), ("nle", nle, Np), ("G", G, Gp)):
+        scale = max(float(np.abs(b).max()), 1e-300)
+        out[name] = float(np.abs(a - b).max()) / scale if np.abs(b).max() > 0 else float(np.abs(a).max())
+    bad = {k: v for k, v in out.items() if not v <= CHECK_RTOL}
+    if bad:
+        raise ModelStructureError(
+            f"the planar closed form of {robot.urdf_path.name} disagrees with Pinocchio: relative errors "
+            + ", ".join(f"{k} {v:.3g}" for k, v in bad.items())
+            + f" (limit {CHECK_RTOL:g})"
+        )
+    return out
+
+
+def batch_structure(robot: RobotModel | None = None, *, rbf_grid: int = 5, check_states: int = 32) -> BatchStructure:
+    """The batch structure of ``robot`` (default: the bundled Scorbot). A planar 2R arm gets its
+    closed form, read off the model and checked against Pinocchio's M, C v + G and G (raises
+    ModelStructureError beyond CHECK_RTOL); any other 2-DoF model runs through Pinocchio."""
+    robot = robot or load_model(geometry=False)
+    if robot.model.nq != 2 or robot.model.nv != 2:
+        raise InputError(f"{robot.urdf_path.name}: a batch needs a 2-DoF arm (nq = {robot.model.nq})")
+    if not (isinstance(rbf_grid, (int, np.integer)) and 2 <= rbf_grid <= 30):
+        raise InputError(f"rbf_grid must be an integer in [2, 30], got {rbf_grid!r}")
+    try:
+        planar = planar2r_from_model(robot)
+    except ToolkitError as exc:
+        return BatchStructure(robot, None, None, int(rbf_grid), {}, str(exc))
+    _, e1, e2, _ = plane_basis(robot)
+    down = np.array([0.0, 0.0, -1.0])
+    g_down = np.array([down @ e1, down @ e2])
+    gravity = float(np.linalg.norm(robot.model.gravity.linear))
+    check = check_closed_form(robot, _nominal_cf(planar), g_down, gravity, check_states)
+    return BatchStructure(robot, planar, g_down, int(rbf_grid), check, None)
+
+
+def _nominal_cf(planar: Planar2R) -> dict:
+    return {
+        "m1": planar.m1, "m2": planar.m2, "I1": planar.I1, "I2": planar.I2,
+        "c1": np.array(planar.c1), "p": np.array(planar.p), "c2": np.array(planar.c2), "s2": planar.s2,
+    }  # fmt: skip
