@@ -281,11 +281,76 @@ def _logblf(m):
     )
 
 
+def _varsigma_choice(m):
+    failing = m["failing_1_s"]
+    tv = m.get("tv_2_10s_sum_N_m") or {}
+    tried = sorted(float(k) for k in tv) if isinstance(tv, dict) else []
+    v = FAILS if tried and len(failing) >= len(tried) else (HOLDS if not failing else DEPENDS)
+    return (
+        "The guarantee holds for any boundary layer ς > 0 (continuous-time proof), also sampled at 1 kHz",
+        "depends on the reading (ς, not in the paper)" if v == DEPENDS else v,
+        f"runs leave the funnel for ς = {_g(failing) if failing else 'none'} of {_g(tried) if tried else '?'} 1/s; "
+        f"chosen ς = {_g(m.get('chosen_1_s'))} 1/s",
+    )
+
+
+def _bools(x):
+    """x as a flat list of bools, or None when it is not made of bools only."""
+    if isinstance(x, bool):
+        return [x]
+    if isinstance(x, list) and x and all(isinstance(v, bool) for v in x):
+        return x
+    return None
+
+
+def _claims_by_reading(table: dict) -> dict:
+    """{claim label: {reading: bool}} from {reading: {claim: bool | [bool per joint] | {sub: ...}}}."""
+    out: dict = {}
+
+    def walk(reading, d, prefix):
+        for k, v in d.items():
+            label = f"{prefix} {k}".strip()
+            b = _bools(v)
+            if b is not None:
+                out.setdefault(label, {})[reading] = all(b)
+            elif isinstance(v, dict):
+                walk(reading, v, label)
+
+    for reading, d in table.items():
+        if isinstance(d, dict):
+            walk(reading, d, "")
+    return out
+
+
+def _reading_tables(m) -> list:
+    """Claims evaluated under several readings or hypotheses ({reading: {claim: bool}} in the item's
+    numbers): one claim each, holding under every reading, none, or depending on the reading."""
+    out = []
+    for key, table in m.items():
+        if not re.search(r"claim|verdict|better|holds", key):  # tables of claims, not of other booleans
+            continue
+        if not (isinstance(table, dict) and len(table) > 1 and all(isinstance(v, dict) for v in table.values())):
+            continue
+        for label, by in _claims_by_reading(table).items():
+            if len(by) < 2:
+                continue
+            words = label.replace("_", " ")
+            out.append(
+                (
+                    f"{words} ({key.replace('_', ' ')})",
+                    _over(by),
+                    "; ".join(f"{r}: {'yes' if ok else 'no'}" for r, ok in by.items()),
+                )
+            )
+    return out
+
+
 AUDIT_RULES = (  # (measured keys that identify the item, rule)
     ({"skew_residual_printed_kg_m2_s"}, _skew),
     ({"median_abs_u_last_80pc_N_m", "fig6_range_N_m"}, _fig6),
     ({"max_abs_xi_printed", "max_abs_xi_consistent"}, _readings),
     ({"study"}, _varsigma),
+    ({"failing_1_s", "chosen_1_s"}, _varsigma_choice),
     ({"rms_error_last_80pc_printed_rad", "rms_error_last_80pc_consistent_rad"}, _ftsmc_signs),
     ({"violation_fraction_printed", "violation_fraction_with_c_de"}, _smc37),
     ({"adapted_parameters_per_joint"}, _objective),
@@ -297,31 +362,38 @@ _STATUS = {"holds": HOLDS, "does not hold": FAILS, "fails": FAILS, "depends": DE
 
 
 def audit_claims(audit: dict, src: str = "audit/audit.json") -> list[dict]:
+    """One claim per audit item (several for an item whose numbers evaluate claims under several
+    readings); see the module docstring for how the verdict is found."""
     out = []
     for item in audit.get("items", []):
         m = item.get("measured") or {}
         rule = next((r for keys, r in AUDIT_RULES if keys <= set(m)), None)
-        claim, verdict, number = item.get("claim", ""), STATED, item.get("verdict", "")
+        found = []
         if rule is not None:
             try:
-                claim, verdict, number = rule(m)
-            except (KeyError, TypeError, ValueError):  # a changed item: fall back to its own words
-                rule = None
+                found = [rule(m)]
+            except (KeyError, TypeError, ValueError, IndexError):  # a changed item: fall back
+                found = []
+        if not found:
+            found = _reading_tables(m)
+        decided = bool(found)
+        if not found:
+            found = [(item.get("claim", ""), STATED, item.get("verdict", ""))]
         status = str(item.get("status", "")).lower()
-        if status in _STATUS:
-            verdict = _STATUS[status]
-        out.append(
-            dict(
-                key=f"audit-{slug(item['item'])}",
-                claim=claim,
-                where=f"audit item {item['item']}",
-                verdict=verdict,
-                number=number,
-                detail=item.get("verdict", "") if rule is not None else "",
-                section=f"audit-{slug(item['item'])}",
-                source=src,
+        sid = f"audit-{slug(item['item'])}"
+        for k, (claim, verdict, number) in enumerate(found):
+            out.append(
+                dict(
+                    key=sid if k == 0 else f"{sid}-{k}",
+                    claim=claim,
+                    where=f"audit item {item['item']}",
+                    verdict=_STATUS.get(status, verdict),
+                    number=number,
+                    detail=item.get("verdict", "") if decided else "",
+                    section=sid,
+                    source=src,
+                )
             )
-        )
     return out
 
 

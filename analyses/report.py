@@ -119,7 +119,7 @@ border-left:3px solid #bbb}.fig{margin:1em 0}.fig.half{display:inline-block;widt
 figcaption{font-size:12px;color:#444}details summary{cursor:pointer;color:#2456a6}
 .prov{font-size:11px;padding:0 4px;border-radius:3px}.prov.paper{background:#d9f2dd}.prov.reading{background:#fff0c8}
 .prov.choice{background:#e3e8f8}footer{margin-top:3em;font-size:12px;color:#444;border-top:1px solid #ccc}
-#summary p{margin:.3em 0}nav a{margin-right:.8em}.wide{overflow-x:auto}.wide table{font-size:12px}
+#summary p{margin:.3em 0}nav a{margin-right:.8em}.wide{overflow-x:auto}.small{font-size:12px}.wide table{font-size:12px}
 """
 
 
@@ -196,11 +196,14 @@ def _badge(verdict: str) -> str:
 
 
 def findings_section(claims: list[dict]) -> str:
+    """The paper's claims on its experiment, one row each; then the audit, one row per item (with a
+    verdict per claim the item decides)."""
     if not claims:
         return '<section id="summary"><h2>Findings</h2><p>No analysis output found.</p></section>'
-    counts = {}
+    counts: dict = {}
     for c in claims:
-        counts[claims_mod.verdict_class(c["verdict"])] = counts.get(claims_mod.verdict_class(c["verdict"]), 0) + 1
+        k = claims_mod.verdict_class(c["verdict"])
+        counts[k] = counts.get(k, 0) + 1
     words = {  # (one, several)
         "holds": ("holds", "hold"),
         "fails": ("does not hold", "do not hold"),
@@ -208,21 +211,56 @@ def findings_section(claims: list[dict]) -> str:
         "stated": ("is only stated", "are only stated"),
     }
     summary = ", ".join(f"{n} {words[k][n != 1]}" for k, n in counts.items())
+    src = lambda c: f'<a href="{_esc(c["source"])}">{_esc(Path(c["source"]).name)}</a>'  # noqa: E731
+    paper = [c for c in claims if not c["source"].startswith("audit")]
     rows = [
         [
             f'<a href="#{_esc(c["section"])}">{_esc(c["claim"])}</a><br><span class="src">{_esc(c["where"])}</span>',
             _badge(c["verdict"]),
             _esc(c["number"]),
-            f'<a href="{_esc(c["source"])}">{_esc(Path(c["source"]).name)}</a>',
+            src(c),
         ]
-        for c in claims
+        for c in paper
     ]
+    items: dict = {}
+    for c in claims:
+        if c["source"].startswith("audit"):
+            items.setdefault(c["section"], []).append(c)
+    arows = []
+    for sid, cs in items.items():
+        first = cs[0]
+        title = first["where"].removeprefix("audit item ")
+        if len(cs) == 1:
+            text = first["number"] if len(first["number"]) <= 240 else first["number"][:237] + "…"
+            claim, verdicts, number = _esc(first["claim"]), _badge(first["verdict"]), _esc(text)
+        else:
+            claim = _esc(title)
+            verdicts = "".join(_badge(c["verdict"]) + "<br>" for c in cs)
+            number = "".join(f"{_esc(c['claim'])}: {_esc(c['number'])}<br>" for c in cs)
+        arows.append(
+            [
+                f'<a href="#{_esc(sid)}">{claim}</a><br><span class="src">audit item {_esc(title)}</span>',
+                verdicts,
+                f'<span class="small">{number}</span>',
+                src(first),
+            ]
+        )
+    head = ["claim", "verdict", "deciding number", "from"]
     return (
         '<section id="summary"><h2>Findings</h2>'
-        f"<p><b>{len(claims)} claims checked: {summary}.</b> Each verdict is computed from the file in the last "
-        "column; the claim links to the section that shows it.</p>"
-        + _table(["claim (paper)", "verdict", "deciding number", "from"], rows).replace(
-            "<table>", '<table class="claims">'
+        f"<p><b>{len(claims)} claims checked: {summary}.</b> Each verdict is computed from the numbers in the "
+        "file of the last column; a claim links to the section that shows it.</p>"
+        + (
+            "<h3>The paper's claims on its experiment (Figs. 3–6)</h3>"
+            + _table(head, rows).replace("<table>", '<table class="claims">')
+            if rows
+            else ""
+        )
+        + (
+            f"<h3>The audit ({len(arows)} items)</h3>"
+            + _table(head, arows).replace("<table>", '<table class="claims">')
+            if arows
+            else ""
         )
         + "</section>"
     )
@@ -320,33 +358,65 @@ def replay_section(page: Page, rp: dict | None) -> str:
     )
 
 
+def _study_of(page: Page, audit: dict):
+    """The varsigma sweep (rows with varsigma_1_s): in an audit item's numbers or in a JSON file of the audit."""
+    for it in audit.get("items", []):
+        st = it.get("measured", {}).get("study")
+        if isinstance(st, list) and st and isinstance(st[0], dict) and "varsigma_1_s" in st[0]:
+            return st, "audit/audit.json"
+    for p in sorted((page.results / "audit").glob("*.json")):
+        d = _json(p)
+        st = d.get("study") if isinstance(d, dict) else None
+        if isinstance(st, list) and st and isinstance(st[0], dict) and "varsigma_1_s" in st[0]:
+            return st, p.relative_to(page.results).as_posix()
+    return None, None
+
+
 def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
-    by = {c["section"]: c for c in claims}
+    by: dict = {}
+    for c in claims:
+        by.setdefault(c["section"], []).append(c)
     rows = []
     for it in audit.get("items", []):
         sid = f"audit-{claims_mod.slug(it['item'])}"
-        c = by.get(sid, {})
+        cs = by.get(sid, [])
         measured = json.dumps(it.get("measured", {}), indent=1)
+        tables = [t.strip() for t in str(it.get("table") or "").split(",") if t.strip()]
+        files = " · ".join(page.link(f"audit/{t}") for t in tables)
         rows.append(
             [
                 f'<span id="{sid}"><b>{_esc(it["item"])}</b></span>',
-                (f"{_esc(c['claim'])}<br>" if c and c["claim"] != it.get("claim") else "")
+                "".join(f"{_esc(c['claim'])}<br>" for c in cs if c["claim"] != it.get("claim"))
                 + f"<span class='src'>audit: {_esc(it.get('claim', ''))}</span>",
-                (f"{_badge(c['verdict'])}<br>{_esc(c['number'])}" if c else ""),
+                "<br>".join(f"{_badge(c['verdict'])} {_esc(c['number'])}" for c in cs),
                 _esc(it.get("verdict", "")),
-                f"<details><summary>numbers</summary><pre style='font-size:11px;white-space:pre-wrap'>"
+                (f"<span class='src'>{files}</span>" if files else "")
+                + "<details><summary>numbers</summary><pre style='font-size:11px;white-space:pre-wrap'>"
                 f"{_esc(measured)}</pre></details>",
             ]
         )
+    audit_dir = page.results / "audit"
+    others = sorted(
+        p.relative_to(page.results).as_posix()
+        for p in audit_dir.iterdir()
+        if p.is_file() and p.suffix not in (".png", ".svg") and not p.name.startswith(".")
+    )
     parts = [
         '<section id="audit"><h2>Audit of the paper</h2>',
         "<p>Each item: the claim checked (in the audit's words below it), the verdict the report computes from "
-        "the item's numbers with the number that decides it, the audit's own sentence, and all its numbers "
-        "(PAPER.md §10).</p>",
-        _table(["item", "claim checked", "verdict and deciding number", "the audit says", "measured"], rows),
-        page.sources("audit/audit.json", "audit/audit.csv"),
+        "the item's numbers with the number that decides it (a claim the item evaluates under several readings "
+        "holds under all, none, or depends on the reading), the audit's own sentence, and its tables and "
+        "numbers (PAPER.md §10).</p>",
+        '<div class="wide">'
+        + _table(["item", "claim checked", "verdict and deciding number", "the audit says", "data"], rows)
+        + "</div>",
+        page.sources(*others),
     ]
-    study = next((it["measured"]["study"] for it in audit.get("items", []) if "study" in it.get("measured", {})), None)
+    for png in sorted(audit_dir.glob("*.png")):
+        parts.append(
+            page.figure(png.with_suffix("").relative_to(page.results).as_posix(), f"audit: {png.stem}", "fig half")
+        )
+    study, study_src = _study_of(page, audit)
     if study:
         from toolkit.plotting import save_figure, varsigma_figure
 
@@ -363,10 +433,8 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
             "line clipped at 1 while the other goes past it; this one draws every point at its recorded value, on "
             "a log axis, with open markers for the stopped runs."
         )
-        parts.append(
-            f'<div class="figrow" id="varsigma">{page.figure("report/varsigma", "max |ξ| against ς (from audit.json)")}'
-            f'<div class="note">{note}</div></div>'
-        )
+        fig = page.figure("report/varsigma", f"max |ξ| against ς (from {study_src})")
+        parts.append(f'<div class="figrow" id="varsigma">{fig}<div class="note">{note}</div></div>')
     return "\n".join(parts) + "</section>"
 
 
