@@ -83,7 +83,7 @@ def toolkit_row(path: Path) -> dict:
     try:
         robot = load_model(path, geometry=False, dof=2)
         require_revolute_2dof(robot)
-        kind, _ = closed_form_for(robot)
+        kind, _ = closed_form_for(robot, required=False)
         row["toolkit"], row["closed_form"] = "loaded", kind
         try:
             geo = load_model(path, geometry=True, dof=2)

@@ -485,3 +485,9 @@ def test_urdfdom_messages_silent_in_process(tmp_path, capfd):
     assert "\n" not in str(err.value)
     captured = capfd.readouterr()
     assert captured.err == "" and captured.out == "", f"printed: {captured.err!r} {captured.out!r}"
+
+
+def test_coupling_on_non_planar_2r_refused(tmp_path):
+    """coupling needs the planar closed form: a non-planar 2R arm gets one line, not a traceback."""
+    xml = sub('<axis xyz="0 -1 0"/>\n    <limit lower="-2.2689', '<axis xyz="0 0 1"/>\n    <limit lower="-2.2689')
+    refused(tmp_path, xml, ["not parallel"], args=("coupling",))

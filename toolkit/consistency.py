@@ -99,17 +99,20 @@ def skew_residual(Mdot: np.ndarray, C: np.ndarray) -> float:
 NOT_APPLICABLE = "not applicable"
 
 
-def closed_form_for(robot: RobotModel) -> tuple[str, cf.Planar2R | None]:
+def closed_form_for(robot: RobotModel, required: bool = True) -> tuple[str, cf.Planar2R | None]:
     """("eq40", point-mass arm of Table 1) for the bundled Scorbot; ("general", params read
-    off the model) for another planar 2R arm; ("not applicable: <reason>", None) for a
-    2-DoF revolute chain whose axes are not parallel (the closed form is planar).
-    Raises :class:`ModelStructureError` unless the model is a 2-DoF revolute chain."""
+    off the model) for another planar 2R arm. For a 2-DoF revolute chain whose axes are not
+    parallel (the closed form is planar): :class:`ModelStructureError` if ``required``, else
+    ("not applicable: <reason>", None). Raises :class:`ModelStructureError` unless the model
+    is a 2-DoF revolute chain."""
     require_revolute_2dof(robot)
     if robot.urdf_path == bundled_urdf().resolve():
         return "eq40", cf.planar2r_point_masses()
     try:
         require_planar_2r(robot)
     except ModelStructureError as exc:
+        if required:
+            raise
         return f"{NOT_APPLICABLE}: {exc}", None
     return "general", cf.planar2r_from_model(robot)
 
@@ -118,7 +121,7 @@ def closed_form_at(robot: RobotModel, q, dq) -> dict:
     """The closed form at one state: {"kind", "M", "C", "G", "C_christoffel"} as arrays
     ([kg m^2], [kg m^2/s], [N m]; C is eq. 40's printed C for the Scorbot, else the
     Christoffel C), or {"kind": "not applicable", "reason"} where no closed form applies."""
-    kind, arm = closed_form_for(robot)
+    kind, arm = closed_form_for(robot, required=False)
     if arm is None:
         return {"kind": NOT_APPLICABLE, "reason": kind.split(": ", 1)[1]}
     if kind == "eq40":
@@ -147,7 +150,7 @@ def consistency_check(
     workers: processes for the Python-loop quantities (CRBA, C matrix, tip position).
     """
     dyn = dyn or Dynamics(robot)
-    kind, arm = closed_form_for(robot)
+    kind, arm = closed_form_for(robot, required=False)
     q, dq = random_states(robot, n, seed)
     rng = np.random.default_rng(seed + 1)
     tau = rng.uniform(-20, 20, size=q.shape)
