@@ -266,6 +266,35 @@ def findings_section(claims: list[dict]) -> str:
     )
 
 
+def _our_ranges(anchor: str, stem: str, records: dict) -> str:
+    """The reproduction's ranges of what a figure draws, to set beside the paper's axes (from the records
+    of the runs the figure's name lists, else of all runs)."""
+    import numpy as np
+
+    named = {n: r for n, r in records.items() if n in stem.split("_")}
+    runs = named or records
+    if not runs:
+        return ""
+    lim = lambda x: f"[{np.min(x):.3g}, {np.max(x):.3g}]"  # noqa: E731
+    if anchor.startswith("fig-tracking"):
+        return "; ".join(
+            f"{n}: " + ", ".join(f"q{i + 1} ∈ {lim(r.q[:, i])}" for i in range(r.q.shape[1])) + " rad"
+            for n, r in runs.items()
+        )
+    if anchor == "fig-errors":
+        return "max |e| [mrad] over the run: " + "; ".join(
+            f"{n} " + " / ".join(f"{1e3 * v:.3g}" for v in np.abs(r.q - r.q_des).max(axis=0)) for n, r in runs.items()
+        )
+    if anchor == "fig-inputs":
+        out = []
+        for n, r in runs.items():
+            late = r.u[r.t[:-1] >= 0.2 * r.t[-1]]
+            if len(late):
+                out.append(f"{n}: " + ", ".join(f"u{i + 1} ∈ {lim(late[:, i])}" for i in range(late.shape[1])))
+        return "over t ≥ 20 % of the run [N m]: " + "; ".join(out) if out else ""
+    return ""
+
+
 def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[dict]) -> str:
     roles = claims_mod.run_roles(metrics, records)
     label = {r: lab for law in roles.values() for r, lab in law.items()}
@@ -319,9 +348,11 @@ def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[
             if k in by_key
         )
         paper = f"<b>The paper shows</b> {_esc(note)}<br>" if note else "<b>No figure of the paper matched.</b><br>"
+        ranges = _our_ranges(anchor, stem, records)
         parts.append(
             f'<div class="figrow" id="{anchor}">{fig}<div class="note">{paper}'
-            f"<b>Here</b>{verdicts or ' (no claim decided by this figure)'}</div></div>"
+            + (f"<b>Our ranges</b> {_esc(ranges)}<br>" if ranges else "")
+            + f"<b>Here</b>{verdicts or ' (no claim decided by this figure)'}</div></div>"
         )
     return "\n".join(parts) + "</section>"
 
