@@ -419,7 +419,10 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
                 f'<span id="{sid}"><b>{_esc(it["item"])}</b></span>',
                 "".join(f"{_esc(c['claim'])}<br>" for c in cs if c["claim"] != it.get("claim"))
                 + f"<span class='src'>audit: {_esc(it.get('claim', ''))}</span>",
-                "<br>".join(f"{_badge(c['verdict'])} {_esc(c['number'])}" for c in cs),
+                "<br>".join(
+                    _badge(c["verdict"]) + ("" if c["verdict"] == claims_mod.STATED else f" {_esc(c['number'])}")
+                    for c in cs
+                ),
                 _esc(it.get("verdict", "")),
                 (f"<span class='src'>{files}</span>" if files else "")
                 + "<details><summary>numbers</summary><pre style='font-size:11px;white-space:pre-wrap'>"
