@@ -186,3 +186,27 @@ def test_cli_scenario_json_is_what_simulate_reads(tmp_path):
     d = json.loads(res.stdout)
     assert d["controller"]["varsigma"]["value"] == [0.1, 0.1]
     assert Scenario.from_dict(d) == paper_scenario("smc").set("controller.varsigma", 0.1)
+
+
+def test_simulate_refuses_a_prismatic_joint(tmp_path, scorbot):
+    """The simulator writes rad and N m: a prismatic elbow is refused with one line, not run."""
+    text = scorbot.urdf_path.read_text(encoding="utf-8").replace(
+        '<joint name="elbow" type="revolute">', '<joint name="elbow" type="prismatic">'
+    )
+    assert 'type="prismatic"' in text
+    (tmp_path / "p.urdf").write_text(text, encoding="utf-8")
+    res = cli(
+        "simulate",
+        "--controller",
+        "pd",
+        "--urdf",
+        str(tmp_path / "p.urdf"),
+        "--duration",
+        "0.01",
+        "--out",
+        str(tmp_path / "r.npz"),
+    )
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "prismatic" in lines[0], res.stderr
+    assert not (tmp_path / "r.npz").exists()

@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from .errors import InputError
 from .friction import LuGre, LuGreParams
-from .model import RobotModel, load_model
+from .model import RobotModel, load_model, require_revolute_2dof
 from .params import Param
 from .plant import IntegratorSettings, Plant
 from .reference import SineReference
@@ -69,7 +69,8 @@ class Built:
 def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
     """The scenario's robot: its URDF (checked against the recorded SHA-256), link masses and gravity."""
     urdf = scenario.robot.urdf.value
-    robot = load_model(None if urdf == BUNDLED else Path(urdf), geometry=geometry)
+    robot = load_model(None if urdf == BUNDLED else Path(urdf), geometry=geometry, dof=2)
+    require_revolute_2dof(robot)  # a prismatic joint would be written in rad and N m
     sha = scenario.robot.sha256
     if sha is not None and sha.value != robot.urdf_sha256:
         raise InputError(
