@@ -269,3 +269,30 @@ def test_threads_setting(st):
         set_threads(before)
     r = simulate_batch(st, {"duration": 0.05, "m2": [3.0, 4.0, 5.0]}, "pd", threads=1)
     assert r.threads == 1
+
+
+@pytest.fixture(scope="module")
+def ftsmc_10s(st):
+    a = simulate_batch(st, {}, "ftsmc", "consistent", traces=1, threads=1)
+    b = simulate_batch(st, {}, "ftsmc", "consistent", traces=1, engine="python")
+    return np.nanmax(np.abs(a.traces.q - b.traces.q), axis=2)[0], a, b
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="FTSMC's sig(e')^(2 - gamma) = |e'|^0.5 sign(e') has an unbounded derivative at e' = 0, which "
+    "amplifies the few-ulp difference of the closed form and Pinocchio's ABA: measured 8e-8 to 1.5e-6 rad "
+    "over 10 s (crossing 1e-12 after ~1 s), both forms; 1e-12 holds over 0.8 s (test_batch_equals_single_run)",
+)
+def test_ftsmc_10s_to_1e12(ftsmc_10s):
+    d, _, _ = ftsmc_10s
+    assert d.max() <= Q_TOL, f"FTSMC 10 s: max |q - q_run| = {d.max():.3g} rad"
+
+
+def test_ftsmc_10s_bounded_divergence(ftsmc_10s):
+    """What does hold for FTSMC over 10 s: 1e-12 rad for the first 0.8 s, 1e-5 rad throughout, same
+    completion (the reported number, not a loosened 1e-12: see the xfail above)."""
+    d, a, b = ftsmc_10s
+    assert d[:800].max() <= Q_TOL, d[:800].max()
+    assert d.max() <= 1e-5, d.max()
+    assert a.completed[0] and b.completed[0]
