@@ -21,10 +21,11 @@ Writes ``results/audit/``: audit.json (every item: claim, measured, verdict), au
 claim, verdict), plant_hypotheses.csv/json, figure_fits.csv, gain_readings.csv, varsigma.csv/json
 (+ varsigma.png/svg), chattering.csv, network_fit.csv, theory_known_model.json, READINGS.md (a
 copy of toolkit/PAPER.md §13, "Readings and corrections"). The variant runs (about 30) last
-``--duration`` (default the paper's 10 s; about 40 s of one core for every item); the known-model
-run lasts 0.5 s at 10 kHz.
+``--duration`` (default the paper's 10 s; about 40 s of one core for every item), made first over
+``--workers`` forked processes; the known-model run lasts 0.5 s at 10 kHz.
 
-    python analyses/audit.py [--reproduction DIR] [--out DIR] [--duration S] [--item NAME] [--module NAME]
+    python analyses/audit.py [--reproduction DIR] [--out DIR] [--duration S] [--workers N]
+                             [--item NAME] [--module NAME] [--list]
 """
 
 from __future__ import annotations
@@ -59,9 +60,12 @@ def all_items() -> dict:
     return {f.__name__: f for m in MODULES.values() for f in m.ITEMS}
 
 
-def run(repro="results/reproduction", out="results/audit", duration=10.0, only=None, quiet=False) -> list[dict]:
+def run(
+    repro="results/reproduction", out="results/audit", duration=10.0, only=None, quiet=False, workers=2
+) -> list[dict]:
     """Run the items (``only``: a list of function names; default all) and write the outputs.
-    duration [s]: of the variant runs (and of the reproduction, if its records are missing)."""
+    duration [s]: of the variant runs (and of the reproduction, if its records are missing);
+    workers: forked processes that make the variant runs of the selected items' modules first."""
     ctx = Context(Path(repro), Path(out), float(duration), quiet)
     ctx.out.mkdir(parents=True, exist_ok=True)
     funcs = all_items()
@@ -69,6 +73,8 @@ def run(repro="results/reproduction", out="results/audit", duration=10.0, only=N
     unknown = [n for n in chosen if n not in funcs]
     if unknown:
         raise ToolkitError(f"unknown audit item {unknown[0]!r}; items: {', '.join(funcs)}")
+    mods = {funcs[n].__module__ for n in chosen}
+    ctx.prefetch([k for name, m in MODULES.items() if name in mods for k in m.variants(ctx)], workers)
     items = [funcs[n](ctx) | {"function": n} for n in chosen]
     if not only:
         write_json(ctx.out / "audit.json", {"items": items})
@@ -90,6 +96,7 @@ def main(argv=None) -> int:
     )
     p.add_argument("--out", default="results/audit", help="output folder (default results/audit)")
     p.add_argument("--duration", type=float, default=10.0, help="simulated time of the variant runs [s] (default 10)")
+    p.add_argument("--workers", type=int, default=2, help="forked processes for the variant runs (default 2)")
     p.add_argument("--item", action="append", help="run only this item function (repeatable); see --list")
     p.add_argument("--module", choices=sorted(MODULES), help="run only this module's items")
     p.add_argument("--list", action="store_true", help="list the item functions and exit")
@@ -102,7 +109,9 @@ def main(argv=None) -> int:
     try:
         if not args.duration > 0:
             raise ToolkitError(f"--duration must be positive, got {args.duration}")
-        items = run(args.reproduction, args.out, args.duration, only)
+        if args.workers < 1:
+            raise ToolkitError(f"--workers must be at least 1, got {args.workers}")
+        items = run(args.reproduction, args.out, args.duration, only, workers=args.workers)
     except ToolkitError as exc:
         print(f"audit: error: {exc}", file=sys.stderr)
         return 2

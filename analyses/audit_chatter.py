@@ -60,4 +60,11 @@ def item_chattering(ctx: Context) -> dict:
     )
 
 
+def variants(ctx: Context) -> list:
+    """The runs this module's items make (those of the plant hypotheses)."""
+    import audit_hypotheses
+
+    return audit_hypotheses.variants(ctx)
+
+
 ITEMS = (item_chattering,)

@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing as mp
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from toolkit.metrics import record_funnel
-from toolkit.progress import Progress
 from toolkit.record import load_record
 from toolkit.runner import build, load_robot
-from toolkit.scenario import paper_scenario
+from toolkit.scenario import Scenario, paper_scenario
 from toolkit.simulate import simulate
 
 REPRO_RUNS = ("smc", "ftsmc", "bsmc", "bsmc_consistent", "logblf")
@@ -30,10 +33,36 @@ LAWS = {  # run name: (law, variant changes); the laws every hypothesis is run w
 
 @dataclass
 class Run:
-    """A run made by the audit: its record and the controller at its end (for W^)."""
+    """A run made by the audit: its record and the network weights W^ (n, units) at its end (None
+    for a law without a network)."""
 
     rec: object
-    controller: object = None
+    W_hat: object = None
+
+
+def _simulate(sc, robot) -> Run:
+    b = build(sc, robot)
+    rec = simulate(
+        b.plant,
+        b.controller,
+        duration=b.duration,
+        sample_period=b.period,
+        reference=b.reference,
+        q0=b.q0,
+        dq0=b.dq0,
+        z0=b.z0,
+        disturbance=b.disturbance,
+    )
+    rec.meta["scenario"] = sc.to_dict()
+    rec.meta["funnel"] = sc.funnel.as_dict()
+    ad = getattr(b.controller, "adaptive", None)
+    return Run(rec, None if ad is None else ad.state.W.copy())
+
+
+def _worker(sc_json: str) -> Run:
+    """A forked worker's run (the scenario travels as JSON, the record comes back pickled)."""
+    sc = Scenario.from_json(sc_json)
+    return _simulate(sc, load_robot(sc))
 
 
 @dataclass
@@ -78,29 +107,34 @@ class Context:
         return paper_scenario(law).with_changes([f"duration={self.duration}", *changes])
 
     def variant(self, law: str, *changes, label: str | None = None) -> Run:
-        """Run the paper's scenario with ``law`` and the dotted-key changes (cached by both); the
-        controller is kept, so that its final estimates can be read."""
+        """Run the paper's scenario with ``law`` and the dotted-key changes (cached by both, so that
+        items share runs)."""
         key = (law, tuple(changes))
         if key not in self._cache:
             sc = self.scenario(law, changes)
-            b = build(sc, self.robot_for(sc))
-            prog = None if self.quiet else Progress(label or f"{law} {' '.join(changes)}"[:40])
-            rec = simulate(
-                b.plant,
-                b.controller,
-                duration=b.duration,
-                sample_period=b.period,
-                reference=b.reference,
-                q0=b.q0,
-                dq0=b.dq0,
-                z0=b.z0,
-                disturbance=b.disturbance,
-                progress=prog,
-            )
-            rec.meta["scenario"] = sc.to_dict()
-            rec.meta["funnel"] = sc.funnel.as_dict()
-            self._cache[key] = Run(rec, b.controller)
+            t0 = time.perf_counter()
+            self._cache[key] = _simulate(sc, self.robot_for(sc))
+            self._say(label or f"{law} {' '.join(changes)}", time.perf_counter() - t0)
         return self._cache[key]
+
+    def prefetch(self, keys, workers: int = 2) -> None:
+        """Make the runs of ``keys`` [(law, changes)] not made yet, over ``workers`` forked
+        processes (1: in this process)."""
+        todo = list(dict.fromkeys(k for k in keys if k not in self._cache))
+        if workers <= 1 or len(todo) < 2:
+            for law, changes in todo:
+                self.variant(law, *changes)
+            return
+        jobs = [self.scenario(law, changes).to_json() for law, changes in todo]
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
+            for k, run in zip(todo, pool.map(_worker, jobs), strict=True):
+                self._cache[k] = run
+                self._say(f"{k[0]} {' '.join(k[1])}", time.perf_counter() - t0)
+
+    def _say(self, label: str, seconds: float) -> None:
+        if not self.quiet:
+            print(f"  audit run: {label[:70]} ({seconds:.1f} s)", file=sys.stderr, flush=True)
 
 
 def item(key: str, claim: str, measured: dict, verdict: str, **extra) -> dict:

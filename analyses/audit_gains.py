@@ -219,4 +219,18 @@ def item_varsigma(ctx: Context) -> dict:
     )
 
 
+def variants(ctx: Context) -> list:
+    """The runs this module's items make: (law, changes)."""
+    out = [
+        (law, _changes(law, c, k))
+        for n, (c, k) in READINGS.items()
+        if n != "toolkit"
+        for law in ("smc", "ftsmc", "bsmc")
+    ]
+    rec0 = ctx.runs["bsmc"]
+    vs0 = float(rec0.meta["controller"]["parameters"]["varsigma"]["value"][0])
+    reuse = float(rec0.meta["duration"]) == ctx.duration
+    return out + [("bsmc", (f"controller.varsigma={vs}",)) for vs in VARSIGMAS if not (reuse and vs == vs0)]
+
+
 ITEMS = (item_gain_readings, item_gain_rules, item_varsigma)

@@ -311,4 +311,9 @@ def item_ftsmc_droop(ctx: Context) -> dict:
     )
 
 
+def variants(ctx: Context) -> list:
+    """The runs this module's items make: (law, changes)."""
+    return [(law, (*var, *ch)) for ch in HYPOTHESES.values() if ch for law, var in LAWS.values()]
+
+
 ITEMS = (item_plant_hypotheses, item_motor_side, item_ftsmc_droop)

@@ -211,6 +211,13 @@ def item_log_blf(ctx: Context) -> dict:
     )
 
 
+def variants(ctx: Context) -> list:
+    """The runs this module's items make: (law, changes)."""
+    return [("ftsmc", ("controller.form=printed",)), ("smc", ("controller.form=printed",))] + [
+        ("bsmc", ("controller.varsigma=10.0",))
+    ]
+
+
 ITEMS = (
     item_printed_C,
     item_gravity_vs_fig6,

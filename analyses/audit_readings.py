@@ -133,4 +133,9 @@ def item_readings_doc(ctx: Context) -> dict:
     )
 
 
+def variants(ctx: Context) -> list:
+    """This module's items make no runs."""
+    return []
+
+
 ITEMS = (item_eq41_clauses, item_provenance, item_labels, item_figure_files, item_readings_doc)

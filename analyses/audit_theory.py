@@ -24,7 +24,7 @@ KNOWN_PERIOD = 1e-4
 def item_known_model_V(ctx: Context) -> dict:
     """V_s = 1/2 s^2 / (1 - xi^2) (eq. 24 with W~ = sigma~ = 0) along the known-model law on a
     frictionless plant, against eq. 21's prediction and eq. 31's bound."""
-    ch = ("plant.friction.model=none", f"duration={KNOWN_DURATION}", f"period={KNOWN_PERIOD}")
+    ch = KNOWN_CHANGES
     sc = ctx.scenario("known_model", ch)
     run = ctx.variant("known_model", *ch, label="known model")
     rec = run.rec
@@ -120,7 +120,7 @@ def item_network_fit(ctx: Context) -> dict:
     out, rows = {}, []
     for h, changes in (("a printed (vertical plane)", ()), ("b horizontal plane", ("plant.gravity=0",))):
         phi, F, fit = _fit(ctx, changes)
-        W_hat = ctx.variant("bsmc", *changes, label=f"{h[0]}: bsmc").controller.adaptive.state.W
+        W_hat = ctx.variant("bsmc", *changes, label=f"{h[0]}: bsmc").W_hat
         cmp = fit.compare(phi, F, W_hat)
         out[h] = {**fit.as_dict(), **cmp}
         for j in range(2):
@@ -151,6 +151,14 @@ def item_network_fit(ctx: Context) -> dict:
         + ", ".join(f"{h[0]} {'yes' if max(v['W_star_norm']) <= 2 else 'no'}" for h, v in out.items()),
         table="network_fit.csv",
     )
+
+
+KNOWN_CHANGES = ("plant.friction.model=none", f"duration={KNOWN_DURATION}", f"period={KNOWN_PERIOD}")
+
+
+def variants(ctx: Context) -> list:
+    """The runs this module's items make: (law, changes)."""
+    return [("known_model", KNOWN_CHANGES), ("bsmc", ()), ("bsmc", ("plant.gravity=0",))]
 
 
 ITEMS = (item_known_model_V, item_eq32, item_network_fit)

@@ -176,3 +176,20 @@ def test_metrics_report_chatter_over_the_window():
         ref = chatter(rec.u[w, j])
         for k, v in ref.items():
             assert m[j][k] == pytest.approx(v, rel=1e-12), k
+
+
+def test_audit_prefetch_in_forked_workers_equals_in_process(tmp_path):
+    """The audit's variant runs made over 2 forked processes equal the same runs made in-process
+    (0.1 s runs; the record's arrays and the final W^)."""
+    from audit_common import Context
+
+    keys = [("bsmc", ("plant.gravity=0",)), ("smc", ("controller.form=printed",))]
+    a = Context(tmp_path, tmp_path, 0.1, quiet=True)
+    a.prefetch(keys, workers=2)
+    b = Context(tmp_path, tmp_path, 0.1, quiet=True)
+    b.prefetch(keys, workers=1)
+    for k in keys:
+        ra, rb = a.variant(*k[:1], *k[1]), b.variant(*k[:1], *k[1])
+        assert_allclose(ra.rec.u, rb.rec.u, rtol=0, atol=0)
+        assert_allclose(ra.rec.q, rb.rec.q, rtol=0, atol=0)
+        assert_allclose(ra.W_hat, rb.W_hat, rtol=0, atol=0)
