@@ -138,7 +138,7 @@ def test_bsmc_refuses_a_start_outside_the_funnel(scorbot):
 
 def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
     """With a thin boundary layer (varsigma = 1/s instead of 10/s) the sampled loop goes unstable
-    once rho has narrowed (PAPER.md §9; results/audit/): the run stops at the sample where
+    once rho has narrowed (toolkit/PAPER.md §9; results/audit/): the run stops at the sample where
     |xi| >= 1, the torques recorded so far are finite, the record says when and why.
     (A 40 N m step disturbance, by contrast, does not push the default BSMC out.)"""
     thin = set_key(PAPER_BSMC, "varsigma", 1.0, "test")

@@ -25,7 +25,7 @@ def test_gravity_equals_eq40(dyn, states):
 
 
 def test_gravity_at_zero_is_table1_value(dyn):
-    # paper: G1(0) = (m1 + m2) L1 g + m2 L2 g = 60.6 N m (PAPER.md §10.2)
+    # paper: G1(0) = (m1 + m2) L1 g + m2 L2 g = 60.6 N m (toolkit/PAPER.md §10.2)
     expected = (12.1 + 3.59) * 0.3 * 9.81 + 3.59 * 0.41 * 9.81
     assert_allclose(dyn.gravity(np.zeros(2))[0], expected, rtol=1e-13, err_msg="G1(0) from Table 1")
 

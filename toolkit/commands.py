@@ -316,10 +316,13 @@ def cmd_scenario(args) -> dict:
 def cmd_simulate(args) -> dict:
     from .runner import run
 
+    from .io import check_writable
+
     sc = scenario_from_args(args)
-    rec = run(sc)
     name = sc.controller_name.value
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{name}.npz"
+    check_writable(out)  # a bad --out is refused before the run, not after it
+    rec = run(sc)
     rec.save(out)  # saved also when incomplete: the record says where and why it stopped
     summary = run_summary(rec, out)
     if not args.json:

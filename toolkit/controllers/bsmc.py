@@ -7,7 +7,7 @@ Per joint i, with e = q - q_d, xi = e / rho, s = c xi + xi' (eqs. 7, 9), Theta (
     W^'     = Gamma ( s Phi / (rho d) - eta' W^ )                                     (eq. 28)
     sigma^' = eta_s ( s^2 / (rho (1 - xi^2)(|s| + varsigma)) - eta_s' sigma^ )         (eq. 29)
 
-Two readings (PAPER.md §7):
+Two readings (toolkit/PAPER.md §7):
 * ``"printed"``: b = 2 (the factor 2 of eq. 26-27), d = 1 (eq. 28 as printed);
 * ``"consistent"``: b = 1 and d = 1 - xi^2, which is what differentiating V of eq. 24 needs.
   Eq. 29 is kept: with sigma^ >= 0 its mismatch with the 1/(1 - xi^2) of eq. 27's sigma^ term

@@ -1,5 +1,5 @@
 """Continuous finite-time terminal SMC with RBF compensation (paper: eqs. 36-39), in a
-sign-consistent form (PAPER.md §8).
+sign-consistent form (toolkit/PAPER.md §8).
 
     S = e + beta sig(e')^gamma,   1 < gamma < 2                                (eq. 36)
     reaching law S' = -K1 S - K2 sig(S)^zeta,   0 < zeta < 1                   (eq. 37; printed sig(e)^zeta)

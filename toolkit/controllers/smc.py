@@ -4,7 +4,7 @@
     u = M_n [ -W^T Phi - k s - c e' + q_d'' - sigma^ s / (|s| + varsigma) ]
     W^' = Gamma (s Phi - eta' W^),   sigma^' = eta_s (s^2 / (|s| + varsigma) - eta_s' sigma^)
 
-Reading (PAPER.md §8): eq. 35 prints -c_i s_i and no -c e' term; with q'' = F_u + M^-1 u the
+Reading (toolkit/PAPER.md §8): eq. 35 prints -c_i s_i and no -c e' term; with q'' = F_u + M^-1 u the
 term -c e' is what makes s' = -k s - ... (it is BSMC's Theta), so it is included here; the RBF's
 inputs (q_i, q_i') could not learn it. The adaptive laws are eqs. 28-29 with rho = 1 and
 1 - xi^2 = 1 ("the same adaptive laws").
