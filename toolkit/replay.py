@@ -132,9 +132,9 @@ def _resample(t, x, times):
 @dataclass(frozen=True)
 class ReplayInfo:
     """duration [s]: of the animation; fps; runs: [{"name", "duration", "complete", "stop_reason",
-    "colour", "controller"}]; mode: "xi" (the plot shows e/rho) or "e" (e [rad], some run's funnel
-    unknown); camera: {"position", "target"} [m] in the world frame and "fov" [deg] (vertical).
-    The HTML size is reported by the caller (scorbot replay --json: size_bytes)."""
+    "colour", "controller", "variant" (its reading or form)}]; mode: "xi" (the plot shows e/rho) or
+    "e" (e [rad], some run's funnel unknown); camera: {"position", "target"} [m] in the world frame
+    and "fov" [deg] (vertical). The HTML size is reported by the caller (scorbot replay --json: size_bytes)."""
 
     duration: float
     fps: float
@@ -309,6 +309,9 @@ def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotMo
                 "stop_reason": rec.meta.get("stop_reason"),
                 "colour": _css(colour),
                 "controller": rec.meta.get("controller", {}).get("name", name),
+                "variant": str(
+                    rec.meta.get("controller", {}).get("reading") or rec.meta.get("controller", {}).get("form") or ""
+                ),
             }
         )
     _drop_static_clips(anim)
@@ -342,7 +345,8 @@ def replay_html(
     mainjs = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text(encoding="utf-8")
     legend = "".join(
         f'<span class="run"><span class="swatch" style="background:{r["colour"]}"></span>'
-        f"{html.escape(r['name'])} ({html.escape(r['controller'])}, {r['duration']:.3f} s)"
+        f"{html.escape(r['name'])} ({html.escape(' '.join(x for x in (r['controller'], r['variant']) if x))}, "
+        f"{r['duration']:.3f} s)"
         + (
             ""
             if r["complete"]
