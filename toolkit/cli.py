@@ -235,6 +235,9 @@ def main(argv=None) -> int:
 
 def _main(argv, caught: dict) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    for name in ("stdout", "stderr"):  # started with fd 1 or 2 closed (scorbot ... >&-): write nowhere
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 (lives as long as the process)
     command = "scorbot"
     try:
         parser = build_parser()
