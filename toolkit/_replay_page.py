@@ -103,7 +103,7 @@ window.REPLAY_INFO = window.REPLAY_DATA;
   let t = 0, playing = false, last = null;
 
   // ---- plot: one panel per joint ----
-  const W = 520, PH = 190, ML = 52, MR = 10, MT = 18, MB = 30;
+  const W = 520, PH = 240, ML = 52, MR = 10, MT = 18, MB = 30;
   const nj = D.joints.length;
   svg.setAttribute("viewBox", `0 0 ${W} ${nj * PH}`);
   function el(name, attrs, parent) {

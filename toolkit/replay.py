@@ -321,7 +321,7 @@ def build_scene(records: dict[str, RunRecord], fps: float = 30.0, robot: RobotMo
     # camera (set by the page): looking at the middle of the arms from the front-left, above them
     centre = np.array([0.5 * reach, SPACING * (len(records) - 1) / 2, 0.8 * top])
     width = max(reach, SPACING * (len(records) - 1) + 0.4)
-    eye = centre + np.array([0.25, -1.5, 0.7]) * 1.4 * width
+    eye = centre + np.array([0.7, -1.4, 0.65]) * 1.3 * width
     camera = {"target": centre.tolist(), "position": eye.tolist(), "fov": CAMERA_FOV}
     info = ReplayInfo(float(frame_idx[-1] / fps), float(fps), runs, camera=camera)
     return rec0, info, colours
