@@ -13,7 +13,8 @@ another, ``simulate(Plant(robot, LuGre), BSMC)``), and do they keep the referenc
    its max |q - q_python| [rad] (bar 1e-12), and max |q - q_Radau| over the first
    ``--radau-seconds`` (the held torques replayed by scipy's Radau, rtol 1e-10; bar 1e-6 rad).
 3. Scaling 1e2 .. 1e4 runs (1e5 with ``--with-1e5``), each in a fresh process: wall time, time
-   per run and peak resident memory (resource.getrusage ru_maxrss).
+   per run, peak resident memory (resource.getrusage ru_maxrss; dominated by the imports) and the
+   batch's own peak allocation (tracemalloc, numpy buffers).
 
     python analyses/bench_study.py [--runs N] [--threads T] [--repeat R] [--ref-runs M] [--with-1e5] [--out DIR]
 
@@ -30,6 +31,7 @@ import statistics
 import subprocess
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -76,8 +78,12 @@ def _scale_child(n: int, threads: int) -> None:
     st = batch_structure()
     _batch(st, study_params(4, duration=0.01), threads)  # load the compiled kernels from the cache
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    params = study_params(n)
+    tracemalloc.start()  # the batch's own arrays (numpy reports its buffers to tracemalloc)
     cpu: list = []
-    wall, res = _batch(st, study_params(n), threads, cpu)
+    wall, res = _batch(st, params, threads, cpu)
+    traced = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(
         json.dumps(
@@ -88,6 +94,8 @@ def _scale_child(n: int, threads: int) -> None:
                 "cpu_s": cpu[0],
                 "cpu_us_per_run": 1e6 * cpu[0] / n,
                 "peak_rss_MiB": rss / 1024,
+                "batch_peak_alloc_MiB": traced / 2**20,
+                "batch_bytes_per_run": traced / n,
                 "rss_before_MiB": rss0 / 1024,
                 "completed_fraction": float(res.completed.mean()),
             }
@@ -229,7 +237,7 @@ def main(argv=None) -> int:
         print(
             f"  {pt['runs']:>7d} runs: {pt['wall_s']:.2f} s, {pt['us_per_run']:.0f} us/run "
             f"({pt['cpu_us_per_run']:.0f} us CPU), "
-            f"{pt['peak_rss_MiB']:.0f} MiB"
+            f"{pt['peak_rss_MiB']:.0f} MiB peak RSS, batch {pt['batch_bytes_per_run']:.0f} B/run"
         )
     print(f"wrote {path}")
     return 0
