@@ -446,28 +446,32 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
         + "</div>",
         page.sources(*others),
     ]
-    for png in sorted(audit_dir.glob("*.png")):
-        parts.append(
-            page.figure(png.with_suffix("").relative_to(page.results).as_posix(), f"audit: {png.stem}", "fig half")
-        )
     study, study_src = _study_of(page, audit)
+    own = page.has("audit/varsigma.png")
+    for png in sorted(audit_dir.glob("*.png")):
+        if not (study and png.stem == "varsigma"):  # (the varsigma figure gets its note below)
+            parts.append(
+                page.figure(png.with_suffix("").relative_to(page.results).as_posix(), f"audit: {png.stem}", "fig half")
+            )
     if study:
-        from toolkit.plotting import save_figure, varsigma_figure
+        stem = "audit/varsigma"
+        if not own:  # the audit drew none: draw it from the study's numbers
+            from toolkit.plotting import save_figure, varsigma_figure
 
-        save_figure(varsigma_figure(study), page.results / "report" / "varsigma")
+            save_figure(varsigma_figure(study), page.results / "report" / "varsigma")
+            stem = "report/varsigma"
         stopped = [s for s in study if not s.get("complete")]
         peaks = [max(s["max_abs_xi"]) for s in stopped]
         which = ", ".join(f"{s['varsigma_1_s']:g}" for s in stopped)
         where = f"(here {min(peaks):.3g} to {max(peaks):.3g} for ς = {which} 1/s)" if stopped else "(none stopped)"
         note = (
-            "Each point is the run's recorded max |ξ|. A run stops at the first sample with |ξ| ≥ 1, and its error "
-            f"there is already past the barrier, so a stopped run's max |ξ| exceeds 1 {where}. A figure that draws "
-            "a stopped run at 1 on one line and at its recorded value on another (as the audit's own figure, "
-            f"{page.link('audit/varsigma.svg', 'audit/varsigma.svg')}, did when this page was written) shows one "
-            "line clipped at 1 while the other goes past it; this one draws every point at its recorded value, on "
-            "a log axis, with open markers for the stopped runs."
+            "<b>Reading the axis.</b> A run stops at the first sample with |ξ| ≥ 1, and its error there is already "
+            f"past the barrier, so a stopped run's recorded max |ξ| exceeds 1 {where}: a stopped run drawn at 1 on "
+            "one line and at its recorded value on another makes one line look clipped at 1 while the other goes "
+            "past it. toolkit.plotting.varsigma_figure draws every point at its recorded value on a log axis, with "
+            f"open markers for the stopped runs. Numbers: {page.link(study_src)}."
         )
-        fig = page.figure("report/varsigma", f"max |ξ| against ς (from {study_src})")
+        fig = page.figure(stem, f"max |ξ| against ς ({stem}.svg)")
         parts.append(f'<div class="figrow" id="varsigma">{fig}<div class="note">{note}</div></div>')
     return "\n".join(parts) + "</section>"
 
