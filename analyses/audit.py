@@ -18,11 +18,12 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
   readings section (toolkit/PAPER.md §13).
 
 Writes ``results/audit/``: audit.json (every item: claim, measured, verdict), audit.csv (item,
-claim, verdict), plant_hypotheses.csv/json, figure_fits.csv, gain_readings.csv, varsigma.csv/json
-(+ varsigma.png/svg), chattering.csv, network_fit.csv, theory_known_model.json, READINGS.md (a
-copy of toolkit/PAPER.md §13, "Readings and corrections"). The variant runs (about 30) last
-``--duration`` (default the paper's 10 s; about 40 s of one core for every item), made first over
-``--workers`` forked processes; the known-model run lasts 0.5 s at 10 kHz.
+claim, verdict), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
+gain_readings.csv, varsigma.csv/json (+ varsigma.png/svg), chattering.csv, network_fit.csv,
+theory_known_model.json, READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and
+corrections"). The variant runs (about 30) last ``--duration`` (default the paper's 10 s; about
+40 s of one core for every item), made first over ``--workers`` forked processes; the
+known-model runs last 0.5 s at 10 kHz.
 
     python analyses/audit.py [--reproduction DIR] [--out DIR] [--duration S] [--workers N]
                              [--item NAME] [--module NAME] [--list]

@@ -166,6 +166,15 @@ def item_plant_hypotheses(ctx: Context) -> dict:
         ],
         fig_rows,
     )
+    hs = list(meas)
+    write_csv(
+        ctx.out / "figure_fit_summary.csv",
+        ["figure", *[f"worst_ratio_{h.split()[0]}" for h in hs], "fitting_hypotheses", "closest_hypothesis"],
+        [
+            [fig, *[f["worst_ratio_per_hypothesis"][h] for h in hs], "; ".join(f["fitting"]) or "none", f["closest"]]
+            for fig, f in fits.items()
+        ],
+    )
     claim3 = {h: [mm["ftsmc"]["rms_e"][j] < mm["smc"]["rms_e"][j] for j in range(2)] for h, mm in meas.items()}
     rms3 = {h: {"smc": mm["smc"]["rms_e"], "ftsmc": mm["ftsmc"]["rms_e"]} for h, mm in meas.items()}
     funnel_claim = {
@@ -215,7 +224,7 @@ def item_plant_hypotheses(ctx: Context) -> dict:
             "funnel_claims": funnel_claim,
         },
         "; ".join(lines),
-        table="plant_hypotheses.csv, figure_fits.csv",
+        table="plant_hypotheses.csv, figure_fits.csv, figure_fit_summary.csv",
     )
 
 

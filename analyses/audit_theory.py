@@ -19,6 +19,7 @@ KNOWN_DURATION = 0.5  # s: the known-model run (s has decayed by exp(-25) by the
 KNOWN_PERIOD = 1e-4
 """s: the known-model run is sampled at 10 kHz, so that the hold's first-order error on s' (k T,
 0.7 % for k = 70 1/s) is below the 5 % tolerance of the check of a continuous-time bound."""
+KNOWN_CHANGES = ("plant.friction.model=none", f"duration={KNOWN_DURATION}", f"period={KNOWN_PERIOD}")
 
 
 def item_known_model_V(ctx: Context) -> dict:
@@ -68,6 +69,34 @@ def item_known_model_V(ctx: Context) -> dict:
             if max(ratio) <= 1.0 + 1e-9
             else f"V exceeds eq. 34's V(0) e^(-2 k t) by up to {fmt(ratio, 3)}x"
         ),
+    )
+
+
+LOGBLF_CHANGES = ("controller.estimate=exact", *KNOWN_CHANGES)
+
+
+def item_logblf_V(ctx: Context) -> dict:
+    """V of the log-type BLF (eq. 25 with k_b = rho(t), law logblf, estimate exact) along a
+    frictionless 10 kHz run, against V' <= -k1 e^2 / D - k2 z2^2."""
+    sc = ctx.scenario("logblf", LOGBLF_CHANGES)
+    rec = ctx.variant("logblf", *LOGBLF_CHANGES, label="logblf exact").rec
+    p = sc.controller
+    k1, k2 = np.array(plain(p.k1)), np.array(plain(p.k2))
+    K = len(rec.u)
+    sig = rec.signals
+    res = theory.logblf_check(rec.t[:K], sig["V"], sig["e"], sig["z2"], sig["rho"], k1, k2)
+    frac = res["fraction_dV_above_bound"]
+    return item(
+        "V of eq. 25 (log-type BLF) with the known model",
+        "Remark 1's log-type BLF on the funnel (toolkit/controllers/logblf.py): V' <= -k1 e^2/D - k2 z2^2",
+        {"k1_1_s": k1, "k2_1_s": k2, "duration_s": KNOWN_DURATION, "period_s": KNOWN_PERIOD, **res},
+        (
+            "holds"
+            if max(frac) == 0.0
+            else f"exceeded (by > 5 % of |bound|) at {fmt(100 * np.array(frac), 2)} % of the samples"
+        )
+        + f" on {res['samples_used']} samples, within the 5 % tolerance of a central difference: max "
+        f"(V' - bound)/|bound| = {fmt(res['max_relative_excess'], 4)}",
     )
 
 
@@ -153,12 +182,9 @@ def item_network_fit(ctx: Context) -> dict:
     )
 
 
-KNOWN_CHANGES = ("plant.friction.model=none", f"duration={KNOWN_DURATION}", f"period={KNOWN_PERIOD}")
-
-
 def variants(ctx: Context) -> list:
     """The runs this module's items make: (law, changes)."""
-    return [("known_model", KNOWN_CHANGES), ("bsmc", ()), ("bsmc", ("plant.gravity=0",))]
+    return [("known_model", KNOWN_CHANGES), ("logblf", LOGBLF_CHANGES), ("bsmc", ()), ("bsmc", ("plant.gravity=0",))]
 
 
-ITEMS = (item_known_model_V, item_eq32, item_network_fit)
+ITEMS = (item_known_model_V, item_logblf_V, item_eq32, item_network_fit)

@@ -193,3 +193,19 @@ def test_audit_prefetch_in_forked_workers_equals_in_process(tmp_path):
         assert_allclose(ra.rec.u, rb.rec.u, rtol=0, atol=0)
         assert_allclose(ra.rec.q, rb.rec.q, rtol=0, atol=0)
         assert_allclose(ra.W_hat, rb.W_hat, rtol=0, atol=0)
+
+
+def test_logblf_check_holds_on_its_oracle_and_catches_a_rising_V():
+    """logblf (estimate exact), frictionless, 10 kHz, 0.2 s: the recorded V satisfies its bound;
+    the same check on a V that grows (V reversed in time) reports exceedances."""
+    sc = paper_scenario("logblf").with_changes(
+        ["controller.estimate=exact", "plant.friction.model=none", "duration=0.2", "period=1e-4"]
+    )
+    rec = run(sc)
+    K = len(rec.u)
+    sg = rec.signals
+    args = (sg["e"], sg["z2"], sg["rho"], [70, 50], [70, 50])
+    ok = theory.logblf_check(rec.t[:K], sg["V"], *args)
+    assert max(ok["fraction_dV_above_bound"]) == 0.0
+    bad = theory.logblf_check(rec.t[:K], sg["V"][::-1], *args)
+    assert min(bad["fraction_dV_above_bound"]) > 0.5

@@ -8,6 +8,8 @@ Pure computation (arrays in, result objects out):
   C_i = min[c_i, eta'_f, eta'_sigma]) for given gains, and the rate that eq. 31 actually supports;
 * :func:`known_model_check`: V_s along a run of the known-model law (eq. 20, which gives eq. 21)
   against the derivative predicted by eq. 21 and against the bound of eq. 31;
+* :func:`logblf_check`: the log-type BLF of Remark 1 (eq. 25) along its known-model law against
+  its derivation's bound;
 * :func:`network_fit`: the least-squares W* of the RBF network for F_Lambda along the reference
   (eqs. 13-15), its residual eps (|eps| <= sigma* of eq. 23), and how close an adapted W^ gets.
 """
@@ -29,6 +31,7 @@ __all__ = [
     "NetworkFit",
     "network_fit",
     "reference_target",
+    "logblf_check",
     "FIT_RCOND",
 ]
 
@@ -171,6 +174,31 @@ def known_model_check(t, s, xi, c, k, g) -> KnownModelCheck:
         V_eq34=V[0] * np.exp(-2.0 * k * (t[1:-1] - t[0])[:, None]),
         s=si,
     )
+
+
+def logblf_check(t, V, e, z2, rho, k1, k2, rel_tol: float = 0.05, v_floor: float = 1e-6) -> dict:
+    """The log-type BLF of eq. 25 / Remark 1 (law ``logblf``, known model) along a run: the
+    central difference of the recorded V = 1/2 log(rho^2 / D) + 1/2 z2^2 [1] against the bound
+    V' <= -k1 e^2 / D - k2 z2^2 [1/s] of its derivation (D = rho^2 - e^2), on the interior samples
+    where V >= ``v_floor`` times its largest value. Arrays (K, n): t (K,) [s], e [rad], z2 [rad/s],
+    rho [rad]; k1, k2 [1/s]. Returns the fraction of those samples where V' exceeds the bound by
+    more than ``rel_tol`` of |bound| and the largest excess [1/s]."""
+    t, V, e, z2, rho = (np.asarray(x, float) for x in (t, V, e, z2, rho))
+    k1, k2 = np.asarray(k1, float), np.asarray(k2, float)
+    dV = (V[2:] - V[:-2]) / (t[2:] - t[:-2])[:, None]
+    ei, zi, ri = e[1:-1], z2[1:-1], rho[1:-1]
+    D = ri * ri - ei * ei
+    bound = -k1 * ei * ei / D - k2 * zi * zi
+    use = V[1:-1] >= v_floor * V.max(axis=0)
+    excess = dV - bound
+    over = use & (excess > rel_tol * np.abs(bound))
+    n = V.shape[1]
+    return {
+        "samples_used": use.sum(axis=0).tolist(),
+        "fraction_dV_above_bound": [float(over[use[:, i], i].mean()) for i in range(n)],
+        "max_excess_over_bound_1_s": [float(excess[use[:, i], i].max()) for i in range(n)],
+        "max_relative_excess": [float((excess[use[:, i], i] / np.abs(bound[use[:, i], i])).max()) for i in range(n)],
+    }
 
 
 def reference_target(model: pin.Model, friction, M_n, q_d, dq_d, ddq_d) -> np.ndarray:
