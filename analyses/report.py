@@ -864,6 +864,8 @@ def footer(command: str) -> str:
 
 def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
     results = Path(results)
+    if not results.is_dir():
+        raise ToolkitError(f"no results folder {results} (make it with: python analyses/main.py)")
     page = Page(results)
     metrics = _json(results / "reproduction" / "metrics.json")
     audit = _json(results / "audit" / "audit.json")
