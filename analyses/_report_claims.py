@@ -153,18 +153,20 @@ def reproduction_claims(metrics: dict, records: dict, src: str = "reproduction/m
             out[-1]["source"] = f"reproduction/runs/{next(iter(bsmc))}.npz"  # the signals come from the record
     if bsmc and ftsmc:
         r_f = next(iter(ftsmc))
-        tv_f = [j["total_variation_u"] for j in joints(r_f)]
-        smoother = {
-            lab: all(j["total_variation_u"] < f for j, f in zip(joints(r), tv_f, strict=True))
-            for r, lab in bsmc.items()
-        }
+        # the windowed total variation (after the initial transient) when the metrics have it
+        key = "chatter_tv_u" if "chatter_tv_u" in joints(r_f)[0] else "total_variation_u"
+        win = metrics.get("rms_window") if key == "chatter_tv_u" else None
+        tv_f = [j[key] for j in joints(r_f)]
+        smoother = {lab: all(j[key] < f for j, f in zip(joints(r), tv_f, strict=True)) for r, lab in bsmc.items()}
         add(
             "bsmc-smoother",
             "BSMC's inputs chatter less than FTSMC's",
             "Fig. 6",
             _over(smoother),
-            "total variation of u (joint 1 / 2): "
-            + "; ".join(f"{lab} {_g([j['total_variation_u'] for j in joints(r)])} N m" for r, lab in bsmc.items())
+            "total variation of u"
+            + (f" over {_g(win[0])}–{_g(win[1])} s" if win else " over the run")
+            + " (joint 1 / 2): "
+            + "; ".join(f"{lab} {_g([j[key] for j in joints(r)])} N m" for r, lab in bsmc.items())
             + f"; FTSMC {_g(tv_f)} N m",
             "fig-inputs",
         )
