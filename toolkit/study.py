@@ -159,7 +159,7 @@ class StudySpec:
         return self.grid_points * self.runs
 
     def _base_scenario(self):
-        key = self.base
+        key = json.dumps(self.base, sort_keys=True, default=str)  # base values may be lists
         if key not in _BASES:
             if len(_BASES) > 32:
                 _BASES.clear()
