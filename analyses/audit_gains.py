@@ -177,9 +177,46 @@ def choose_varsigma(study: list[dict]) -> float | None:
     return study[best]["varsigma_1_s"]
 
 
+ROBUST_DRAWS = 40
+"""choice: initial errors per varsigma in the robustness check (uniform in +-0.95 rho(0) per joint, seed 0)."""
+
+
+def varsigma_robustness(varsigmas=VARSIGMAS, draws: int = ROBUST_DRAWS, duration: float = 10.0) -> list[dict]:
+    """P(leave the funnel) of BSMC (as printed) per varsigma [1/s] over ``draws`` initial errors drawn
+    uniformly inside +-0.95 rho_i(0) (eq. 8 allows any |e(0)| < rho(0)), through the batch engine
+    (toolkit.study_engine; equal to run(scenario) to 1e-12 rad): the guarantee is for every start
+    inside the funnel, the criterion above looks at the paper's start only."""
+    from toolkit.scenario import paper_scenario
+    from toolkit.study_engine import run_scenarios
+
+    base = paper_scenario("bsmc").set("duration", duration, "choice: the audit's duration")
+    rho0 = np.array([p.value for p in base.funnel.rho_0])
+    q0 = np.random.default_rng(0).uniform(-0.95, 0.95, (draws, 2)) * rho0
+    out = []
+    for vs in varsigmas:
+        scs = [base.with_changes([("controller.varsigma", vs), ("initial.q", q.tolist())]) for q in q0]
+        res = run_scenarios(scs)
+        leave = np.array([(not r[0]) or max(r[4]["max_abs_xi"]) >= 1.0 for r in res])
+        xi0 = np.max(np.abs(q0) / rho0, axis=1)
+        out.append(
+            {
+                "varsigma_1_s": vs,
+                "draws": draws,
+                "p_leave": float(leave.mean()),
+                "p_leave_xi0_below_0.5": float(leave[xi0 < 0.5].mean()) if np.any(xi0 < 0.5) else None,
+                "p_leave_xi0_0.8_to_0.95": float(leave[xi0 >= 0.8].mean()) if np.any(xi0 >= 0.8) else None,
+            }
+        )
+    return out
+
+
 def item_varsigma(ctx: Context) -> dict:
     study = varsigma_study(ctx)
     chosen = choose_varsigma(study)
+    robust = varsigma_robustness(duration=ctx.duration)
+    write_json(ctx.out / "varsigma_robustness.json", clean({"draws": ROBUST_DRAWS, "rows": robust}))
+    p_at = {r["varsigma_1_s"]: round(r["p_leave"], 3) for r in robust}
+    never = [r["varsigma_1_s"] for r in robust if r["p_leave"] == 0.0]
     default = float(PAPER_BSMC.varsigma[0])
     write_json(ctx.out / "varsigma.json", clean({"criterion": CRITERION, "chosen_1_s": chosen, "study": study}))
     write_csv(
@@ -209,12 +246,22 @@ def item_varsigma(ctx: Context) -> dict:
             "old_rule_quantity_at_10": rule_q,
             "failing_1_s": failing,
             "tv_2_10s_sum_N_m": tv,
+            "p_leave_over_initial_errors": p_at,
+            "robustness": robust,
         },
         f"criterion selects varsigma = {chosen} 1/s; the default is {default:g} 1/s "
         + ("(matches)" if chosen == default else "(DIFFERS: update toolkit/controllers/bsmc.py)")
         + f"; runs stop for varsigma in {failing} 1/s; TV(u) 2-10 s summed over joints {tv} N m; the old rule's "
         f"sigma^ / (rho_ss varsigma) * T at varsigma = 10 is {fmt(rule_q, 2) if rule_q else 'n/a'} "
-        "(premise sigma^ ~ 5 rad/s^2 gave 0.1)",
+        "(premise sigma^ ~ 5 rad/s^2 gave 0.1)"
+        + f"; but over {ROBUST_DRAWS} initial errors drawn inside 0.95 rho(0), BSMC leaves the funnel with probability "
+        f"{p_at} per varsigma [1/s]"
+        + (
+            f" (no varsigma keeps every start inside: the guarantee of eq. 8 does not hold sampled at 1 kHz; "
+            f"at the chosen {chosen} 1/s, P(leave) = {p_at.get(chosen)})"
+            if not never
+            else f"; only varsigma in {never} 1/s keep every start inside"
+        ),
         table="varsigma.csv",
     )
 
