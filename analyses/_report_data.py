@@ -239,42 +239,66 @@ def _rows_of(p: Path) -> list[dict]:
 
 
 def folder_section(page: Page, folder: Path, title: str, anchor: str) -> str:
-    """A section drawn from whatever a folder holds: its figures (PNG, click: SVG), a summary of each
-    JSON file's top-level numbers, and links to every other file."""
+    """A section drawn from whatever a folder holds: its figures first (PNG, click: SVG), a table of
+    the study stores in it (folders with a ``study.json``: the store each result came from), a summary
+    of each other JSON file's numbers, the rows of its tables (CSV, JSON lists), and every file."""
     files = sorted(p for p in folder.rglob("*") if p.is_file() and not p.name.startswith("."))
     if not files:
         return ""
     rel = lambda p: p.relative_to(page.results).as_posix()  # noqa: E731
     parts = [f'<section id="{anchor}"><h2>{_esc(title)}</h2>']
+    parts += [
+        page.figure(rel(p)[: -len(".png")], rel(p)[: -len(".png")], "fig half") for p in files if p.suffix == ".png"
+    ]
+    stores, other_json = [], []
     for p in files:
-        if p.suffix == ".json":
-            d = _json(p)
-            if isinstance(d, dict):
-                for key in ("title", "description", "summary", "question", "store"):
-                    if isinstance(d.get(key), str):
-                        parts.append(f"<p><b>{_esc(key)}</b>: {_esc(d[key])}</p>")
-                rows = [[_esc(k), _fmt(v)] for k, v in list(_scalars(d))[:40]]
-                if rows:
-                    parts.append(f"<h3>{page.link(rel(p))}</h3>" + _table(["key", "value"], rows, numeric={1}))
+        if p.suffix != ".json":
+            continue
+        d = _json(p)
+        if p.name == "study.json" and isinstance(d, dict):
+            n = sum(1 for f in files if p.parent in f.parents)
+            stores.append(
+                [
+                    page.link(rel(p), rel(p.parent) + "/"),
+                    _fmt(d.get("name")),
+                    _fmt(d.get("runs_total")),
+                    _fmt(d.get("created")),
+                    _fmt(n),
+                ]
+            )
+        elif isinstance(d, dict):
+            other_json.append((p, d))
+    if stores:
+        parts.append(
+            "<h3>Study stores</h3>"
+            + _table(["store (its study.json)", "study", "runs", "created", "files"], stores, numeric={2, 4})
+        )
+    for p, d in other_json:
+        for key in ("title", "description", "summary", "question", "store"):
+            if isinstance(d.get(key), str):
+                parts.append(f"<p><b>{_esc(key)}</b>: {_esc(d[key])}</p>")
+        rows = [[_esc(k), _fmt(v)] for k, v in list(_scalars(d))[:40]]
+        if rows:
+            parts.append(f"<h3>{page.link(rel(p), rel(p))}</h3>" + _table(["key", "value"], rows, numeric={1}))
     for p in files:
         rows = _rows_of(p)
         if rows:
             cols = list(dict.fromkeys(k for r in rows for k in r))[:12]
             cell = lambda v: _fmt(v if not isinstance(v, str) or len(v) <= 60 else v[:57] + "…")  # noqa: E731
             parts.append(
-                f"<h3>{page.link(rel(p))}</h3><details><summary>{len(rows)} rows"
+                f"<h3>{page.link(rel(p), rel(p))}</h3><details><summary>{len(rows)} rows"
                 + (" (the first 30 shown)" if len(rows) > 30 else "")
                 + '</summary><div class="wide">'
                 + _table([_esc(c) for c in cols], [[cell(r.get(c)) for c in cols] for r in rows[:30]])
                 + "</div></details>"
             )
-    figs = [
-        page.figure(rel(p)[: -len(".png")], rel(p)[: -len(".png")], "fig half") for p in files if p.suffix == ".png"
-    ]
-    parts.extend(figs)
     others = [p for p in files if p.suffix not in (".png", ".svg")]
     if others:
-        parts.append('<p class="src">files: ' + " · ".join(page.link(rel(p), rel(p)) for p in others) + "</p>")
+        parts.append(
+            f'<details><summary>{len(others)} files</summary><p class="src">'
+            + " · ".join(page.link(rel(p), rel(p)) for p in others)
+            + "</p></details>"
+        )
     return "\n".join(parts) + "</section>"
 
 

@@ -43,7 +43,9 @@ def results(tmp_path_factory):
     assert audit.main(["--reproduction", str(r / "reproduction"), "--out", str(r / "audit"), "--duration", "0.5"]) == 0
     study = r / "robustness" / "demo"  # a study folder the report has never heard of
     study.mkdir(parents=True)
-    (study / "summary.json").write_text('{"title": "demo study", "runs": 3, "store": "demo.zarr"}')
+    (study / "summary.json").write_text('{"title": "demo study", "runs": 3}')
+    (study / "store").mkdir()
+    (study / "store" / "study.json").write_text('{"store_version": 1, "name": "demo-store", "runs_total": 3}')
     assert report.main(["--results", str(r)]) == 0
     return r
 
@@ -106,6 +108,8 @@ def test_report_opens_on_the_findings_with_a_verdict_per_claim(driver, results):
     assert classified >= 8, f"only {classified} claims have a computed verdict"
     for section in ("reproduction", "replay", "audit", "parameters", "model-check", "coupling", "study-robustness"):
         assert driver.find_elements(By.ID, section), f"section #{section} missing"
+    study = driver.find_element(By.ID, "study-robustness").text
+    assert "demo study" in study and "demo-store" in study, f"a study folder the report did not know: {study[:300]}"
     footer = driver.find_element(By.TAG_NAME, "footer").text
     for word in ("git commit", "Python", "Pinocchio", "numpy", "meshcat", "report.py"):
         assert word in footer, f"{word!r} missing from the footer: {footer}"
