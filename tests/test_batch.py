@@ -142,6 +142,17 @@ def test_runs_that_leave_the_funnel(st):
     _compare(a, b, "smc printed leaving the funnel")
 
 
+def test_gravity_compensation(st):
+    """plant.gravity_compensation: G(q_k) added to the held torque outside the law (zero law: the arm
+    then only sags under friction and the RK4 drift), batch against simulate."""
+    p = {"gravity_compensation": [1.0, 0.0], "duration": 0.5, "m2": [3.59, 4.5]}
+    for law in ("zero", "bsmc"):
+        a = simulate_batch(st, p, law, traces=1, threads=1)
+        b = simulate_batch(st, p, law, traces=1, engine="python")
+        _compare(a, b, f"{law} with gravity compensation")
+    assert np.abs(a.traces.q[0] - a.traces.q[1]).max() > 1e-6, "the flag must change the run"
+
+
 def test_initial_error_outside_the_funnel(st):
     a = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", threads=1)
     b = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", engine="python")

@@ -38,7 +38,7 @@ FIELDS = (
     ("c", 2), ("k", 2), ("varsigma", 2), ("M_n", 2), ("kp", 2), ("kd", 2),
     ("beta", 2), ("gamma", 2), ("K1", 2), ("K2", 2), ("zeta", 2), ("g", 2), ("k1", 2), ("k2", 2),
     ("eta_f", 2), ("eta_f_leak", 2), ("eta_s", 2), ("eta_s_leak", 2), ("q_scale", 1), ("dq_scale", 1),
-    ("rms_window", 2), ("du_threshold", 1), ("hf_window", 1),
+    ("rms_window", 2), ("du_threshold", 1), ("hf_window", 1), ("gravity_compensation", 1),
 )  # fmt: skip
 
 
@@ -68,6 +68,7 @@ COL, NCOL = _offsets()
 (_GC, _GK, _VSG, _MN, _KP, _KD, _BE, _GA, _K1, _K2, _ZE, _GS, _LK1, _LK2) = (
     COL[n] for n in ("c", "k", "varsigma", "M_n", "kp", "kd", "beta", "gamma", "K1", "K2", "zeta", "g", "k1", "k2")
 )
+_GCOMP = COL["gravity_compensation"]
 (_EF, _EFL, _ES, _ESL, _QS, _DQS, _RMSW, _DUT, _HFW) = (
     COL[n]
     for n in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak", "q_scale", "dq_scale", "rms_window", "du_threshold",
@@ -180,6 +181,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
         fp[i, 3], fp[i, 4], fp[i, 5] = P[r, _S0 + i], P[r, _S1 + i], P[r, _SG2 + i]
     substeps, refine = int(P[r, _SUB]), int(P[r, _REF])
     v_small, dv_rel = P[r, _VSM], P[r, _DVR]
+    gcomp = P[r, _GCOMP] > 0.5
     q0, q1 = P[r, _Q0], P[r, _Q0 + 1]
     v0, v1 = P[r, _DQ0], P[r, _DQ0 + 1]
     z0, z1 = P[r, _Z0], P[r, _Z0 + 1]
@@ -447,7 +449,7 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
             trs[tr_row, j, 12], trs[tr_row, j, 13] = aux[0], aux[1]
         # ---- plant ------------------------------------------------------------------------------------
         q0, q1, v0, v1, z0, z1, nr = plant_step(
-            cf, fp, fr, q0, q1, v0, v1, z0, z1, u[0], u[1], d0, d1, T, substeps, refine, v_small, dv_rel
+            cf, fp, fr, q0, q1, v0, v1, z0, z1, u[0], u[1], d0, d1, T, substeps, refine, v_small, dv_rel, gcomp
         )
         nref += nr
         if not math.isfinite(q0 + q1 + v0 + v1 + z0 + z1):

@@ -165,10 +165,14 @@ def _needs_refine(a0, a1, b0, b1, v_small, dv_rel):
 
 
 @njit(cache=True)
-def plant_step(cf, fp, fr, q0, q1, v0, v1, z0, z1, u0, u1, d0, d1, period, substeps, refine, v_small, dv_rel):
-    """Plant.step: advance (q, dq, z) by ``period`` [s] with u, F_d [N m] held. Returns
-    (q0, q1, v0, v1, z0, z1, number of refined substeps)."""
+def plant_step(cf, fp, fr, q0, q1, v0, v1, z0, z1, u0, u1, d0, d1, period, substeps, refine, v_small, dv_rel, gc):
+    """Plant.step: advance (q, dq, z) by ``period`` [s] with u, F_d [N m] held; gc: add G(q_k) to the
+    held torque outside the controller (Plant's gravity_compensation). Returns (q0, q1, v0, v1, z0,
+    z1, number of refined substeps)."""
     ud0, ud1 = u0 - d0, u1 - d1
+    if gc:
+        G0, G1 = _gravity(cf, q0, q1)
+        ud0, ud1 = ud0 + G0, ud1 + G1
     h = period / substeps
     nref = 0
     for _ in range(substeps):

@@ -92,6 +92,7 @@ def _defaults(structure: BatchStructure, law: str) -> dict:
     d = {
         "gravity": float(np.linalg.norm(structure.robot.model.gravity.linear)),
         "friction": 1.0,
+        "gravity_compensation": 0.0,
         **{k: PAPER_LUGRE.array(k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")},
         "substeps": st.substeps,
         "refine": st.refine,

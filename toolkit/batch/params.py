@@ -10,7 +10,9 @@ to every run; a joint parameter given as (N,) with N != 2 is one value per run o
   ``I1, I2`` [kg m^2] (about each link's centre of mass), ``c1, c2`` [m] (centres of mass from
   joint 1 / joint 2), ``p`` [m] (joint 2 from joint 1); default: read off the Pinocchio model;
 * plant: ``gravity`` [m/s^2] (magnitude along the world's -z, as ``plant.gravity``);
-  ``friction`` [1] (1 LuGre, 0 none); ``Fs, Fc`` [N m], ``vs`` [rad/s], ``sigma0`` [N m/rad],
+  ``friction`` [1] (1 LuGre, 0 none); ``gravity_compensation`` [1] (1: G(q_k) added to the held
+  torque outside the law, as ``plant.gravity_compensation``; recorded u excludes it);
+  ``Fs, Fc`` [N m], ``vs`` [rad/s], ``sigma0`` [N m/rad],
   ``sigma1, sigma2`` [N m s/rad] (Table 1); ``substeps, refine`` [1], ``v_small`` [rad/s],
   ``dv_rel`` [1] (:class:`toolkit.plant.IntegratorSettings`);
 * disturbance F_d(t) = ``dist_constant`` + ``dist_amplitude`` sin(2 pi ``dist_frequency`` t) per
@@ -74,6 +76,7 @@ PARAMS: dict[str, ParamInfo] = {
     "c2": ParamInfo("plane", "m", "centre of mass of link 2 from joint 2"),
     "gravity": _s("m/s^2", "gravity along the world's -z"),
     "friction": _s("1", "1: LuGre friction, 0: none"),
+    "gravity_compensation": _s("1", "1: G(q_k) of the run's model added to the held torque outside the law"),
     "Fs": _j("N m", "LuGre stiction level"),
     "Fc": _j("N m", "LuGre Coulomb level"),
     "vs": _j("rad/s", "LuGre Stribeck velocity"),

@@ -145,7 +145,7 @@ def python_run(robot: RobotModel, law_name: str, variant, row: dict, grid: int):
         v_small=float(row["v_small"]),
         dv_rel=float(row["dv_rel"]),
     )
-    plant = Plant(robot, friction, settings=settings)
+    plant = Plant(robot, friction, settings=settings, gravity_compensation=bool(row["gravity_compensation"] > 0.5))
     funnel = Funnel(*(joint(tuple(float(x) for x in row[k]), u, _SRC) for k, u in (
         ("rho_0", "rad"), ("rho_ss", "rad"), ("alpha", "1/s"))))  # fmt: skip
     params = _law_params(law, row, grid)
