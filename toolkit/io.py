@@ -172,7 +172,14 @@ def check_writable(path: str | os.PathLike) -> Path:
     if too_long:
         raise OutputError(f"cannot write {_show(path)}: File name too long")
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(f"cannot write {_show(path)}: Permission denied (folder {_show(folder)})")
+        try:
+            read_only = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+        except OSError:
+            read_only = False
+        reason = "Read-only file system" if read_only else "Permission denied"
+        if folder != path.parent:
+            raise OutputError(f"cannot write {_show(path)}: cannot create its folder {_show(path.parent)}: {reason}")
+        raise OutputError(f"cannot write {_show(path)}: {reason} (folder {_show(folder)})")
     return path
 
 
