@@ -163,10 +163,7 @@ def batch_inputs(scenarios: list[Scenario]):
         if structure.planar is not None:
             for k, v in cf.items():
                 rows[k].append(v)
-        if getattr(sc.plant, "gravity_compensation", None) is not None and sc.plant.gravity_compensation.value:
-            raise InputError(
-                "plant.gravity_compensation is not in the batch engine; run such scenarios one by one (scorbot simulate)"
-            )
+        rows["gravity_compensation"].append(1.0 if sc.plant.gravity_compensation.value else 0.0)
         fr = sc.plant.friction
         on = fr.model.value == "lugre"
         f = float(fr.scale)
