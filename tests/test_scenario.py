@@ -210,3 +210,17 @@ def test_simulate_refuses_a_prismatic_joint(tmp_path, scorbot):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "prismatic" in lines[0], res.stderr
     assert not (tmp_path / "r.npz").exists()
+
+
+@pytest.mark.parametrize("name", ["bsmc", "smc", "logblf", "pd"])
+def test_kernel_engine_record_equals_the_reference_path(name):
+    """run(scenario, engine="kernels") gives the record of the Pinocchio path: the same arrays to
+    1e-12 rad (states) and the same signals, and a record that saves and loads."""
+    sc = paper_scenario(name).with_changes(["duration=1", "robot.link_mass.forearm=4.0"])
+    a, b = run(sc), run(sc, engine="kernels")
+    assert a.steps == b.steps and a.complete == b.complete
+    for key in ("q", "dq", "z"):
+        assert_allclose(b.__dict__[key], a.__dict__[key], rtol=0, atol=1e-12, err_msg=key)
+    assert_allclose(b.u, a.u, rtol=1e-9, atol=1e-9, err_msg="u [N m]")
+    assert set(a.signals) == set(b.signals)
+    assert b.meta["scenario"] == a.meta["scenario"]

@@ -132,6 +132,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--varsigma", type=float, help="boundary layer of the sigma^ term (controller.varsigma)")
     s.add_argument("--rbf-grid", type=int, help="RBF lattice points per input axis (controller.rbf.grid; default 5)")
     s.add_argument("--no-friction", action="store_true", help="plant without friction (plant.friction.model=none)")
+    s.add_argument(
+        "--engine",
+        choices=["pinocchio", "kernels"],
+        default="pinocchio",
+        help="pinocchio: the reference path (Pinocchio's ABA, per-step laws; default); kernels: the compiled batch "
+        "kernels on the planar closed form (same numbers to 1e-12 rad, ~100x faster)",
+    )
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")
     s.add_argument("--json", action="store_true", help="print a summary object")
     s.set_defaults(func=cmd_simulate)

@@ -322,7 +322,7 @@ def cmd_simulate(args) -> dict:
     name = sc.controller_name.value
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{name}.npz"
     check_writable(out)  # a bad --out is refused before the run, not after it
-    rec = run(sc)
+    rec = run(sc, engine=getattr(args, "engine", "pinocchio"))
     rec.save(out)  # saved also when incomplete: the record says where and why it stopped
     summary = run_summary(rec, out)
     if not args.json:

@@ -69,8 +69,7 @@ class Built:
 def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
     """The scenario's robot: its URDF (checked against the recorded SHA-256), link masses and gravity."""
     urdf = scenario.robot.urdf.value
-    robot = load_model(None if urdf == BUNDLED else Path(urdf), geometry=geometry, dof=2)
-    require_revolute_2dof(robot)  # a prismatic joint would be written in rad and N m
+    robot = _load_cached(None if urdf == BUNDLED else Path(urdf), geometry)
     sha = scenario.robot.sha256
     if sha is not None and sha.value != robot.urdf_sha256:
         raise InputError(
@@ -82,6 +81,35 @@ def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
     if scenario.robot.link_mass:
         _set_link_masses(model, robot, dict(scenario.robot.link_mass))
     return dataclasses.replace(robot, model=model)
+
+
+_LOADED: dict = {}
+
+
+def _load_cached(path: Path | None, geometry: bool) -> RobotModel:
+    """load_model of a 2-DoF revolute chain, reused while the file's bytes are the same (keyed by the
+    resolved path and the SHA-256 of its bytes: an edited file is loaded and checked again)."""
+    import hashlib
+
+    from .model import bundled_urdf
+
+    p = bundled_urdf() if path is None else path
+    try:
+        if p.is_file() and p.stat().st_size <= 8 * 2**20:
+            key = (str(p.resolve()), hashlib.sha256(p.read_bytes()).hexdigest(), geometry)
+        else:
+            key = None
+    except OSError:
+        key = None  # load_model reports the problem
+    if key is not None and key in _LOADED:
+        return _LOADED[key]
+    robot = load_model(path, geometry=geometry, dof=2)
+    require_revolute_2dof(robot)  # a prismatic joint would be written in rad and N m
+    if key is not None and key[1] == robot.urdf_sha256:
+        if len(_LOADED) > 16:
+            _LOADED.clear()
+        _LOADED[key] = robot
+    return robot
 
 
 def _set_link_masses(model: pin.Model, robot: RobotModel, masses: dict) -> None:
@@ -164,7 +192,8 @@ def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> t
     m = robot.model
     d = m.createData()
     g1, g2 = rule_grid(robot)
-    lam = min(float(np.linalg.eigvalsh(pin.crba(m, d, np.array([a, b])))[0]) for a in g1 for b in g2)
+    Ms = np.array([pin.crba(m, d, np.array([a, b])) for a in g1 for b in g2])
+    lam = float(np.linalg.eigvalsh(Ms)[:, 0].min())
     if not lam > 0:
         raise InputError(
             f"the mass matrix of {robot.urdf_path.name} is singular in the joint range (lambda_min {lam:.3g})"
@@ -231,12 +260,24 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
     return Built(robot, plant, controller, reference, q0, dq0, z0, disturbance, period, duration, scenario)
 
 
-def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None):
+ENGINES = ("pinocchio", "kernels")
+
+
+def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None, engine: str = "pinocchio"):
     """Run the scenario; the record's meta holds it (URDF SHA-256 filled in). A run that stops
-    (the error leaves the funnel, a numerical failure, Ctrl-C or SIGTERM) keeps what it computed."""
+    (the error leaves the funnel, a numerical failure, Ctrl-C or SIGTERM) keeps what it computed.
+
+    engine: "pinocchio" (the reference path: Pinocchio's ABA and the per-step laws of
+    toolkit.controllers) or "kernels" (the compiled batch kernels on the planar closed form, one
+    run, every sample traced: the same numbers to 1e-12 rad, FTSMC to 1e-5, tests/test_study_engine.py;
+    not interruptible mid-run)."""
     from .simulate import simulate
 
+    if engine not in ENGINES:
+        raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     b = build(scenario, robot)
+    if engine == "kernels":
+        return _run_kernels(scenario, b)
     rec = simulate(
         b.plant,
         b.controller,
@@ -255,3 +296,34 @@ def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None):
     rec.meta["scenario"] = sc.to_dict()
     rec.meta["funnel"] = sc.funnel.as_dict()
     return rec
+
+
+def _run_kernels(scenario: Scenario, b: Built):
+    """One run on the batch kernels, as a full run record."""
+    import time
+
+    from .batch import simulate_batch
+    from .record import RunRecord
+    from .simulate import run_meta
+    from .study_engine import batch_inputs
+
+    structure, law, variant, params = batch_inputs([scenario])
+    if structure.planar is None:
+        raise InputError(f"engine 'kernels' needs a planar 2R model ({structure.reason}); use engine 'pinocchio'")
+    t0 = time.perf_counter()
+    res = simulate_batch(structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0)
+    wall = time.perf_counter() - t0
+    arrays = res.record_arrays(0)
+    K = int(res.stop_step[0])
+    reason = None if res.completed[0] else f"{res.stop_reason(0)} at t = {float(res.stop_time[0]):.6g} s"
+    meta = run_meta(
+        b.plant, b.controller, b.reference, b.disturbance, b.q0, b.dq0, b.z0, b.duration, b.period, K, wall, reason,
+        None if reason is None else float(res.stop_time[0]),
+    )  # fmt: skip
+    meta["integrator"]["engine"] = "kernels: toolkit.batch (numba, planar closed form checked against Pinocchio)"
+    sc = scenario
+    if sc.robot.sha256 is None:
+        sc = sc.set("robot.sha256", b.robot.urdf_sha256, "the SHA-256 of the URDF the run loaded")
+    meta["scenario"] = sc.to_dict()
+    meta["funnel"] = sc.funnel.as_dict()
+    return RunRecord(**arrays, meta=meta)

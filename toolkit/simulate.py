@@ -21,7 +21,7 @@ from .plant import Plant
 from .record import SCHEMA_VERSION, RunRecord
 from .reference import PAPER_INITIAL_Q, PAPER_REFERENCE, SineReference
 
-__all__ = ["simulate", "DEFAULT_PERIOD", "DEFAULT_DURATION"]
+__all__ = ["simulate", "run_meta", "DEFAULT_PERIOD", "DEFAULT_DURATION"]
 
 DEFAULT_PERIOD = Param(1e-3, "s", "paper: Section 4 (1 kHz sampling)")
 DEFAULT_DURATION = Param(10.0, "s", "paper: Figs. 3-6 (10 s runs)")
@@ -134,34 +134,10 @@ def simulate(
         stop_reason, done = f"interrupted at t = {t[k]:.6g} s", k
     wall = time.perf_counter() - wall0
     cut = done  # samples 0..cut are valid states, u[0..cut-1] valid torques
-    meta = {
-        "schema_version": SCHEMA_VERSION,
-        "toolkit_version": __version__,
-        "complete": stop_reason is None,
-        "stop_reason": stop_reason,
-        "stop_time": None if stop_reason is None else float(t[cut]),
-        "duration": float(duration),
-        "sample_period": float(sample_period),
-        "steps": int(cut),
-        "wall_time": wall,
-        "controller": controller.describe(),
-        "plant": plant.describe(),
-        "reference": reference.as_dict(),
-        "initial_state": {
-            "q": Q[0].tolist(),
-            "dq": DQ[0].tolist(),
-            "z": Z[0].tolist(),
-            "units": ["rad", "rad/s", "rad"],
-        },
-        "disturbance": None if disturbance is None else repr(disturbance),
-        "integrator": {
-            "scheme": "exact mean bristle torque for a frozen rate + RK4 of (q, dq), "
-            "refined near low or reversing rates (toolkit.plant)",
-            **plant.settings.as_dict(),
-            "hold": "zero-order hold of u and F_d over each sample period",
-        },
-        "units": {"t": "s", "q": "rad", "dq": "rad/s", "z": "rad", "u": "N m", "tau_dist": "N m"},
-    }
+    meta = run_meta(
+        plant, controller, reference, disturbance, Q[0], DQ[0], Z[0], duration, sample_period, cut, wall, stop_reason,
+        None if stop_reason is None else float(t[cut]),
+    )  # fmt: skip
     return RunRecord(
         t=t[: cut + 1],
         q=Q[: cut + 1],
@@ -175,3 +151,38 @@ def simulate(
         signals={k: v[:cut] for k, v in signals.items()},
         meta=meta,
     )
+
+
+def run_meta(
+    plant, controller, reference, disturbance, q0, dq0, z0, duration, sample_period, steps, wall, stop_reason, stop_time
+) -> dict:
+    """The meta of a run record (schema: toolkit/schemas/run_record.schema.json), shared by the
+    simulator and the batch kernels' single-run path (toolkit.runner.run, engine "kernels")."""
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "toolkit_version": __version__,
+        "complete": stop_reason is None,
+        "stop_reason": stop_reason,
+        "stop_time": stop_time,
+        "duration": float(duration),
+        "sample_period": float(sample_period),
+        "steps": int(steps),
+        "wall_time": wall,
+        "controller": controller.describe(),
+        "plant": plant.describe(),
+        "reference": reference.as_dict(),
+        "initial_state": {
+            "q": np.asarray(q0, dtype=float).tolist(),
+            "dq": np.asarray(dq0, dtype=float).tolist(),
+            "z": np.asarray(z0, dtype=float).tolist(),
+            "units": ["rad", "rad/s", "rad"],
+        },
+        "disturbance": None if disturbance is None else repr(disturbance),
+        "integrator": {
+            "scheme": "exact mean bristle torque for a frozen rate + RK4 of (q, dq), "
+            "refined near low or reversing rates (toolkit.plant)",
+            **plant.settings.as_dict(),
+            "hold": "zero-order hold of u and F_d over each sample period",
+        },
+        "units": {"t": "s", "q": "rad", "dq": "rad/s", "z": "rad", "u": "N m", "tau_dist": "N m"},
+    }
