@@ -10,8 +10,8 @@ already in its store is not run again (delete the folder to rerun). Writes ``--o
   <axis>/ (the stores), maps.json, maps.csv (per law and axis value: P(leave), median RMS error),
   robustness.png/svg, varsigma_front.png/svg
 
-    python analyses/robustness.py              # reduced: 1 s runs, 1 draw per point (make run)
-    python analyses/robustness.py --full       # 10 s runs, 40 draws per point (the full study)
+    python analyses/robustness.py              # reduced: 10 s runs, 5 draws per point (make run)
+    python analyses/robustness.py --full       # 10 s runs, 100 draws per point (the full study)
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def _leaves(table) -> np.ndarray:
 
 def run(out="results/robustness", full=False, workers=None) -> dict:
     out = Path(out)
-    runs, duration = (40, 10.0) if full else (1, 1.0)
+    runs, duration = (100, 10.0) if full else (5, 10.0)
     maps = {}
     rows = []
     for axis, (key, values, unit) in AXES.items():
@@ -173,7 +173,7 @@ def main(argv=None) -> int:
         "disturbance mismatch, and BSMC's varsigma front, as Dask studies into Parquet stores."
     )
     p.add_argument("--out", default="results/robustness", help="output folder (default results/robustness)")
-    p.add_argument("--full", action="store_true", help="10 s runs, 40 draws per point (default: 1 s, 1 draw)")
+    p.add_argument("--full", action="store_true", help="100 draws per point (default: 5); 10 s runs either way")
     p.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
     args = p.parse_args(argv)
     try:

@@ -1,10 +1,10 @@
 """Smoke tests of the analysis scripts on a short sample: they run and write what they promise."""
 
 import json
-
-import pytest
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "analyses"))

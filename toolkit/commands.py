@@ -314,9 +314,8 @@ def cmd_scenario(args) -> dict:
 
 
 def cmd_simulate(args) -> dict:
-    from .runner import run
-
     from .io import check_writable
+    from .runner import run
 
     sc = scenario_from_args(args)
     name = sc.controller_name.value

@@ -123,7 +123,5 @@ def cmd_study_show(args) -> dict:
         for k, v in out["random"].items():
             print(f"  random {k} ~ {v}")
         if "fraction_leaving_funnel" in out:
-            print(
-                f"  fraction of runs leaving the funnel (|xi| >= 1 or stopped): {out['fraction_leaving_funnel']:.3f}"
-            )
+            print(f"  fraction of runs leaving the funnel (|xi| >= 1 or stopped): {out['fraction_leaving_funnel']:.3f}")
     return out

@@ -487,7 +487,9 @@ def run_study(
                 try:
                     nw = len(client.scheduler_info()["workers"]) or nw
                     futs = {
-                        client.submit(run_chunk, st.text, chunks[c], key=f"{st.name}-chunk-{c}", pure=False, retries=3): c
+                        client.submit(
+                            run_chunk, st.text, chunks[c], key=f"{st.name}-chunk-{c}", pure=False, retries=3
+                        ): c
                         for c in todo
                     }
                     for fut in as_completed(futs):
