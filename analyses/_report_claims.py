@@ -407,3 +407,46 @@ def verdict_class(verdict: str) -> str:
     if verdict.startswith("depends"):
         return "depends"
     return "stated"
+
+
+def robustness_claims(maps: dict, src: str = "robustness/maps.json") -> list[dict]:
+    """The guarantee beyond the paper's one start: from the robustness studies (analyses/robustness.py),
+    each barrier law's probability of leaving the funnel at the nominal plant (Table 1's forearm mass,
+    friction x 1, 1 ms, no disturbance) with the initial error drawn inside 0.95 rho(0), and its worst
+    point over the mismatch axes."""
+    out = []
+    axes = [a for a in ("forearm_mass", "friction", "period", "disturbance") if a in maps]
+    nominal = {"forearm_mass": 3.59, "friction": 1.0, "period": 0.001, "disturbance": 0.0}
+    for law in ("bsmc", "logblf"):
+        nom, worst = [], (0.0, None, None)
+        for a in axes:
+            m = maps[a]
+            if law not in m:
+                continue
+            for v, p in zip(m["values"], m[law]["p_leave"], strict=True):
+                if p is None:
+                    continue
+                if abs(v - nominal[a]) <= 1e-9 * max(1.0, abs(v)):
+                    nom.append(p)
+                if p > worst[0]:
+                    worst = (p, a, v)
+        if not nom:
+            continue
+        n = maps.get("settings", {}).get("runs_per_point")
+        p_nom = max(nom)
+        where = f"; worst {worst[0]:.2f} at {worst[1]} = {_g(worst[2])}" if worst[1] else ""
+        out.append(
+            dict(
+                key=f"{law}-every-start",
+                claim=f"{law.upper() if law == 'bsmc' else 'The log-type BLF'} keeps |ξ_i| < 1 from every start inside "
+                "the funnel (eq. 8 allows any |e(0)| < ρ(0)), not only the paper's",
+                where="eq. 8, Theorem 1",
+                verdict=HOLDS if worst[0] == 0.0 else FAILS,
+                number=f"P(leave the funnel) at the nominal plant {p_nom:.2f} ({n} draws of e(0) inside 0.95 ρ(0) "
+                f"per point){where}",
+                section="study-robustness",
+                source=src,
+                detail="",
+            )
+        )
+    return out

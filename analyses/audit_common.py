@@ -16,9 +16,8 @@ import numpy as np
 
 from toolkit.metrics import record_funnel
 from toolkit.record import load_record
-from toolkit.runner import build, load_robot
+from toolkit.runner import build, load_robot, run_built
 from toolkit.scenario import Scenario, paper_scenario
-from toolkit.simulate import simulate
 
 REPRO_RUNS = ("smc", "ftsmc", "bsmc", "bsmc_consistent", "logblf")
 
@@ -42,19 +41,7 @@ class Run:
 
 def _simulate(sc, robot) -> Run:
     b = build(sc, robot)
-    rec = simulate(
-        b.plant,
-        b.controller,
-        duration=b.duration,
-        sample_period=b.period,
-        reference=b.reference,
-        q0=b.q0,
-        dq0=b.dq0,
-        z0=b.z0,
-        disturbance=b.disturbance,
-    )
-    rec.meta["scenario"] = sc.to_dict()
-    rec.meta["funnel"] = sc.funnel.as_dict()
+    rec = run_built(b)
     ad = getattr(b.controller, "adaptive", None)
     return Run(rec, None if ad is None else ad.state.W.copy())
 

@@ -160,8 +160,11 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
         for name in metrics.get("controllers", {}):
             if (runs_dir / f"{name}.npz").is_file():
                 records[name] = load_record(runs_dir / f"{name}.npz")
-    claims = (claims_mod.reproduction_claims(metrics, records) if metrics else []) + (
-        claims_mod.audit_claims(audit) if audit else []
+    maps = _json(results / "robustness" / "maps.json")
+    claims = (
+        (claims_mod.reproduction_claims(metrics, records) if metrics else [])
+        + (claims_mod.robustness_claims(maps) if maps else [])
+        + (claims_mod.audit_claims(audit) if audit else [])
     )
     rp = sections_mod.write_replay(results, fps, records)
     extra = sorted(p for p in results.iterdir() if p.is_dir() and p.name not in KNOWN_DIRS) if results.is_dir() else []

@@ -25,7 +25,7 @@ from .reference import SineReference
 from .scenario import BUNDLED, Scenario
 from .spec import plain
 
-__all__ = ["run", "build", "Built", "load_robot", "auto_substeps", "SineDisturbance", "STABLE_STAGE"]
+__all__ = ["run", "run_built", "build", "Built", "load_robot", "auto_substeps", "SineDisturbance", "STABLE_STAGE"]
 
 STABLE_STAGE = 0.5
 """choice: the largest h * (rate of the stiffest explicit term) a substep may take: well inside
@@ -271,13 +271,19 @@ def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None, e
     toolkit.controllers) or "kernels" (the compiled batch kernels on the planar closed form, one
     run, every sample traced: the same numbers to 1e-12 rad, FTSMC to 1e-5, tests/test_study_engine.py;
     not interruptible mid-run)."""
-    from .simulate import simulate
-
     if engine not in ENGINES:
         raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     b = build(scenario, robot)
     if engine == "kernels":
         return _run_kernels(scenario, b)
+    return run_built(b, progress=progress)
+
+
+def run_built(b: Built, *, progress=None):
+    """Run what :func:`build` made (the reference path), its scenario in the record's meta; the
+    controller ``b.controller`` keeps its final state (adaptive estimates) for inspection."""
+    from .simulate import simulate
+
     rec = simulate(
         b.plant,
         b.controller,
@@ -290,12 +296,17 @@ def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None, e
         disturbance=b.disturbance,
         progress=progress,
     )
-    sc = scenario
+    _attach_scenario(rec.meta, b)
+    return rec
+
+
+def _attach_scenario(meta: dict, b: Built) -> None:
+    """meta["scenario"] (with the SHA-256 of the URDF the run loaded) and meta["funnel"]."""
+    sc = b.scenario
     if sc.robot.sha256 is None:
         sc = sc.set("robot.sha256", b.robot.urdf_sha256, "the SHA-256 of the URDF the run loaded")
-    rec.meta["scenario"] = sc.to_dict()
-    rec.meta["funnel"] = sc.funnel.as_dict()
-    return rec
+    meta["scenario"] = sc.to_dict()
+    meta["funnel"] = sc.funnel.as_dict()
 
 
 def _run_kernels(scenario: Scenario, b: Built):
@@ -321,9 +332,5 @@ def _run_kernels(scenario: Scenario, b: Built):
         None if reason is None else float(res.stop_time[0]),
     )  # fmt: skip
     meta["integrator"]["engine"] = "kernels: toolkit.batch (numba, planar closed form checked against Pinocchio)"
-    sc = scenario
-    if sc.robot.sha256 is None:
-        sc = sc.set("robot.sha256", b.robot.urdf_sha256, "the SHA-256 of the URDF the run loaded")
-    meta["scenario"] = sc.to_dict()
-    meta["funnel"] = sc.funnel.as_dict()
+    _attach_scenario(meta, b)
     return RunRecord(**arrays, meta=meta)

@@ -20,6 +20,7 @@ from ..model import RobotModel
 from ..params import Param
 from ..plant import IntegratorSettings, Plant
 from ..reference import SineReference
+from ..runner import SineDisturbance
 from ..spec import joint
 
 __all__ = ["plane_basis", "model_variant", "python_run", "record_metrics", "Disturbance"]
@@ -74,17 +75,7 @@ def model_variant(robot: RobotModel, *, m1, m2, I1, I2, c1, p, c2, gravity) -> R
     return dataclasses.replace(robot, model=m)
 
 
-@dataclasses.dataclass(frozen=True)
-class Disturbance:
-    """F_d(t) = constant + amplitude sin(2 pi frequency t) [N m] per joint (frequency [Hz])."""
-
-    constant: tuple
-    amplitude: tuple
-    frequency: tuple
-
-    def __call__(self, t: float) -> np.ndarray:
-        c, a, f = (np.asarray(x, dtype=float) for x in (self.constant, self.amplitude, self.frequency))
-        return c + a * np.sin(2.0 * np.pi * f * t)
+Disturbance = SineDisturbance  # F_d(t) = constant + amplitude sin(2 pi frequency t) [N m], one definition
 
 
 def _law_params(law, row: dict, grid: int):

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ControllerStop, InputError
-from ..funnel import PAPER_FUNNEL, Funnel, transform
+from ..errors import ControllerStop
+from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside, transform
 from ..model import RobotModel
 from ..spec import joint, leaf, plain
 from ._adaptive import S4, RBFSlidingMode, SigmaParams
@@ -94,15 +94,7 @@ class BSMC(RBFSlidingMode):
 
     def check_initial(self, t0, q, q_des):
         """Refuse a start outside the funnel: |e_i(0)| < rho_i(0) is required (eq. 8)."""
-        rho = self.funnel(t0)[0]
-        e = np.asarray(q) - np.asarray(q_des)
-        bad = np.abs(e) >= rho
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise InputError(
-                f"initial error |e_{i + 1}(0)| = {abs(e[i]):.4g} rad is not inside the funnel "
-                f"rho_{i + 1}(0) = {rho[i]:.4g} rad (eq. 8 needs |e(0)| < rho(0))"
-            )
+        check_start_inside(self.funnel, t0, q, q_des)
 
     def control(self, t, q, dq, q_des, dq_des, ddq_des):
         self.adaptive.advance(t)

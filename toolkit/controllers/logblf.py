@@ -46,8 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ControllerStop, InputError
-from ..funnel import PAPER_FUNNEL, Funnel
+from ..errors import ControllerStop
+from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside
 from ..model import RobotModel
 from ..params import Param
 from ..spec import joint, leaf, plain
@@ -124,15 +124,7 @@ class LogBLF(RBFSlidingMode):
 
     def check_initial(self, t0, q, q_des):
         """|e_i(0)| < rho_i(0) is required (the barrier is undefined outside)."""
-        rho = self.funnel(t0)[0]
-        e = np.asarray(q) - np.asarray(q_des)
-        bad = np.abs(e) >= rho
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise InputError(
-                f"initial error |e_{i + 1}(0)| = {abs(e[i]):.4g} rad is not inside the funnel "
-                f"rho_{i + 1}(0) = {rho[i]:.4g} rad (the log barrier needs |e(0)| < rho(0))"
-            )
+        check_start_inside(self.funnel, t0, q, q_des, "the log barrier needs |e(0)| < rho(0)")
 
     def terms(self, t, e, de):
         """(rho, D, alpha, alpha', z2, kappa, r) at time t [s] for errors e [rad], e' [rad/s]."""
