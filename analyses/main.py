@@ -25,7 +25,7 @@ STEPS = [
     ("reproduction of Figs. 3-6 (SMC, FTSMC, BSMC x 2 readings)", lambda: reproduce_paper.main([])),
     ("audit of the paper (reads the reproduction's records)", lambda: audit.main([])),
     (
-        "robustness maps, reduced (1 s runs, 1 draw per point; --full: analyses/robustness.py)",
+        "robustness maps, reduced (10 s runs, 5 draws per point; the full study: analyses/robustness.py --full)",
         lambda: robustness.main([]),
     ),
     ("replay of the three controllers and results/index.html", lambda: report.main([])),
