@@ -39,6 +39,11 @@ duration = 10.0
 """
 
 
+def _dask() -> str:
+    """The ``dask`` command installed beside this Python (the venv's)."""
+    return str(Path(sys.executable).with_name("dask"))
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -77,11 +82,11 @@ def main(argv=None) -> int:
         port = _free_port()
         env = dict(os.environ, NUMBA_NUM_THREADS="1")
         sched = subprocess.Popen(
-            ["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            [_dask(), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
         )  # fmt: skip
         work = subprocess.Popen(
-            ["dask", "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "2", "--nthreads", "1", "--no-dashboard"],
+            [_dask(), "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "2", "--nthreads", "1", "--no-dashboard"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
         )  # fmt: skip
         try:
