@@ -1,0 +1,24 @@
+"""The ``scorbot`` console script: a Ctrl-C while the toolkit's modules are still importing (a few
+hundred ms at start-up) ends with status 130 and one line, not a traceback; then
+:func:`toolkit.cli.main` takes over (it handles Ctrl-C and SIGTERM itself)."""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+
+def main() -> int:
+    def early(signum, frame):
+        sys.stderr.write("scorbot: interrupted (Ctrl-C) while starting\n")
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGINT, early)
+    from .cli import main as cli_main  # the imports a Ctrl-C could hit
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # from here: KeyboardInterrupt, as cli expects
+    return cli_main()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
