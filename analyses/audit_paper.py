@@ -180,6 +180,7 @@ def item_bsmc_bursts(ctx: Context) -> dict:
         f"at the default varsigma = {vs:g} 1/s {say(now)}; at varsigma = 10 1/s {say(old)}: short self-quenching "
         "bursts of sample-rate oscillation where the sigma^ term's linear-region gain sigma^/(rho varsigma) times "
         "the period is large (a thin boundary layer at 1 kHz); the chattering item has the three measures",
+        status="holds" if now["fraction_of_steps_any_joint"] == 0.0 else "does not hold",
     )
 
 

@@ -70,6 +70,7 @@ def item_provenance(ctx: Context) -> dict:
         {"sources": found},
         ("present in every record" if ok else "MISSING in at least one record")
         + f": q'(0) '{ex.get('dq0')}', z(0) '{ex.get('z0')}', F_d '{ex.get('F_d')}'",
+        status="holds" if ok else "does not hold",
     )
 
 
@@ -85,6 +86,7 @@ def item_labels(ctx: Context) -> dict:
         "the toolkit follows the printed labels: SMC eq. 35, reaching law eq. 37, RBF FTSMC eq. 39 (the text's "
         "'(33)' points at the Lyapunov bound and is a misprint); recorded SMC label "
         + ("uses eq. 35" if smc_ok else "does NOT use eq. 35 (records made before the correction)"),
+        status="holds" if smc_ok else "does not hold",
     )
 
 
@@ -99,6 +101,9 @@ def item_figure_files(ctx: Context) -> dict:
         ("all present: " if all(have.values()) else "MISSING some: ")
         + ", ".join(f"{s}.png = {f}" for s, f in FIGURE_FILES.items() if have[s])
         + f"; runs span {min(v[0] for v in spans.values()):g}-{max(v[1] for v in spans.values()):g} s",
+        status="holds"
+        if all(have.values()) and min(v[0] for v in spans.values()) == 0.0 and max(v[1] for v in spans.values()) >= 10.0
+        else "does not hold",
     )
 
 
@@ -130,6 +135,7 @@ def item_readings_doc(ctx: Context) -> dict:
         + f", {len(rows)} rows by equation, "
         + ("the file is linked from README.md" if linked else "NOT linked from README.md")
         + "; copied to results/audit/READINGS.md",
+        status="holds" if sec and linked and rows else "does not hold",
     )
 
 

@@ -69,6 +69,7 @@ def item_known_model_V(ctx: Context) -> dict:
             if max(ratio) <= 1.0 + 1e-9
             else f"V exceeds eq. 34's V(0) e^(-2 k t) by up to {fmt(ratio, 3)}x"
         ),
+        status="holds" if max(frac) == 0.0 and max(ratio) <= 1.0 + 1e-9 else "does not hold",
     )
 
 
@@ -97,6 +98,7 @@ def item_logblf_V(ctx: Context) -> dict:
         )
         + f" on {res['samples_used']} samples, within the 5 % tolerance of a central difference: max "
         f"(V' - bound)/|bound| = {fmt(res['max_relative_excess'], 4)}",
+        status="holds" if max(frac) == 0.0 else "does not hold",
     )
 
 
@@ -126,6 +128,9 @@ def item_eq32(ctx: Context) -> dict:
         "eq. 32: c_i = C_i, eta'_f = 2 C_i, eta'_sigma = 2 C_i with C_i = min[c_i, eta'_f, eta'_sigma]",
         {n: r.as_dict() for n, r in reps.items()},
         "; ".join(verdicts),
+        status="holds"
+        if all(r.all_hold for r in reps.values())
+        else ("does not hold" if not any(r.all_hold for r in reps.values()) else "depends"),
     )
 
 
@@ -179,6 +184,10 @@ def item_network_fit(ctx: Context) -> dict:
         + "; Fig. 5(b)'s 0-2 needs ||W*|| <= 2: "
         + ", ".join(f"{h[0]} {'yes' if max(v['W_star_norm']) <= 2 else 'no'}" for h, v in out.items()),
         table="network_fit.csv",
+        # eqs. 13-15 claim a W* with a small residual: holds when eps_RMS <= 5 % of F_Lambda's RMS (choice)
+        status="holds"
+        if all(max(np.array(v["eps_rms_rad_s2"]) / np.array(v["F_rms_rad_s2"])) <= 0.05 for v in out.values())
+        else "does not hold",
     )
 
 
