@@ -434,14 +434,14 @@ def robustness_claims(maps: dict, src: str = "robustness/maps.json") -> list[dic
             continue
         n = maps.get("settings", {}).get("runs_per_point")
         p_nom = max(nom)
-        where = f"; worst {worst[0]:.2f} at {worst[1]} = {_g(worst[2])}" if worst[1] else ""
+        where = f"; under mismatch, worst {worst[0]:.2f} at {worst[1]} = {_g(worst[2])}" if worst[1] else ""
         out.append(
             dict(
                 key=f"{law}-every-start",
                 claim=f"{law.upper() if law == 'bsmc' else 'The log-type BLF'} keeps |ξ_i| < 1 from every start inside "
                 "the funnel (eq. 8 allows any |e(0)| < ρ(0)), not only the paper's",
                 where="eq. 8, Theorem 1",
-                verdict=HOLDS if worst[0] == 0.0 else FAILS,
+                verdict=HOLDS if p_nom == 0.0 else FAILS,
                 number=f"P(leave the funnel) at the nominal plant {p_nom:.2f} ({n} draws of e(0) inside 0.95 ρ(0) "
                 f"per point){where}",
                 section="study-robustness",

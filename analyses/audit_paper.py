@@ -150,13 +150,19 @@ def item_lugre_stick_slip(ctx: Context) -> dict:
     )
 
 
+SETTLED = 0.5
+"""choice: [s] after which a jump of u is a burst, not the start's transient (rho(t) has shrunk by 86 %)."""
+
+
 def item_bsmc_bursts(ctx: Context) -> dict:
     """Steps where BSMC's u jumps by more than 5 N m, at the default varsigma and at the earlier 10 1/s."""
 
     def bursts(rec):
         du = np.abs(np.diff(rec.u, axis=0))
         big = (du > 5).any(1)
+        settled = rec.t[1 : len(rec.u)] >= SETTLED  # the steps after the start's transient
         return {
+            "fraction_of_steps_any_joint_after_transient": float(big[settled].mean()) if settled.any() else 0.0,
             "varsigma_1_s": rec.meta["controller"]["parameters"]["varsigma"]["value"],
             "fraction_of_steps_with_du_over_5_N_m": (du > 5).mean(axis=0).tolist(),
             "fraction_of_steps_any_joint": float(big.mean()),
@@ -180,7 +186,7 @@ def item_bsmc_bursts(ctx: Context) -> dict:
         f"at the default varsigma = {vs:g} 1/s {say(now)}; at varsigma = 10 1/s {say(old)}: short self-quenching "
         "bursts of sample-rate oscillation where the sigma^ term's linear-region gain sigma^/(rho varsigma) times "
         "the period is large (a thin boundary layer at 1 kHz); the chattering item has the three measures",
-        status="holds" if now["fraction_of_steps_any_joint"] == 0.0 else "does not hold",
+        status="holds" if now["fraction_of_steps_any_joint_after_transient"] == 0.0 else "does not hold",
     )
 
 
