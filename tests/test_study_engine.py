@@ -49,3 +49,24 @@ def test_batch_of_scenarios_equals_single_runs(name, variant):
             du = np.nanmax(np.abs(res.traces.u[i, :K] - rec.u)) if K else 0.0
             assert du <= 1e-8 * max(1.0, np.abs(rec.u).max()), f"{sc.name} {CHANGES[i]}: |u - u_run| = {du:.3g} N m"
         assert rows[i][0] == rec.complete
+
+
+@pytest.mark.parametrize("name,variant", CASES)
+def test_run_on_the_kernels_is_the_batch_bit_for_bit(name, variant):
+    """One implementation serves both paths: run(scenario, engine="kernels") and a parallel batch of
+    the same scenarios give the same trajectories to the last bit over the paper's 10 s, for every
+    law (the Pinocchio reference path is bound to them by the test above)."""
+    scs = []
+    for m in (2.5, 3.59, 5.0):
+        sc = paper_scenario(name).with_changes([f"robot.link_mass.forearm={m}", "plant.friction.scale=1.3"])
+        if variant is not None:
+            sc = sc.set(f"controller.{LAWS[name].variant_key}", variant)
+        scs.append(sc)
+    structure, law, v, params = batch_inputs(scs)
+    res = simulate_batch(structure, params, law, v, traces=1)
+    for i, sc in enumerate(scs):
+        rk = run(sc, engine="kernels")
+        K = rk.steps
+        assert int(res.stop_step[i]) == K
+        assert np.array_equal(res.traces.q[i, : K + 1], rk.q), f"{sc.name}: batch and run(kernels) differ"
+        assert np.array_equal(res.traces.u[i, :K], rk.u), f"{sc.name}: torques differ"
