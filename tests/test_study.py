@@ -180,28 +180,32 @@ def test_cli_study_run_json_and_example(tmp_path):
     assert res.returncode == 0 and json.loads(res.stdout)["runs_done"] == 2
 
 
-def test_sigterm_keeps_finished_chunks_and_a_restart_completes(tmp_path, reference_store):
+def test_sigterm_keeps_finished_chunks_and_a_restart_completes(tmp_path):
     """SIGTERM (what timeout, kill and schedulers send) mid-study: exit status 3, the finished
-    chunks stay in the store, and the same command run again completes it to the no-fault result."""
+    chunks stay in the store, and the same command run again completes it to the no-fault result.
+    A study of 200 runs of 10 s in chunks of 2 (a few seconds), so that the signal lands mid-study."""
     import time
 
-    (tmp_path / "s.toml").write_text(SPEC)
+    text = SPEC.replace("runs = 4", "runs = 100").replace("duration = 0.3", "duration = 10.0")
+    long_spec = StudySpec.from_toml(text)
+    n_chunks = long_spec.total // 2
+    ref = run_study(long_spec, tmp_path / "ref", chunk_size=2)
+    assert ref.runs_done == long_spec.total
+    (tmp_path / "s.toml").write_text(text)
     cmd = [sys.executable, "-m", "toolkit.cli", "study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"),
            "--chunk-size", "2", "--json"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     chunks = tmp_path / "st" / "chunks"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (chunks.is_dir() and any(chunks.glob("chunk-*.parquet"))):
-        time.sleep(0.05)
+        time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     done = len(list(chunks.glob("chunk-*.parquet")))
-    if done == 4:
-        pytest.skip("the study finished before the signal arrived")
     assert proc.returncode == 3, err
-    assert 1 <= done < 4
+    assert 1 <= done < n_chunks, f"{done} of {n_chunks} chunks done when the signal arrived"
     assert not list((tmp_path / "st").rglob(".*.parquet*")), "no temporary file left behind"
     res = cli("study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"), "--chunk-size", "2", "--json")
     assert res.returncode == 0, res.stderr
-    assert json.loads(res.stdout)["runs_new"] == 8 - 2 * done
-    assert read_store(tmp_path / "st")[2].equals(read_store(reference_store)[2])
+    assert json.loads(res.stdout)["runs_new"] == long_spec.total - 2 * done
+    assert read_store(tmp_path / "st")[2].equals(read_store(tmp_path / "ref")[2])
