@@ -209,3 +209,26 @@ def test_sigterm_keeps_finished_chunks_and_a_restart_completes(tmp_path):
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["runs_new"] == long_spec.total - 2 * done
     assert read_store(tmp_path / "st")[2].equals(read_store(tmp_path / "ref")[2])
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["study", "run", "/nonexistent.toml", "--out", "OUT"], "cannot read study spec"),
+        (["study", "run", "SPEC", "--out", "AFILE"], "cannot open the study store"),
+        (["study", "run", "SPEC", "--out", "OUT", "--workers", "0"], "--workers must be between 1 and 512"),
+        (["study", "run", "SPEC", "--out", "OUT", "--runs", "0"], "--runs must be a positive integer"),
+        (["study", "run", "SPEC", "--out", "OUT", "--set", "controller.nope=1"], "unknown key 'controller.nope'"),
+        (["study", "run", "SPEC", "--out", "OUT", "--scheduler", "localhost:1"], "--scheduler must be an address"),
+        (["study", "show", "OUT"], "is not a study store"),
+    ],
+)
+def test_cli_study_bad_input_is_one_line(tmp_path, args, needle):
+    (tmp_path / "s.toml").write_text(SPEC)
+    (tmp_path / "afile").write_text("x")
+    subst = {"SPEC": str(tmp_path / "s.toml"), "OUT": str(tmp_path / "out"), "AFILE": str(tmp_path / "afile")}
+    res = cli(*[subst.get(a, a) for a in args])
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in res.stderr, res.stderr
+    assert not (tmp_path / "out" / "chunks").exists() or not any((tmp_path / "out" / "chunks").iterdir())

@@ -53,15 +53,17 @@ def cmd_study_run(args) -> dict:
         raise InputError(f"--scheduler must be an address like tcp://HOST:PORT, got {args.scheduler!r}")
     st = StudySpec.from_file(args.spec).with_changes(args.runs, args.set)
     bar = None
-    if not args.json:
-        from tqdm import tqdm
 
-        bar = tqdm(total=st.total, unit="run", desc=st.name, file=sys.stderr, dynamic_ncols=True)
+    def progress(done, total):  # the bar starts at the first report: none is drawn before an early error
+        nonlocal bar
+        if args.json:
+            return
+        if bar is None:
+            from tqdm import tqdm
 
-    def progress(done, total):
-        if bar is not None:
-            bar.n = done
-            bar.refresh()
+            bar = tqdm(total=total, initial=done, unit="run", desc=st.name, file=sys.stderr, dynamic_ncols=True)
+        bar.n = done
+        bar.refresh()
 
     try:
         res = run_study(

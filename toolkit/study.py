@@ -453,12 +453,12 @@ def run_study(
         )
         interrupted = False
         finished = done0
-        if progress:
-            progress(finished, st.total)
         try:
             est = work_estimate(st) * n_new / max(st.total, 1)
             if todo and scheduler is None and est < IN_PROCESS_BELOW and not workers:
                 sched = f"in-process (about {est:.2g} s of work: too small for a cluster)"
+                if progress:
+                    progress(finished, st.total)
                 for c in todo:
                     store.write_chunk(c, run_chunk(st.text, chunks[c], threads=None))
                     finished += len(chunks[c])
@@ -486,6 +486,8 @@ def run_study(
                     sched = f"local Dask cluster {cluster.scheduler_address} ({nw} worker processes, 1 thread each)"
                 try:
                     nw = len(client.scheduler_info()["workers"]) or nw
+                    if progress:  # the first report once the cluster answers (no bar before an error)
+                        progress(finished, st.total)
                     futs = {
                         client.submit(
                             run_chunk, st.text, chunks[c], key=f"{st.name}-chunk-{c}", pure=False, retries=3
