@@ -252,8 +252,10 @@ def scenario_from_args(args):
 
     if args.scenario:
         path = Path(args.scenario)
-        try:
-            text = path.read_text(encoding="utf-8") if path.stat().st_size <= MAX_SCENARIO_BYTES else None
+        try:  # read at most the cap (a pipe such as <(scorbot inspect ...) has no size; /dev/zero never ends)
+            with open(path, "rb") as f:
+                raw = f.read(MAX_SCENARIO_BYTES + 1)
+            text = raw.decode("utf-8") if len(raw) <= MAX_SCENARIO_BYTES else None
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"cannot read scenario {path}: {getattr(exc, 'strerror', None) or exc}") from None
         if text is None:
