@@ -224,3 +224,32 @@ def test_kernel_engine_record_equals_the_reference_path(name):
     assert_allclose(b.u, a.u, rtol=1e-9, atol=1e-9, err_msg="u [N m]")
     assert set(a.signals) == set(b.signals)
     assert b.meta["scenario"] == a.meta["scenario"]
+
+
+def test_scenario_file_units_of_period_and_duration_are_checked(tmp_path):
+    d = paper_scenario("pd").to_dict()
+    d["duration"] = {"value": 20, "unit": "ms", "source": "x"}
+    (tmp_path / "s.json").write_text(json.dumps(d))
+    res = cli("simulate", "--scenario", str(tmp_path / "s.json"), "--out", str(tmp_path / "r.npz"))
+    assert res.returncode == 2 and "unit 'ms'" in res.stderr, res.stderr
+
+
+@pytest.mark.parametrize(
+    "sets,needle",
+    [
+        (["plant.friction.scale=1e6"], "above the cap of 1000"),
+        (["robot.link_mass.forearm=1e-12"], "above the cap of 1000"),
+        (["robot.link_mass.forearm=0"], "robot.link_mass.forearm must be positive"),
+    ],
+)
+def test_a_plant_too_stiff_for_the_period_is_refused_not_run_forever(sets, needle, tmp_path):
+    args = [a for s in sets for a in ("--set", s)]
+    for engine in ("pinocchio", "kernels"):
+        res = cli("simulate", *args, "--duration", "0.01", "--engine", engine, "--out", str(tmp_path / "r.npz"))
+        assert res.returncode == 2, res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1 and needle in res.stderr, res.stderr
+
+
+def test_kernel_engine_keeps_the_step_cap(tmp_path):
+    res = cli("simulate", "--engine", "kernels", "--set", "period=1e-9", "--set", "duration=0.1")
+    assert res.returncode == 2 and "limit of 5e+07 steps" in res.stderr, res.stderr

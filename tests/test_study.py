@@ -232,3 +232,43 @@ def test_cli_study_bad_input_is_one_line(tmp_path, args, needle):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in res.stderr, res.stderr
     assert not (tmp_path / "out" / "chunks").exists() or not any((tmp_path / "out" / "chunks").iterdir())
+
+
+def test_cli_runs_and_set_change_the_study_that_runs(tmp_path):
+    """--runs and --set reach the workers and the store (the stored spec is the one that ran)."""
+    (tmp_path / "s.toml").write_text(SPEC)
+    out = tmp_path / "st"
+    res = cli("study", "run", str(tmp_path / "s.toml"), "--out", str(out), "--runs", "3", "--set", "duration=0.2",
+              "--set", "plant.friction.scale=1.5", "--json")  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["runs_total"] == 6 and d["runs_done"] == 6
+    assert d["sim_seconds"] == pytest.approx(6 * 0.2, rel=1e-12), "every run simulated the --set duration"
+    st, _, table = read_store(out)
+    assert st.runs == 3 and dict(st.base)["duration"] == 0.2
+    sc = st.scenario(4)
+    assert sc.plant.friction.scale.value == 1.5
+
+
+def test_a_law_on_the_grid_keeps_the_base_law_parameters():
+    text = SPEC.replace('"controller.name" = "bsmc"', '"controller.varsigma" = 3.0').replace(
+        '"controller.varsigma" = [3.0, 10.0]', '"controller.name" = ["bsmc", "smc"]'
+    )
+    st = StudySpec.from_toml(text)
+    assert [p.value for p in st.scenario(0).controller.varsigma] == [3.0, 3.0], "bsmc keeps the base's varsigma"
+    assert [p.value for p in st.scenario(st.runs).controller.varsigma] == [3.0, 3.0], "so does smc"
+    with pytest.raises(InputError, match="unknown key 'controller.varsigma'"):
+        StudySpec.from_toml(text.replace('["bsmc", "smc"]', '["bsmc", "pd"]'))  # pd takes no varsigma: refused
+
+
+def test_the_store_reads_as_one_table_and_foreign_folders_are_refused(tmp_path):
+    import pyarrow.parquet as pq
+
+    st = StudySpec.from_toml(SPEC)
+    run_study(st, tmp_path / "st", chunk_size=1)
+    assert pq.read_table(tmp_path / "st" / "chunks").num_rows == st.total, "one schema over all chunks"
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("precious")
+    with pytest.raises(Exception, match="not empty and not a study store"):
+        run_study(st, tmp_path / "mine", chunk_size=1)
+    assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"], "nothing written into the folder"

@@ -242,6 +242,11 @@ def main(argv=None) -> int:
 
 def _main(argv, caught: dict) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    import warnings
+
+    # numpy's overflow/invalid notices are not the user's one line: every result is checked for
+    # finiteness by the toolkit itself (a run stops with the reason, a number is refused)
+    warnings.simplefilter("ignore", RuntimeWarning)
     for name in ("stdout", "stderr"):  # started with fd 1 or 2 closed (scorbot ... >&-): write nowhere
         if getattr(sys, name) is None:
             setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 (lives as long as the process)

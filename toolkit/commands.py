@@ -267,6 +267,17 @@ def scenario_from_args(args):
             sc = sc.set("robot.urdf", args.urdf, "choice: user (--urdf)")
     else:
         sc = paper_scenario(args.controller or "bsmc", urdf=args.urdf)
+    from .scenario import _parse_value
+
+    sets = []
+    for c in args.set:
+        k, sep, v = c.partition("=")
+        if not sep:
+            raise InputError(f"--set needs KEY=VALUE, got {c!r}")
+        sets.append((k.strip(), _parse_value(v.strip())))
+    for k, v in sets:  # the law first: the shorthands and the other keys then apply to it
+        if k == "controller.name":
+            sc = sc.set(k, v)
     shorthands = []
     for opt, key in (
         ("duration", "duration"),
@@ -288,7 +299,10 @@ def scenario_from_args(args):
         shorthands.append(("plant.friction.model", "none", "choice: user (--no-friction)"))
     for key, v, src in shorthands:
         sc = sc.set(key, v, src)
-    return sc.with_changes(args.set)
+    for k, v in sets:
+        if k != "controller.name":
+            sc = sc.set(k, v)
+    return sc
 
 
 MAX_SCENARIO_BYTES = 1_000_000  # choice: a scenario is a few kB
@@ -321,6 +335,8 @@ def cmd_simulate(args) -> dict:
 
     sc = scenario_from_args(args)
     name = sc.controller_name.value
+    if args.out is not None and not args.out.strip():
+        raise InputError("--out needs a file name")
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{name}.npz"
     check_writable(out)  # a bad --out is refused before the run, not after it
     rec = run(sc, engine=getattr(args, "engine", "pinocchio"))

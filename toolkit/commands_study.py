@@ -51,6 +51,11 @@ def cmd_study_run(args) -> dict:
         raise InputError(f"--chunk-size must be between 1 and 100000, got {args.chunk_size}")
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
         raise InputError(f"--scheduler must be an address like tcp://HOST:PORT, got {args.scheduler!r}")
+    if not args.out.strip():
+        raise InputError("--out needs a folder name")
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # its warnings on Ctrl-C are not the user's line
     st = StudySpec.from_file(args.spec).with_changes(args.runs, args.set)
     bar = None
 

@@ -27,6 +27,9 @@ from .spec import plain
 
 __all__ = ["run", "run_built", "build", "Built", "load_robot", "auto_substeps", "SineDisturbance", "STABLE_STAGE"]
 
+MAX_AUTO_SUBSTEPS = 1000
+"""choice: the most substeps the stability rule may choose (as plant.integrator.substeps' own cap)."""
+
 STABLE_STAGE = 0.5
 """choice: the largest h * (rate of the stiffest explicit term) a substep may take: well inside
 RK4's real stability bound (2.79), and accurate (analyses/bench_simulate.py)."""
@@ -179,7 +182,13 @@ def substeps_for(lam: float, s0, s1, s2, period: float) -> tuple[int, float]:
     and the LuGre sigma0 [N m/rad], sigma1, sigma2 [N m s/rad] per joint."""
     s0, s1, s2 = (np.asarray(x, dtype=float) for x in (s0, s1, s2))
     rate = max(float(np.max(s1 + s2)) / lam, math.sqrt(float(np.max(s0)) / lam))
-    return max(1, math.ceil(period * rate / STABLE_STAGE)), rate
+    need = period * rate / STABLE_STAGE
+    if not need <= MAX_AUTO_SUBSTEPS:  # also NaN
+        raise InputError(
+            f"the friction against the lightest inertia ({lam:.3g} kg m^2) needs {need:.3g} RK4 substeps per "
+            f"period of {period:g} s, above the cap of {MAX_AUTO_SUBSTEPS}: the plant is too stiff for this period"
+        )
+    return max(1, math.ceil(need)), rate
 
 
 def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> tuple[int, str]:
@@ -296,6 +305,7 @@ def run_built(b: Built, *, progress=None):
         disturbance=b.disturbance,
         progress=progress,
     )
+    rec.meta["integrator"]["engine"] = "pinocchio: Pinocchio's ABA and the per-step laws (the reference path)"
     _attach_scenario(rec.meta, b)
     return rec
 
@@ -303,6 +313,8 @@ def run_built(b: Built, *, progress=None):
 def _attach_scenario(meta: dict, b: Built) -> None:
     """meta["scenario"] (with the SHA-256 of the URDF the run loaded) and meta["funnel"]."""
     sc = b.scenario
+    if sc.robot.urdf.value != BUNDLED and sc.robot.urdf.value != str(b.robot.urdf_path):
+        sc = sc.set("robot.urdf", str(b.robot.urdf_path), sc.robot.urdf.source + "; resolved to an absolute path")
     if sc.robot.sha256 is None:
         sc = sc.set("robot.sha256", b.robot.urdf_sha256, "the SHA-256 of the URDF the run loaded")
     meta["scenario"] = sc.to_dict()

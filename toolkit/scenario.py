@@ -299,6 +299,8 @@ class Scenario:
             raise InputError("a scenario must be a JSON object")
         if d.get("schema_version") != SCENARIO_SCHEMA or isinstance(d.get("schema_version"), bool):
             raise InputError(f"scenario schema version {d.get('schema_version')!r}, expected {SCENARIO_SCHEMA}")
+        if d.get("schema", "scorbot-scenario") != "scorbot-scenario":
+            raise InputError(f"not a scenario: schema {d.get('schema')!r}, expected 'scorbot-scenario'")
         allowed = {"schema", "schema_version", "controller", "robot", "plant", "reference", "initial", "funnel"}
         allowed |= {"period", "duration"}
         unknown = sorted(set(d) - allowed)
@@ -330,6 +332,8 @@ class Scenario:
                 v = d[k]
                 if not isinstance(v, dict) or "value" not in v:
                     raise InputError(f"scenario {k} must be {{'value', 'unit', 'source'}}")
+                if v.get("unit") != "s":
+                    raise InputError(f"scenario {k}: unit {v.get('unit')!r} given, the key's unit is 's'")
                 kw[k] = spec.make_leaf(
                     k, spec.LeafInfo("s", "scalar", "positive"), v["value"], str(v.get("source", ""))
                 )

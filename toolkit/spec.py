@@ -192,9 +192,10 @@ def set_key(obj, key: str, raw, source: str | None = None, prefix: str = ""):
     info = _info(obj, head)
     cur = getattr(obj, head)
     if info is not None and info.kind == "map":
+        where = prefix + head
         if not rest or "." in rest:
-            raise InputError(f"'{full}' is a map; set '{full}.<name>'")
-        entry = make_leaf(f"{full}.{rest}", dataclasses.replace(info, kind="scalar"), raw, source)
+            raise InputError(f"'{where}' is a map; set '{where}.<name>'")
+        entry = make_leaf(f"{where}.{rest}", dataclasses.replace(info, kind="scalar"), raw, source)
         entries = dict(cur)
         entries[rest] = entry
         return dataclasses.replace(obj, **{head: tuple(sorted(entries.items()))})

@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import fcntl
 import json
+import logging
 import math
 import os
 import time
@@ -117,9 +118,7 @@ class StudySpec:
         out = cls(name, runs, seed, base, tuple(grid), tuple(rnd), text)
         if out.total > MAX_RUNS:
             raise InputError(f"{where}: {out.total} runs exceed the limit of {MAX_RUNS:.0e} per study")
-        out.scenario(0)  # every key checked (existence, shape, unit, sign) before any work starts
-        if out.total > 1:
-            out.scenario(out.total - 1)
+        out.check()
         return out
 
     @classmethod
@@ -143,11 +142,46 @@ class StudySpec:
             base.append((k.strip(), _parse(v.strip())))
         if runs is not None and (isinstance(runs, bool) or runs < 1):
             raise InputError(f"--runs must be a positive integer, got {runs}")
-        out = dataclasses.replace(self, runs=runs or self.runs, base=tuple(base))
+        if runs is None and not sets:
+            return self
+        out = dataclasses.replace(self, runs=runs or self.runs, base=tuple(dict(base).items()))
+        out = dataclasses.replace(out, text=out.to_toml())  # what the workers and the store see
         if out.total > MAX_RUNS:
             raise InputError(f"{out.total} runs exceed the limit of {MAX_RUNS:.0e} per study")
-        out.scenario(0)
+        out.check()
         return out
+
+    def to_toml(self) -> str:
+        """The spec as TOML (the text a changed spec is stored and sent to the workers as)."""
+
+        def val(v):
+            if isinstance(v, bool):
+                return "true" if v else "false"
+            if isinstance(v, (int, float)):
+                return repr(float(v)) if isinstance(v, float) else str(v)
+            if isinstance(v, str):
+                return json.dumps(v)
+            if isinstance(v, (list, tuple)):
+                return "[" + ", ".join(val(x) for x in v) + "]"
+            raise InputError(f"cannot write {v!r} into a study spec")
+
+        lines = ["[study]", f"name = {json.dumps(self.name)}", f"runs = {self.runs}", f"seed = {self.seed}", "[base]"]
+        lines += [f"{json.dumps(k)} = {val(v)}" for k, v in self.base]
+        lines.append("[grid]")
+        lines += [f"{json.dumps(k)} = {val(list(v))}" for k, v in self.grid]
+        lines.append("[random]")
+        lines += [f"{json.dumps(k)} = {{ {d} = {val(list(p))} }}" for k, d, p in self.random]
+        return "\n".join(lines) + "\n"
+
+    def check(self) -> None:
+        """Build the scenario of the first draw of every grid point (up to 1000 of them) and of the
+        last run: every key checked (existence, shape, unit, sign, and that each law on a grid takes
+        the base's law parameters) before any work starts."""
+        n = self.grid_points
+        for g in range(min(n, 1000)):
+            self.scenario(g * self.runs)
+        if self.total > 1:
+            self.scenario(self.total - 1)
 
     # -- the runs -----------------------------------------------------------------------------------
     @property
@@ -197,9 +231,20 @@ class StudySpec:
         return vals
 
     def scenario(self, index: int):
-        """The scenario of run ``index`` (base, then its grid and random values)."""
-        sc = self._base_scenario()
-        for k, v in self.axis_values(index).items():
+        """The scenario of run ``index``: the base, then its grid and random values. A law chosen on
+        an axis (``controller.name``) is set first and the base's law parameters applied to it after,
+        so that they are never dropped (a law that does not take one is refused)."""
+        axes = self.axis_values(index)
+        if "controller.name" in axes:
+            from .scenario import paper_scenario
+
+            base = dict(self.base)
+            base.pop("controller.name", None)
+            sc = paper_scenario(axes.pop("controller.name"), urdf=base.pop("robot.urdf", None))
+            sc = sc.with_changes(list(base.items()))
+        else:
+            sc = self._base_scenario()
+        for k, v in axes.items():
             sc = sc.set(k, v, f"study '{self.name}' run {index}: axis {k}")
         return sc
 
@@ -303,6 +348,12 @@ class StudyStore:
     def __enter__(self):
         from .io import write_json, write_text
 
+        try:  # a folder of the user's that is not a store is never written into
+            foreign = self.path.is_dir() and not (self.path / "study.json").is_file() and any(self.path.iterdir())
+        except OSError as exc:
+            raise ToolkitError(f"cannot open the study store {self.path}: {exc.strerror}") from None
+        if foreign:
+            raise ToolkitError(f"{self.path} is not empty and not a study store: use a new or empty folder for --out")
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             (self.path / "chunks").mkdir(exist_ok=True)
@@ -352,15 +403,39 @@ class StudyStore:
         return self.path / "chunks" / f"chunk-{c:06d}.parquet"
 
     def missing(self) -> list[int]:
-        return [c for c in range(len(self.chunks())) if not self.chunk_file(c).is_file()]
+        """The chunks still to run; a chunk file that is there but unreadable is refused now, before
+        any work (delete it to have it run again)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        out = []
+        for c in range(len(self.chunks())):
+            f = self.chunk_file(c)
+            if not f.is_file():
+                out.append(c)
+                continue
+            try:
+                pq.read_metadata(f)
+            except (OSError, pa.ArrowException) as exc:
+                raise ToolkitError(f"{f} is not a readable chunk ({exc}); delete it to run it again") from None
+        return out
 
     def write_chunk(self, c: int, rows: list[dict]) -> None:
+        """Write chunk c atomically. Every chunk has the same columns and types (a metric that no run
+        of the chunk has, e.g. no first violation, is a float64 column of nulls, not a null-typed one),
+        so that any Parquet reader reads the folder as one table."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         from .io import atomic_write
+        from .study_engine import METRIC_NAMES
 
+        cols = [f"{m}_{i}" for m in METRIC_NAMES for i in (1, 2)]
+        rows = [{**dict.fromkeys(cols), **r} for r in rows]
         table = pa.Table.from_pylist(rows)
+        for i, f in enumerate(table.schema):
+            if pa.types.is_null(f.type):
+                table = table.set_column(i, pa.field(f.name, pa.float64()), table.column(i).cast(pa.float64()))
         atomic_write(self.chunk_file(c), lambda tmp: pq.write_table(table, tmp))
 
 
@@ -480,6 +555,7 @@ def run_study(
                         host="127.0.0.1",
                         dashboard_address=None,
                         scheduler_port=0,
+                        silence_logs=logging.ERROR,  # the workers' warnings on Ctrl-C are not the user's line
                         env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
                     )
                     client = Client(cluster)

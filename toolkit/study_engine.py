@@ -19,6 +19,7 @@ import numpy as np
 from .errors import InputError
 from .friction import LuGre, LuGreParams
 from .scenario import Scenario
+from .simulate import MAX_STEPS
 from .spec import plain
 
 __all__ = ["group_key", "batch_inputs", "run_scenarios", "METRIC_NAMES"]
@@ -192,6 +193,11 @@ def batch_inputs(scenarios: list[Scenario]):
         rows["dist_constant"].append(plain(d.constant))
         rows["dist_amplitude"].append(plain(d.amplitude))
         rows["dist_frequency"].append(plain(d.frequency))
+        if float(sc.duration) / float(sc.period) > MAX_STEPS:
+            raise InputError(
+                f"{float(sc.duration):g} s at {float(sc.period):g} s is more than the limit of "
+                f"{MAX_STEPS:.0e} steps per run"
+            )
         rows["period"].append(float(sc.period))
         rows["duration"].append(float(sc.duration))
         rows["q0"].append(plain(sc.initial.q))
