@@ -4,14 +4,16 @@ hundred ms at start-up) ends with status 130 and one line, not a traceback; then
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
 
 def main() -> int:
-    def early(signum, frame):
-        sys.stderr.write("scorbot: interrupted (Ctrl-C) while starting\n")
-        raise SystemExit(128 + signum)
+    def early(signum, frame):  # nothing is written yet: leave at once (an exception here would
+        # surface inside the import machinery's own callbacks as "Exception ignored")
+        os.write(2, b"scorbot: interrupted (Ctrl-C) while starting\n")
+        os._exit(128 + signum)
 
     signal.signal(signal.SIGINT, early)
     from .cli import main as cli_main  # the imports a Ctrl-C could hit
