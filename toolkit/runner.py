@@ -168,6 +168,22 @@ def _urdf_inertia(inertial) -> pin.Inertia:
     return pin.Inertia(m, xyz, R @ Ic @ R.T)
 
 
+def lugre_params(fr) -> LuGreParams:
+    """The LuGre parameters of a scenario's ``plant.friction`` with ``plant.friction.scale`` applied:
+    every torque parameter (Fs, Fc, sigma0, sigma1, sigma2) times the scale, the Stribeck velocity
+    kept; one place for both the reference path and the batch kernels (toolkit.study_engine)."""
+    f = float(fr.scale)
+    params = {k: getattr(fr, k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")}
+    if f != 1.0:
+        params = {
+            k: v
+            if k == "vs"
+            else tuple(Param(p.value * f, p.unit, f"{p.source}; x {f:g} (plant.friction.scale)") for p in v)
+            for k, v in params.items()
+        }
+    return LuGreParams(**params)
+
+
 def rule_grid(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     """The configurations [rad] over which :func:`auto_substeps` looks for the lightest inertia:
     7 x 37 points over the joint range (a full turn for a joint with no range given)."""
@@ -226,16 +242,7 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
     fr = scenario.plant.friction
     friction = None
     if fr.model.value == "lugre":
-        f = float(fr.scale)
-        params = {k: getattr(fr, k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")}
-        if f != 1.0:  # a torque scale: every torque parameter times f, the Stribeck velocity kept
-            params = {
-                k: v
-                if k == "vs"
-                else tuple(Param(p.value * f, p.unit, f"{p.source}; x {f:g} (plant.friction.scale)") for p in v)
-                for k, v in params.items()
-            }
-        friction = LuGre(LuGreParams(**params))
+        friction = LuGre(lugre_params(fr))
     period, duration = float(scenario.period), float(scenario.duration)
     integ = scenario.plant.integrator
     if integ.substeps is None:

@@ -93,12 +93,12 @@ def simulate(
     ql, dql, zl = q.tolist(), dq.tolist(), z.tolist()
     wall0 = time.perf_counter()
     k = 0
+    numpy_errors = np.seterr(all="ignore")  # a non-finite torque is caught below, not warned about per step
     try:
         for k in range(K):
             tk = t[k]
             try:
-                with np.errstate(all="ignore"):
-                    u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
+                u, sig = control(tk, Q[k], DQ[k], q_des[k], dq_des[k], ddq_des[k])
             except ControllerStop as exc:
                 stop_reason, done = str(exc), k
                 break
@@ -132,6 +132,8 @@ def simulate(
                 progress(k + 1, K)
     except KeyboardInterrupt:
         stop_reason, done = f"interrupted at t = {t[k]:.6g} s", k
+    finally:
+        np.seterr(**numpy_errors)
     wall = time.perf_counter() - wall0
     cut = done  # samples 0..cut are valid states, u[0..cut-1] valid torques
     meta = run_meta(

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, fields, is_dataclass
 from .errors import InputError
 from .params import Param
 
-__all__ = ["leaf", "LeafInfo", "set_key", "get_key", "to_dict", "from_dict", "keys", "joint", "scalar", "plain"]
+__all__ = ["leaf", "LeafInfo", "set_key", "to_dict", "from_dict", "keys", "joint", "plain"]
 
 N_JOINTS = 2
 USER = "choice: user (--set {key})"
@@ -66,10 +66,6 @@ def joint(values, unit, source) -> tuple[Param, ...]:
     if isinstance(values, (int, float)):
         values = (values,) * N_JOINTS
     return tuple(Param(float(v), unit, source) for v in values)
-
-
-def scalar(value, unit, source) -> Param:
-    return Param(value, unit, source)
 
 
 def plain(value):
@@ -134,7 +130,7 @@ def make_leaf(key: str, info: LeafInfo, raw, source: str):
     if raw is None or (isinstance(raw, str) and raw.lower() in ("none", "null", "auto") and info.kind != "str"):
         if not info.optional:
             raise InputError(f"{key} cannot be left unset")
-        return None if info.kind != "joint" else None
+        return None
     if info.kind == "joint":
         if isinstance(raw, str) and raw.strip().startswith("["):
             import json
@@ -169,16 +165,6 @@ def make_leaf(key: str, info: LeafInfo, raw, source: str):
             raise InputError(f"{key} must be one of {opts}, got {raw!r}")
         return Param(raw, info.unit, source)
     raise AssertionError(info.kind)
-
-
-def get_key(obj, key: str):
-    """The value at a dotted key."""
-    cur = obj
-    for part in key.split("."):
-        if not is_dataclass(cur) or part not in _field_names(cur):
-            raise InputError(f"unknown key '{key}'")
-        cur = getattr(cur, part)
-    return cur
 
 
 def set_key(obj, key: str, raw, source: str | None = None, prefix: str = ""):

@@ -17,7 +17,7 @@ from collections import defaultdict
 import numpy as np
 
 from .errors import InputError
-from .friction import LuGre, LuGreParams
+from .friction import LuGre
 from .scenario import Scenario
 from .simulate import MAX_STEPS
 from .spec import plain
@@ -151,7 +151,7 @@ def _lambda_min(sc: Scenario, pl) -> float:
 
 def batch_inputs(scenarios: list[Scenario]):
     """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`)."""
-    from .runner import auto_substeps, substeps_for
+    from .runner import auto_substeps, lugre_params, substeps_for
 
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
@@ -167,9 +167,9 @@ def batch_inputs(scenarios: list[Scenario]):
         rows["gravity_compensation"].append(1.0 if sc.plant.gravity_compensation.value else 0.0)
         fr = sc.plant.friction
         on = fr.model.value == "lugre"
-        f = float(fr.scale)
         rows["friction"].append(1.0 if on else 0.0)
-        lug = {k: np.array(plain(getattr(fr, k)), dtype=float) * (1.0 if k == "vs" else f) for k in _FRICTION}
+        lp = lugre_params(fr)
+        lug = {k: lp.array(k) for k in _FRICTION}
         for k, v in lug.items():
             rows[k].append(v)
         integ = sc.plant.integrator
@@ -180,10 +180,7 @@ def batch_inputs(scenarios: list[Scenario]):
         elif pl is not None:
             n_sub = substeps_for(_lambda_min(sc, pl), lug["sigma0"], lug["sigma1"], lug["sigma2"], float(sc.period))[0]
         else:
-            from .params import Param
-
-            friction = LuGre(LuGreParams(**{k: tuple(Param(float(x), "", "") for x in v) for k, v in lug.items()}))
-            n_sub = auto_substeps(_base(sc)[0], friction, float(sc.period))[0]
+            n_sub = auto_substeps(_base(sc)[0], LuGre(lp), float(sc.period))[0]
         rows["substeps"].append(n_sub)
         rows["refine"].append(int(integ.refine.value))
         rows["v_small"].append(float(integ.v_small))
