@@ -9,9 +9,12 @@ another, ``simulate(Plant(robot, LuGre), BSMC)``), and do they keep the referenc
    ``--threads`` threads (median of ``--repeat``); wall time of the reference path measured on
    ``--ref-runs`` of those runs and extrapolated to all of them (stated as such); the ratio.
    Issue bar: <= 5 s wall, >= 100x the reference path.
-2. One run: the paper's 10 s BSMC run on the kernel (one thread) against real time (bar >= 1000x),
-   its max |q - q_python| [rad] (bar 1e-12), and max |q - q_Radau| over the first
-   ``--radau-seconds`` (the held torques replayed by scipy's Radau, rtol 1e-10; bar 1e-6 rad).
+2. One run: ``run(paper_scenario("bsmc"), engine="kernels")`` end to end (scenario to full
+   record, one thread; median of ``--single-repeat``) against real time (bar >= 1000x), with the
+   share of the simulate_batch call (parameters, kernel, traces); its max |q - q_ref| [rad]
+   against the reference path ``run(scenario)`` (bar 1e-12), and max |q - q_Radau| over the
+   first ``--radau-seconds`` (the record's held torques replayed by scipy's Radau, rtol 1e-10;
+   bar 1e-6 rad).
 3. Scaling 1e2 .. 1e4 runs (1e5 with ``--with-1e5``), each in a fresh process: wall time, time
    per run, peak resident memory (resource.getrusage ru_maxrss; dominated by the imports) and the
    batch's own peak allocation (tracemalloc, numpy buffers).
@@ -33,7 +36,6 @@ import sys
 import time
 import tracemalloc
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -103,7 +105,9 @@ def _scale_child(n: int, threads: int) -> None:
     )
 
 
-def run(runs=1000, threads=2, repeat=3, ref_runs=3, scaling=(100, 1000, 10000), radau_seconds=2.0) -> dict:
+def run(
+    runs=1000, threads=2, repeat=3, ref_runs=3, scaling=(100, 1000, 10000), radau_seconds=2.0, single_repeat=31
+) -> dict:
     from toolkit.batch import batch_structure, get_threads, simulate_batch
 
     out: dict = {"machine": {"cpus": os.cpu_count(), "numba_threads_max": None}, "notes": []}
@@ -158,24 +162,40 @@ def run(runs=1000, threads=2, repeat=3, ref_runs=3, scaling=(100, 1000, 10000), 
         f"reference path time measured on {ref_runs} runs of the study and extrapolated linearly to {runs}"
     )
 
-    # 2. one run
-    singles, single_cpu = [], []
-    for _ in range(5):
+    # 2. one run: run(scenario, engine="kernels") end to end (the bar), the kernel alone, and the
+    #    reference path run(scenario) (Pinocchio's ABA) for the deviation
+    from toolkit.runner import run as run_scenario
+    from toolkit.scenario import paper_scenario
+
+    sc = paper_scenario("bsmc")
+    rec = run_scenario(sc, engine="kernels")  # warm: model cache, kernels loaded
+    singles, single_cpu, batch = [], [], []
+    for _ in range(single_repeat):
         c0 = time.process_time()
         t0 = time.perf_counter()
-        one = simulate_batch(st, {}, "bsmc", "printed", threads=1, traces=1)
+        rec = run_scenario(sc, engine="kernels")
         singles.append(time.perf_counter() - t0)
         single_cpu.append(time.process_time() - c0)
-    py = simulate_batch(st, {}, "bsmc", "printed", engine="python", traces=1)
-    dev = float(np.nanmax(np.abs(one.traces.q - py.traces.q)))
+        batch.append(float(rec.meta["wall_time"]))  # simulate_batch: params, kernel, traces
+    t0 = time.perf_counter()
+    py = run_scenario(sc)
+    py_wall = time.perf_counter() - t0
+    dev = float(np.abs(rec.q - py.q).max())
+    wall = statistics.median(singles)
     single = {
-        "wall_s_median": statistics.median(singles),
-        "real_time_factor": 10.0 / statistics.median(singles),
+        "what": "run(paper_scenario('bsmc'), engine='kernels'), 10 s at 1 kHz, a full record (every sample)",
+        "repeat": single_repeat,
+        "wall_s_median": wall,
+        "wall_s_quartiles": [float(x) for x in np.percentile(singles, [25, 75])],
+        "real_time_factor": 10.0 / wall,
         "cpu_s_median": statistics.median(single_cpu),
         "real_time_factor_cpu": 10.0 / statistics.median(single_cpu),
-        "python_wall_s": py.wall_time,
-        "max_abs_q_minus_python_rad": dev,
-        "bar": ">= 1000x real time, 1e-12 rad to the Python path, 1e-6 rad to a stiff reference",
+        "batch_call_s_median": statistics.median(batch),
+        "batch_call_real_time_factor": 10.0 / statistics.median(batch),
+        "outside_batch_call_s_median": statistics.median(np.subtract(singles, batch)),
+        "reference_path_wall_s": py_wall,
+        "max_abs_q_minus_reference_path_rad": dev,
+        "bar": ">= 1000x real time end to end, 1e-12 rad to the reference path, 1e-6 rad to a stiff reference",
     }
     if radau_seconds > 0:
         from toolkit import load_model
@@ -184,15 +204,14 @@ def run(runs=1000, threads=2, repeat=3, ref_runs=3, scaling=(100, 1000, 10000), 
         from toolkit.reference_integrator import replay_reference
 
         K = int(round(radau_seconds / 1e-3))
-        tr = one.traces
-        rec = SimpleNamespace(
-            steps=K, t=tr.t[0, : K + 1], q=tr.q[0], dq=tr.dq[0], z=tr.z[0], u=tr.u[0], tau_dist=tr.tau_dist[0]
-        )
         t0 = time.perf_counter()
         X = replay_reference(Plant(load_model(geometry=False), LuGre()), rec, steps=K)
         single["radau_seconds"] = radau_seconds
         single["radau_wall_s"] = time.perf_counter() - t0
-        single["max_abs_q_minus_radau_rad"] = float(np.abs(X[:, :2] - tr.q[0, : K + 1]).max())
+        single["max_abs_q_minus_radau_rad"] = float(np.abs(X[:, :2] - rec.q[: K + 1]).max())
+    single["meets_bar"] = bool(
+        single["real_time_factor"] >= 1000.0 and dev <= 1e-12 and single.get("max_abs_q_minus_radau_rad", 0.0) <= 1e-6
+    )
     out["single_run"] = single
 
     # 3. scaling, each point in a fresh process (clean peak memory)
@@ -214,6 +233,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--ref-runs", type=int, default=3)
     ap.add_argument("--radau-seconds", type=float, default=2.0, help="0: skip the stiff reference")
+    ap.add_argument("--single-repeat", type=int, default=31, help="timed repeats of the one run")
     ap.add_argument("--scaling", default="100,1000,10000", help="comma-separated run counts")
     ap.add_argument("--with-1e5", action="store_true", help="add 100000 runs to the scaling")
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"))
@@ -223,15 +243,17 @@ def main(argv=None) -> int:
         _scale_child(a._scale_child, a.threads)
         return 0
     scaling = [int(x) for x in a.scaling.split(",") if x] + ([100000] if a.with_1e5 else [])
-    out = run(a.runs, a.threads, a.repeat, a.ref_runs, scaling, a.radau_seconds)
+    out = run(a.runs, a.threads, a.repeat, a.ref_runs, scaling, a.radau_seconds, a.single_repeat)
     path = write_json(Path(a.out) / "study.json", out)
     s, o = out["study"], out["single_run"]
     print(
         f"{s['runs']} BSMC runs x 10 s: {s['wall_s_median']:.2f} s on {s['threads_used']} threads "
         f"({s['cpu_s_median']:.2f} s CPU, load {s['load_average_1min_before']:.1f}) "
         f"(reference path ~{s['reference_s_extrapolated']:.0f} s, extrapolated: {s['speedup']:.0f}x); "
-        f"one run {o['wall_s_median'] * 1e3:.1f} ms ({o['real_time_factor']:.0f}x real time, "
-        f"{o['max_abs_q_minus_python_rad']:.1e} rad from the Python path)"
+        f"one run(scenario, engine='kernels') {o['wall_s_median'] * 1e3:.2f} ms ({o['real_time_factor']:.0f}x real "
+        f"time; simulate_batch {o['batch_call_s_median'] * 1e3:.2f} ms of it), "
+        f"{o['max_abs_q_minus_reference_path_rad']:.1e} rad from the reference path, "
+        f"{o.get('max_abs_q_minus_radau_rad', float('nan')):.1e} rad from Radau"
     )
     for pt in out["scaling"]:
         print(

@@ -78,6 +78,11 @@ def _compare(a, b, what):
         np.testing.assert_allclose(
             a.metrics[name], b.metrics[name], rtol=M_RTOL, atol=1e-14, equal_nan=True, err_msg=f"{what}: {name}"
         )
+    for name in ("q_des", "dq_des", "ddq_des", "rho"):  # the reference and the funnel (eq. 8): no state in them
+        np.testing.assert_allclose(
+            getattr(a.traces, name), getattr(b.traces, name), rtol=1e-14, atol=1e-15, equal_nan=True,
+            err_msg=f"{what}: traced {name}",
+        )  # fmt: skip
     return worst
 
 

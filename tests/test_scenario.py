@@ -222,7 +222,11 @@ def test_kernel_engine_record_equals_the_reference_path(name):
     for key in ("q", "dq", "z"):
         assert_allclose(b.__dict__[key], a.__dict__[key], rtol=0, atol=1e-12, err_msg=key)
     assert_allclose(b.u, a.u, rtol=1e-9, atol=1e-9, err_msg="u [N m]")
+    for key in ("t", "q_des", "dq_des", "ddq_des", "tau_dist"):
+        assert_allclose(b.__dict__[key], a.__dict__[key], rtol=1e-14, atol=1e-15, err_msg=key)
     assert set(a.signals) == set(b.signals)
+    for key in set(a.signals) & {"e", "xi", "rho"}:  # from the states and the funnel: to the states' 1e-12 rad
+        assert_allclose(b.signals[key], a.signals[key], rtol=0, atol=1e-11, err_msg=key)
     assert b.meta["scenario"] == a.meta["scenario"]
 
 

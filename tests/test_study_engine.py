@@ -17,6 +17,7 @@ CHANGES = [
      "plant.disturbance.frequency=[0.7,1.3]", "period=0.002", "initial.dq=[0.05,0]"],
     ["plant.gravity=0", "plant.friction.model=none", "reference.amplitude=[0.05,0.15]"],
     ["plant.gravity_compensation=true", "funnel.rho_ss=[0.01,0.008]", "plant.friction.sigma2=[5,6]"],
+    ["funnel.alpha=[0.8,1.6]", "plant.disturbance.amplitude=[0,1.5]", "plant.disturbance.frequency=[3,2]"],
 ]  # fmt: skip
 CASES = [(name, v) for name, law in sorted(LAWS.items()) for v in (law.variants or (None,))]
 
@@ -49,6 +50,15 @@ def test_batch_of_scenarios_equals_single_runs(name, variant):
             du = np.nanmax(np.abs(res.traces.u[i, :K] - rec.u)) if K else 0.0
             assert du <= 1e-8 * max(1.0, np.abs(rec.u).max()), f"{sc.name} {CHANGES[i]}: |u - u_run| = {du:.3g} N m"
         assert rows[i][0] == rec.complete
+        for nm in ("q_des", "dq_des", "ddq_des"):  # traced by the kernel (a full record needs no recomputation)
+            ref = getattr(rec, nm)
+            got = getattr(res.traces, nm)[i, : K + 1]
+            assert np.abs(got - ref).max() <= 1e-14 * max(1.0, np.abs(ref).max()), f"{sc.name} {CHANGES[i]}: {nm}"
+        if "rho" in rec.signals:
+            got, ref = res.traces.rho[i, :K], rec.signals["rho"]
+            assert np.abs(got - ref).max() <= 1e-15, f"{sc.name} {CHANGES[i]}: rho [rad]"
+        d_ref = rec.tau_dist
+        assert np.abs(res.traces.tau_dist[i, :K] - d_ref).max() <= 1e-14 * max(1.0, np.abs(d_ref).max()), "F_d"
 
 
 @pytest.mark.parametrize("name,variant", CASES)

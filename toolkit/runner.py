@@ -186,11 +186,14 @@ def lugre_params(fr) -> LuGreParams:
 
 def rule_grid(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     """The configurations [rad] over which :func:`auto_substeps` looks for the lightest inertia:
-    7 x 37 points over the joint range (a full turn for a joint with no range given)."""
+    37 points of q2 over its range (a full turn for a joint with no range given), at one q1 (the
+    middle of its range). M(q) of a fixed-base chain does not depend on the first joint's angle:
+    turning joint 1 moves everything after it rigidly about a fixed axis, which leaves the kinetic
+    energy unchanged (tests/test_runner_rule.py checks it against Pinocchio on a 7-point q1 grid)."""
     ranged = np.isfinite(robot.lower) & np.isfinite(robot.upper) & (robot.upper > robot.lower)
     lo = np.where(ranged, robot.lower, -np.pi)
     hi = np.where(ranged, robot.upper, np.pi)
-    return np.linspace(lo[0], hi[0], 7), np.linspace(lo[1], hi[1], 37)
+    return np.array([0.5 * (lo[0] + hi[0])]), np.linspace(lo[1], hi[1], 37)
 
 
 def substeps_for(lam: float, s0, s1, s2, period: float) -> tuple[int, float]:

@@ -138,7 +138,7 @@ _grids: dict = {}
 
 def _lambda_min(sc: Scenario, pl) -> float:
     """The lightest inertia [kg m^2] over the substep rule's configurations (toolkit.runner.rule_grid),
-    from the closed form (M of a planar 2R does not depend on q1; the grid is kept as the rule's)."""
+    from the closed form."""
     from .runner import rule_grid
 
     robot, _, _ = _base(sc)

@@ -84,10 +84,11 @@ NOUT = 2 * len(OUT_FIELDS) + 1  # per joint pairs, then stop_time
 (_OXI, _OVF, _OFV, _ORMS, _OXW, _OU, _OTV, _OHF, _ODU, _OW, _OSG) = (2 * i for i in range(len(OUT_FIELDS)))
 _OSTOP = 2 * len(OUT_FIELDS)
 OUT_INT = ("stop_step", "stop_code", "steps", "refined_steps")
-# trace channels: states (q, dq, z) at samples; per step (u, F_d, s, F_hat, W_norm, sigma_hat, aux);
-# aux: V of BSMC (0.5 s^2 / (1 - xi^2)) and of logblf, ds_target of the known model
-TRACE_STATE = ("q", "dq", "z")
-TRACE_STEP = ("u", "tau_dist", "s", "F_hat", "W_norm", "sigma_hat", "aux")
+# trace channels (two per name): at samples (q, dq, z, q_des, dq_des, ddq_des); per step (u, F_d, s,
+# F_hat, W_norm, sigma_hat, aux, rho); aux: V of BSMC (0.5 s^2 / (1 - xi^2)) and of logblf, ds_target
+# of the known model
+TRACE_STATE = ("q", "dq", "z", "q_des", "dq_des", "ddq_des")
+TRACE_STEP = ("u", "tau_dist", "s", "F_hat", "W_norm", "sigma_hat", "aux", "rho")
 
 
 # =========================================================================================================
@@ -156,6 +157,13 @@ def _sgn(x):
 def _sig(x, a):
     """|x|^a sign(x)."""
     return abs(x) ** a * _sgn(x)
+
+
+@njit(cache=True, inline="always")
+def _trace_reference(trx, row, j, qd, dqd, ddqd):
+    """q_d, q_d', q_d'' of the sample into state channels 6-11 of trace row ``row``, slot j."""
+    trx[row, j, 6], trx[row, j, 7], trx[row, j, 8] = qd[0], qd[1], dqd[0]
+    trx[row, j, 9], trx[row, j, 10], trx[row, j, 11] = dqd[1], ddqd[0], ddqd[1]
 
 
 # =========================================================================================================
@@ -238,8 +246,12 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
     sv = np.zeros(2)
     Fh = np.zeros(2)
     aux = np.zeros(2)
+    same_alpha = P[r, _AL] == P[r, _AL + 1]  # one exp for both joints' funnels (the same number)
+    dist_sin0 = P[r, _DA] != 0.0  # no sin for a joint with no sinusoidal disturbance (0 sin = 0)
+    dist_sin1 = P[r, _DA + 1] != 0.0
     for k in range(Kr + 1):
         tk = k * T
+        ex = 0.0
         for i in range(2):
             A, w = P[r, _RA + i], P[r, _RW + i]
             sn, cs = math.sin(w * tk), math.cos(w * tk)
@@ -247,7 +259,8 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
             dqd[i] = A * w * cs
             ddqd[i] = -A * (w * w) * sn
             r0, rs, al = P[r, _R0 + i], P[r, _RSS + i], P[r, _AL + i]
-            ex = math.exp(-al * tk)
+            if i == 0 or not same_alpha:
+                ex = math.exp(-al * tk)
             rho[i] = (r0 - rs) * ex + rs
             drho[i] = -al * (r0 - rs) * ex
             ddrho[i] = al * al * (r0 - rs) * ex
@@ -409,8 +422,11 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
             break
         if adaptive and every > 0 and k % every == 0:
             _norms(W, sg, has_sigma, W_fin, s_fin)
-        d0 = P[r, _DC] + P[r, _DA] * math.sin(2.0 * math.pi * P[r, _DF] * tk)
-        d1 = P[r, _DC + 1] + P[r, _DA + 1] * math.sin(2.0 * math.pi * P[r, _DF + 1] * tk)
+        d0, d1 = P[r, _DC], P[r, _DC + 1]
+        if dist_sin0:
+            d0 = d0 + P[r, _DA] * math.sin(2.0 * math.pi * P[r, _DF] * tk)
+        if dist_sin1:
+            d1 = d1 + P[r, _DA + 1] * math.sin(2.0 * math.pi * P[r, _DF + 1] * tk)
         # ---- metrics of u -------------------------------------------------------------------------------
         for i in range(2):
             ui = u[i]
@@ -442,6 +458,8 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
             j = k // every
             trx[tr_row, j, 0], trx[tr_row, j, 1], trx[tr_row, j, 2] = q0, q1, v0
             trx[tr_row, j, 3], trx[tr_row, j, 4], trx[tr_row, j, 5] = v1, z0, z1
+            _trace_reference(trx, tr_row, j, qd, dqd, ddqd)
+            trs[tr_row, j, 14], trs[tr_row, j, 15] = rho[0], rho[1]
             trs[tr_row, j, 0], trs[tr_row, j, 1], trs[tr_row, j, 2], trs[tr_row, j, 3] = u[0], u[1], d0, d1
             trs[tr_row, j, 4], trs[tr_row, j, 5], trs[tr_row, j, 6], trs[tr_row, j, 7] = sv[0], sv[1], Fh[0], Fh[1]
             trs[tr_row, j, 8], trs[tr_row, j, 9] = W_fin[0], W_fin[1]
@@ -455,10 +473,11 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
         if not math.isfinite(q0 + q1 + v0 + v1 + z0 + z1):
             code, cut = STOP_STATE, k
             break
-    if every > 0 and cut % every == 0 and code != STOP_STATE:  # the state at the last sample
+    if every > 0 and cut % every == 0 and code != STOP_STATE:  # the last sample (a failed step's is stored)
         j = cut // every
         trx[tr_row, j, 0], trx[tr_row, j, 1], trx[tr_row, j, 2] = q0, q1, v0
         trx[tr_row, j, 3], trx[tr_row, j, 4], trx[tr_row, j, 5] = v1, z0, z1
+        _trace_reference(trx, tr_row, j, qd, dqd, ddqd)
     if adaptive and cut > 0:  # the estimates of the last control sample (those used at step cut - 1)
         _norms(W, sg, has_sigma, W_fin, s_fin)
     n_samples = cut + 1

@@ -312,10 +312,11 @@ def _centres(grid: int):
 
 def _alloc_traces(N, full, every, tidx):
     R = int((tidx >= 0).sum())
+    nx, ns = 2 * len(kr.TRACE_STATE), 2 * len(kr.TRACE_STEP)
     if every == 0 or R == 0:
-        return np.zeros((1, 1, 6)), np.zeros((1, 1, 14)), 0
+        return np.zeros((1, 1, nx)), np.zeros((1, 1, ns)), 0
     J = int(full["K"].max()) // every + 1
-    return np.full((R, J, 6), np.nan), np.full((R, J, 14), np.nan), J
+    return np.full((R, J, nx), np.nan), np.full((R, J, ns), np.nan), J
 
 
 def _traces(every, tidx, trx, trs, full):
@@ -325,9 +326,9 @@ def _traces(every, tidx, trx, trs, full):
     J = trx.shape[1]
     t = (np.arange(J)[None, :] * every) * full["period"][runs, None]
     t = np.where(np.arange(J)[None, :] * every <= full["K"][runs, None], t, np.nan)
-    names = ("u", "tau_dist", "s", "F_hat", "W_norm", "sigma_hat", "aux")
-    step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(names)}
-    return BatchTraces(every, runs, t, trx[:, :, 0:2], trx[:, :, 2:4], trx[:, :, 4:6], **step)
+    at = {nm: trx[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(kr.TRACE_STATE)}
+    step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(kr.TRACE_STEP)}
+    return BatchTraces(every, runs, t, **at, **step)
 
 
 def _result(law, v, engine, outf, outi, wall, threads, traces, full=None):
@@ -421,20 +422,22 @@ def _run_python(structure, full, law, v, N, every, tidx):
         for j, name in enumerate(kr.OUT_FIELDS):
             outf[i, 2 * j : 2 * j + 2] = met[name]
         if every and tidx[i] >= 0:
-            _fill_trace(trx, trs, tidx[i], every, rec, law)
+            _fill_trace(trx, trs, tidx[i], every, rec, row)
     wall = time.perf_counter() - t0
     return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full), full)
 
 
-def _fill_trace(trx, trs, r, every, rec, law):
+def _fill_trace(trx, trs, r, every, rec, row):
+    """Row r of the traces from a reference-path record; rho(t_k) [rad] from the run's funnel (eq. 8)."""
     ns = len(rec.t)
     js = np.arange(0, ns, every)
-    trx[r, : len(js), 0:2] = rec.q[js]
-    trx[r, : len(js), 2:4] = rec.dq[js]
-    trx[r, : len(js), 4:6] = rec.z[js]
+    for i, nm in enumerate(kr.TRACE_STATE):
+        trx[r, : len(js), 2 * i : 2 * i + 2] = getattr(rec, nm)[js]
     ks = np.arange(0, len(rec.u), every)
     trs[r, : len(ks), 0:2] = rec.u[ks]
     trs[r, : len(ks), 2:4] = rec.tau_dist[ks]
+    r0, rs, al = (np.asarray(row[k], dtype=float) for k in ("rho_0", "rho_ss", "alpha"))
+    trs[r, : len(ks), 14:16] = (r0 - rs) * np.exp(-al * rec.t[ks, None]) + rs
     sig = rec.signals
     for col, names in ((4, ("s", "z2")), (6, ("F_hat",)), (8, ("W_norm",)), (10, ("sigma_hat",)),
                        (12, ("ds_target", "V"))):  # fmt: skip

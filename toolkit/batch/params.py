@@ -151,11 +151,14 @@ def broadcast(name: str, value, n: int) -> np.ndarray:
     shape = (n,) if info.kind == "scalar" else (n, 2)
     if info.kind != "scalar" and a.ndim == 1 and a.shape[0] == n and n != 2:
         a = a[:, None]  # one value per run, the same on both joints ((2,) stays per joint)
-    try:
-        out = np.broadcast_to(a, shape).astype(float, copy=True)
-    except ValueError:
-        raise InputError(f"batch parameter {name!r} must broadcast to {shape}, got shape {a.shape}") from None
-    if not np.all(np.isfinite(out)):
+    if a.shape == shape:
+        out = a.copy()
+    else:
+        try:
+            out = np.broadcast_to(a, shape).astype(float, copy=True)
+        except ValueError:
+            raise InputError(f"batch parameter {name!r} must broadcast to {shape}, got shape {a.shape}") from None
+    if not np.isfinite(out).all():
         raise InputError(f"batch parameter {name!r} has non-finite entries")
     return out
 

@@ -28,9 +28,10 @@ STOP_REASONS = {
 class BatchTraces:
     """Every ``every``-th sample of the traced runs ``runs`` (R,), J = K_max // every + 1 slots,
     NaN where a run has no such sample. t: (R, J) [s]. States at t_j: q (R, J, 2) [rad], dq
-    [rad/s], z [rad]. Values held on [t_j, t_j + T) (steps j * every < K): u [N m], tau_dist [N m],
-    s (the law's surface: s, S, or z2 of logblf), F_hat [rad/s^2], W_norm [1], sigma_hat, aux
-    (known model: ds_target; logblf: V), each (R, J, 2)."""
+    [rad/s], z [rad], and the reference q_des [rad], dq_des [rad/s], ddq_des [rad/s^2]. Values
+    held on [t_j, t_j + T) (steps j * every < K): u [N m], tau_dist [N m], s (the law's surface: s,
+    S, or z2 of logblf), F_hat [rad/s^2], W_norm [1], sigma_hat, aux (BSMC and logblf: V; known
+    model: ds_target), rho [rad] (the funnel of eq. 8 at t_j), each (R, J, 2)."""
 
     every: int
     runs: np.ndarray
@@ -38,6 +39,9 @@ class BatchTraces:
     q: np.ndarray
     dq: np.ndarray
     z: np.ndarray
+    q_des: np.ndarray
+    dq_des: np.ndarray
+    ddq_des: np.ndarray
     u: np.ndarray
     tau_dist: np.ndarray
     s: np.ndarray
@@ -45,11 +49,11 @@ class BatchTraces:
     W_norm: np.ndarray
     sigma_hat: np.ndarray
     aux: np.ndarray
+    rho: np.ndarray
 
     @property
     def nbytes(self) -> int:
-        return sum(getattr(self, f).nbytes for f in ("t", "q", "dq", "z", "u", "tau_dist", "s", "F_hat", "W_norm",
-                                                      "sigma_hat", "aux"))  # fmt: skip
+        return sum(getattr(self, f).nbytes for f in ("t", *kr.TRACE_STATE, *kr.TRACE_STEP))
 
 
 @dataclass(frozen=True)
@@ -94,14 +98,11 @@ class BatchResult:
             raise InputError(f"run {i} was not traced with traces=1 (pass traces=1, trace_runs=[{i}])")
         j = int(np.flatnonzero(tr.runs == i)[0])
         K = int(self.stop_step[i])
-        p = self.params
         t = tr.t[j, : K + 1]
-        A, w, c = (np.asarray(p[k][i], dtype=float)[None, :] for k in ("ref_amplitude", "ref_omega", "ref_offset"))
-        sn, cs = np.sin(w * t[:, None]), np.cos(w * t[:, None])
-        r0, rs, al = (np.asarray(p[k][i], dtype=float) for k in ("rho_0", "rho_ss", "alpha"))
-        rho = (r0 - rs) * np.exp(-al * t[:K, None]) + rs
+        rho = tr.rho[j, :K]
         q = tr.q[j, : K + 1]
-        e = q[:K] - (c + A * sn)[:K]
+        q_des = tr.q_des[j, : K + 1]
+        e = q[:K] - q_des[:K]
         from ..controllers import LAWS
 
         law = self.law
@@ -115,9 +116,9 @@ class BatchResult:
             "q": q,
             "dq": tr.dq[j, : K + 1],
             "z": tr.z[j, : K + 1],
-            "q_des": c + A * sn,
-            "dq_des": A * w * cs,
-            "ddq_des": -A * w**2 * sn,
+            "q_des": q_des,
+            "dq_des": tr.dq_des[j, : K + 1],
+            "ddq_des": tr.ddq_des[j, : K + 1],
             "u": tr.u[j, :K],
             "tau_dist": tr.tau_dist[j, :K],
             "signals": sig,
