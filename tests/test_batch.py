@@ -312,3 +312,22 @@ def test_ftsmc_10s_bounded_divergence(ftsmc_10s):
     assert d[:800].max() <= Q_TOL, d[:800].max()
     assert d.max() <= 1e-5, d.max()
     assert a.completed[0] and b.completed[0]
+
+
+def test_stage_angles_by_angle_addition_equal_libm():
+    """The plant kernel's RK4 stages 2-4 take cos, sin of q + d from those of q (_plant._turn): the
+    Taylor branch (|d| <= 0.1 rad) and the libm branch against cos, sin of q + d in extended
+    precision (numpy longdouble: q + d rounded to 64 bits, not 53), to 4e-16 (two roundings of the
+    inputs cos q, sin q and of the products)."""
+    import math
+
+    from toolkit.batch._plant import _turn
+
+    rng = np.random.default_rng(5)
+    qs = rng.uniform(-7, 7, 4000)
+    ds = np.concatenate([rng.uniform(-0.1, 0.1, 3000), rng.uniform(-3, 3, 1000)])
+    x = qs.astype(np.longdouble) + ds.astype(np.longdouble)
+    ref_c, ref_s = np.cos(x), np.sin(x)
+    got = np.array([_turn(math.cos(q), math.sin(q), d) for q, d in zip(qs, ds, strict=True)])
+    worst = float(max(np.abs(got[:, 0] - ref_c).max(), np.abs(got[:, 1] - ref_s).max()))
+    assert worst <= 4e-16, f"cos/sin of q + d by angle addition: worst {worst:.3g}"
