@@ -315,13 +315,13 @@ def test_ftsmc_10s_bounded_divergence(ftsmc_10s):
 
 
 def test_stage_angles_by_angle_addition_equal_libm():
-    """The plant kernel's RK4 stages 2-4 take cos, sin of q + d from those of q (_plant._turn): the
+    """The plant kernel's RK4 stages 2-4 take cos, sin of q + d from those of q (_kernels._turn): the
     Taylor branch (|d| <= 0.1 rad) and the libm branch against cos, sin of q + d in extended
     precision (numpy longdouble: q + d rounded to 64 bits, not 53), to 4e-16 (two roundings of the
     inputs cos q, sin q and of the products)."""
     import math
 
-    from toolkit.batch._plant import _turn
+    from toolkit.batch._kernels import _turn
 
     rng = np.random.default_rng(5)
     qs = rng.uniform(-7, 7, 4000)
@@ -331,3 +331,29 @@ def test_stage_angles_by_angle_addition_equal_libm():
     got = np.array([_turn(math.cos(q), math.sin(q), d) for q, d in zip(qs, ds, strict=True)])
     worst = float(max(np.abs(got[:, 0] - ref_c).max(), np.abs(got[:, 1] - ref_s).max()))
     assert worst <= 4e-16, f"cos/sin of q + d by angle addition: worst {worst:.3g}"
+
+
+def test_every_jitted_function_of_the_kernels_is_defined_in_their_file():
+    """numba's cache is keyed by the stamp of the compiled function's file, and a compiled function
+    carries the code of the jitted functions it calls: a jitted callee from another module would be
+    run stale from the cache after that module changed. So every dispatcher in toolkit.batch._kernels
+    must be defined there, and no other module of toolkit.batch may define one."""
+    import importlib
+    import pkgutil
+
+    from numba.core.registry import CPUDispatcher
+
+    import toolkit.batch as pkg
+
+    foreign, elsewhere = [], []
+    for info in pkgutil.iter_modules(pkg.__path__):
+        mod = importlib.import_module(f"toolkit.batch.{info.name}")
+        for name, obj in vars(mod).items():
+            if isinstance(obj, CPUDispatcher):
+                home = obj.py_func.__module__
+                if info.name == "_kernels" and home != mod.__name__:
+                    foreign.append(f"{name} (from {home})")
+                if info.name != "_kernels" and home == mod.__name__:
+                    elsewhere.append(f"{info.name}.{name}")
+    assert not foreign, f"jitted functions imported into the kernels' file: {foreign}"
+    assert not elsewhere, f"jitted functions defined outside toolkit.batch._kernels: {elsewhere}"

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from ..errors import InputError, ModelStructureError
 from . import _kernels as kr
-from ._plant import cf_eval
+from ._kernels import cf_eval
 from .params import (
     DEFAULT_DU_THRESHOLD,
     DEFAULT_HF_WINDOW,

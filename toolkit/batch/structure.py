@@ -12,7 +12,7 @@ import pinocchio as pin
 from ..closed_form import Planar2R, planar2r_from_model
 from ..errors import InputError, ModelStructureError, ToolkitError
 from ..model import RobotModel, load_model
-from ._plant import cf_derive, cf_eval
+from ._kernels import cf_derive, cf_eval
 from .reference import plane_basis
 
 __all__ = ["BatchStructure", "batch_structure", "check_closed_form", "CHECK_RTOL"]
