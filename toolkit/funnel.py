@@ -35,7 +35,11 @@ class Funnel:
     alpha: tuple = leaf((Param(4.0, "1/s", _EQ41),) * 2, "1/s", check="positive", doc="decay rate of eq. 8")
 
     def __post_init__(self):
-        r0, rs, a = self.arrays()
+        arrays = tuple(np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
+        for x in arrays:
+            x.setflags(write=False)
+        object.__setattr__(self, "_arrays", arrays)  # read once: __call__ runs at every control step
+        r0, rs, a = arrays
         if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(rs)) and np.all(np.isfinite(a))):
             raise InputError("funnel parameters must be finite")
         if np.any(rs <= 0) or np.any(r0 < rs) or np.any(a <= 0):
@@ -45,7 +49,8 @@ class Funnel:
             )
 
     def arrays(self):
-        return tuple(np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
+        """(rho_0 [rad], rho_ss [rad], alpha [1/s]) as read-only arrays (n,)."""
+        return self._arrays
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rho, rho', rho'') at t [s] (scalar -> (n,), array (K,) -> (K, n)) [rad, rad/s, rad/s^2]."""
