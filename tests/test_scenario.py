@@ -257,3 +257,16 @@ def test_a_plant_too_stiff_for_the_period_is_refused_not_run_forever(sets, needl
 def test_kernel_engine_keeps_the_step_cap(tmp_path):
     res = cli("simulate", "--engine", "kernels", "--set", "period=1e-9", "--set", "duration=0.1")
     assert res.returncode == 2 and "limit of 5e+07 steps" in res.stderr, res.stderr
+
+
+@pytest.mark.parametrize("name", ["bsmc", "logblf"])
+def test_kernel_engine_refuses_a_start_outside_the_funnel_as_the_reference_path(name):
+    """A start outside the funnel is refused (InputError, exit 2 on the command line) on both
+    engines with the same message, not run into a record that stopped at step 0."""
+    sc = paper_scenario(name).with_changes(["initial.q=[0.3,0.05]"])
+    msgs = []
+    for engine in ("pinocchio", "kernels"):
+        with pytest.raises(InputError) as exc:
+            run(sc, engine=engine)
+        msgs.append(str(exc.value))
+    assert msgs[0] == msgs[1] and "not inside the funnel" in msgs[0], msgs

@@ -343,6 +343,8 @@ def _run_kernels(scenario: Scenario, b: Built):
     structure, law, variant, params = batch_inputs([scenario])
     if structure.planar is None:
         raise InputError(f"engine 'kernels' needs a planar 2R model ({structure.reason}); use engine 'pinocchio'")
+    if hasattr(b.controller, "check_initial"):  # refused as the reference path refuses it (not a stopped run)
+        b.controller.check_initial(0.0, b.q0, b.reference(np.zeros(1))[0][0])
     t0 = time.perf_counter()
     res = simulate_batch(structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0)
     wall = time.perf_counter() - t0
