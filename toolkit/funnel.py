@@ -40,6 +40,8 @@ class Funnel:
             x.setflags(write=False)
         object.__setattr__(self, "_arrays", arrays)  # read once: __call__ runs at every control step
         r0, rs, a = arrays
+        d = r0 - rs  # the factors of rho, rho', rho'' (evaluated left to right as written in __call__)
+        object.__setattr__(self, "_factors", (d, -a * d, a * a * d))
         if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(rs)) and np.all(np.isfinite(a))):
             raise InputError("funnel parameters must be finite")
         if np.any(rs <= 0) or np.any(r0 < rs) or np.any(a <= 0):
@@ -54,10 +56,11 @@ class Funnel:
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rho, rho', rho'') at t [s] (scalar -> (n,), array (K,) -> (K, n)) [rad, rad/s, rad/s^2]."""
-        r0, rs, a = self.arrays()
+        _, rs, a = self._arrays
+        d, d1, d2 = self._factors  # r0 - rs, -a (r0 - rs), a^2 (r0 - rs)
         t = np.asarray(t, dtype=float)[..., None]
         ex = np.exp(-a * t)
-        return (r0 - rs) * ex + rs, -a * (r0 - rs) * ex, a * a * (r0 - rs) * ex
+        return d * ex + rs, d1 * ex, d2 * ex
 
     def as_dict(self) -> dict:
         return to_dict(self)
@@ -66,12 +69,15 @@ class Funnel:
 PAPER_FUNNEL = Funnel()
 
 
-def transform(e, de, rho, drho, ddrho, c):
-    """(xi, xi', s, Theta, Lambda) of eqs. 7, 9, 17, 18 (element-wise; any matching shapes)."""
+def transform(e, de, rho, drho, ddrho, c, lam: bool = True):
+    """(xi, xi', s, Theta, Lambda) of eqs. 7, 9, 17, 18 (element-wise; any matching shapes);
+    lam=False: Lambda is None (a law that does not use it saves its arithmetic)."""
     xi = e / rho
     dxi = (de - xi * drho) / rho
     s = c * xi + dxi
     theta = c * (de - xi * drho)
+    if not lam:
+        return xi, dxi, s, theta, None
     lam = -(dxi * drho + xi * ddrho) - (de * drho - xi * drho * drho) / rho
     return xi, dxi, s, theta, lam
 

@@ -85,11 +85,14 @@ class RBFNetwork:
         self.n = n
         self._inv2s2 = 1.0 / (2.0 * design.width**2)
         self._scale = np.array([float(design.q_scale), float(design.dq_scale)])
+        self._c_q, self._c_dq = self.centres[:, 0].copy(), self.centres[:, 1].copy()
 
     def phi(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Phi_i(X_i) for every joint i: (n, units), entries in (0, 1]."""
-        X = np.stack([q, dq], axis=1) / self._scale  # (n, 2)
-        d2 = ((X[:, None, :] - self.centres[None, :, :]) ** 2).sum(axis=2)
+        """Phi_i(X_i) for every joint i: (n, units), entries in (0, 1]; X_i = (q_i / q_scale,
+        dq_i / dq_scale), |X_i - centre|^2 summed over its two coordinates."""
+        a = np.asarray(q) / self._scale[0]
+        b = np.asarray(dq) / self._scale[1]
+        d2 = (a[:, None] - self._c_q) ** 2 + (b[:, None] - self._c_dq) ** 2
         return np.exp(-d2 * self._inv2s2)
 
 
@@ -101,6 +104,7 @@ class AdaptiveState:
         self.n, self.units = n, units
         self.eta_f, self.eta_f_leak = np.asarray(eta_f, float), np.asarray(eta_f_leak, float)
         self.eta_s, self.eta_s_leak = np.asarray(eta_s, float), np.asarray(eta_s_leak, float)
+        self._ef, self._efl = self.eta_f[:, None], self.eta_f_leak[:, None]  # (n, 1) views for step
         self.reset()
 
     def reset(self):
@@ -113,5 +117,5 @@ class AdaptiveState:
 
     def step(self, phi: np.ndarray, r_W: np.ndarray, r_s: np.ndarray, dt: float) -> None:
         """W^ += dt Gamma (r_W Phi - eta' W^); sigma^ += dt eta_s (r_s - eta_s' sigma^)."""
-        self.W += dt * self.eta_f[:, None] * (r_W[:, None] * phi - self.eta_f_leak[:, None] * self.W)
+        self.W += dt * self._ef * (r_W[:, None] * phi - self._efl * self.W)
         self.sigma += dt * self.eta_s * (r_s - self.eta_s_leak * self.sigma)

@@ -125,7 +125,8 @@ class AdaptiveRBF:
         self._pending = (t, phi, r_W, r_s)
 
     def signals(self) -> dict:
-        out = {"W_norm": np.linalg.norm(self.state.W, axis=1)}
+        W = self.state.W
+        out = {"W_norm": np.sqrt(np.add.reduce(W * W, axis=1))}  # what np.linalg.norm(W, axis=1) computes
         if self.has_sigma:
             out["sigma_hat"] = self.state.sigma.copy()
         return out

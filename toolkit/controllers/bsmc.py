@@ -100,8 +100,8 @@ class BSMC(RBFSlidingMode):
         self.adaptive.advance(t)
         rho, drho, ddrho = self.funnel(t)
         e, de = q - q_des, dq - dq_des
-        xi, dxi, s, theta, _ = transform(e, de, rho, drho, ddrho, self.c)
-        if np.any(np.abs(xi) >= 1.0):
+        xi, dxi, s, theta, _ = transform(e, de, rho, drho, ddrho, self.c, lam=False)
+        if (np.abs(xi) >= 1.0).any():
             i = int(np.argmax(np.abs(xi)))
             raise ControllerStop(
                 f"|xi_{i + 1}| = {abs(xi[i]):.6g} reached 1 at t = {t:.6g} s: the error left the funnel |e| < rho"
