@@ -357,3 +357,29 @@ def test_every_jitted_function_of_the_kernels_is_defined_in_their_file():
                     elsewhere.append(f"{info.name}.{name}")
     assert not foreign, f"jitted functions imported into the kernels' file: {foreign}"
     assert not elsewhere, f"jitted functions defined outside toolkit.batch._kernels: {elsewhere}"
+
+
+def test_traces_of_refused_and_stopped_runs_are_the_same_on_both_engines(st):
+    """A run refused at its start (|e(0)| >= rho(0)) traces its one sample (state and reference
+    at t = 0) on both engines, and t is NaN past each run's last sample (not its planned one):
+    BSMC with a start outside the funnel, PD with kp = 1e7 N m/rad (non-finite state at step 3)."""
+    cases = (
+        ("bsmc", "printed", {"q0": [[0.5, 0.05], [-0.05, 0.05]], "duration": 0.2}, [0, 200], 4),
+        ("pd", None, {"kp": [[1e7, 1e7], [100.0, 100.0]], "duration": 0.2}, [3, 200], 3),
+    )
+    for law, variant, p, stops, code in cases:
+        a = simulate_batch(st, p, law, variant, traces=1, threads=1)
+        b = simulate_batch(st, p, law, variant, traces=1, engine="python")
+        assert a.stop_step.tolist() == b.stop_step.tolist() == stops, f"{law}: stop steps {a.stop_step}, {b.stop_step}"
+        assert a.stop_code[0] == b.stop_code[0] == code, f"{law}: stop codes {a.stop_code}, {b.stop_code}"
+        for i, last in enumerate(stops):
+            t = a.traces.t[i]
+            assert np.isfinite(t[: last + 1]).all() and np.isnan(t[last + 1 :]).all(), f"{law} {i}: t past {last}"
+            np.testing.assert_array_equal(a.traces.t[i], b.traces.t[i], err_msg=f"{law} run {i}: t")
+            for name in ("q", "dq", "z", "q_des", "dq_des", "ddq_des"):
+                # the states up to the one before a blow-up (its 1e16 rad differ in the 7th digit)
+                end = last if name in ("q", "dq", "z") and a.stop_code[i] == 3 else last + 1
+                x, y = getattr(a.traces, name)[i, :end], getattr(b.traces, name)[i, :end]
+                np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-12, err_msg=f"{law} run {i}: {name}")
+        rec = b.record_arrays(0)
+        assert np.isfinite(rec["q_des"]).all(), f"{law}: the stopped run's record has its reference"

@@ -270,3 +270,29 @@ def test_kernel_engine_refuses_a_start_outside_the_funnel_as_the_reference_path(
             run(sc, engine=engine)
         msgs.append(str(exc.value))
     assert msgs[0] == msgs[1] and "not inside the funnel" in msgs[0], msgs
+
+
+def test_funnel_pickles_and_copies_with_its_read_only_caches():
+    """Dask sends scenarios to workers by pickle: the funnel's caches are rebuilt read-only there,
+    and rho, rho', rho'' equal the original's."""
+    import copy
+    import pickle
+
+    f = paper_scenario("bsmc").with_changes(["funnel.alpha=[2,5]"]).funnel
+    t = np.linspace(0.0, 1.0, 7)
+    for g in (pickle.loads(pickle.dumps(f)), copy.deepcopy(f)):
+        assert g == f
+        assert not any(x.flags.writeable for x in g.arrays()), "the cached arrays stay read-only"
+        for x, y in zip(g(t), f(t), strict=True):
+            assert_array_equal(x, y)
+
+
+def test_an_overflowing_disturbance_phase_stops_both_engines_alike():
+    """A zero-amplitude sine whose phase 2 pi f t overflows gives 0 sin(inf) = NaN on the reference
+    path; the kernels, which skip a zero-amplitude sine, do not skip it then: the same stop."""
+    sc = paper_scenario("bsmc").with_changes(
+        ["duration=0.05", "plant.disturbance.frequency=[1e308,1]", "plant.disturbance.amplitude=[0,0.5]"]
+    )
+    a, b = run(sc), run(sc, engine="kernels")
+    assert not a.complete and not b.complete, "a NaN disturbance ends the run"
+    assert a.steps == b.steps, f"stop steps {a.steps} vs {b.steps}"

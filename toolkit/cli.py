@@ -137,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["pinocchio", "kernels"],
         default="pinocchio",
         help="pinocchio: the reference path (Pinocchio's ABA, per-step laws; default); kernels: the compiled batch "
-        "kernels on the planar closed form (same numbers to 1e-12 rad, ~100x faster)",
+        "kernels on the planar closed form (same numbers to 1e-12 rad, FTSMC to 1e-5; ~140x faster)",
     )
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")
     s.add_argument("--json", action="store_true", help="print a summary object")

@@ -50,6 +50,11 @@ class Funnel:
                 f"rho_ss {rs.tolist()}, alpha {a.tolist()}"
             )
 
+    def __reduce__(self):
+        """Pickled (Dask sends scenarios to workers) and copied by its fields; the caches of
+        __post_init__ are rebuilt, read-only, on the other side."""
+        return (type(self), (self.rho_0, self.rho_ss, self.alpha))
+
     def arrays(self):
         """(rho_0 [rad], rho_ss [rad], alpha [1/s]) as read-only arrays (n,)."""
         return self._arrays

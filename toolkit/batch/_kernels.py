@@ -148,17 +148,6 @@ def _gravity(cf, q0, q1):
 
 
 @njit(cache=True, inline="always")
-def _fd(cf, q0, q1, v0, v1, t0, t1):
-    """Forward dynamics q'' = M^-1 (tau - C v - G) [rad/s^2]."""
-    c0, s0, c1, s1 = math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
-    M11, M12, M22 = _mass_sc(cf, c1, s1)
-    n0, n1 = _nle_sc(cf, c0, s0, c1, s1, v0, v1)
-    r0, r1 = t0 - n0, t1 - n1
-    det = M11 * M22 - M12 * M12
-    return (M22 * r0 - M12 * r1) / det, (M11 * r1 - M12 * r0) / det
-
-
-@njit(cache=True, inline="always")
 def _id(cf, q0, q1, v0, v1, a0, a1):
     """Inverse dynamics M a + C v + G [N m] (what RNEA computes)."""
     c0, s0, c1, s1 = math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
@@ -224,7 +213,7 @@ def _turn(c, s, d):
 
 @njit(cache=True, inline="always")
 def _fd_sc(cf, c0, s0, c1, s1, v0, v1, t0, t1):
-    """:func:`_fd` from the cosines and sines of q."""
+    """Forward dynamics q'' = M^-1 (tau - C v - G) [rad/s^2] from the cosines and sines of q."""
     M11, M12, M22 = _mass_sc(cf, c1, s1)
     n0, n1 = _nle_sc(cf, c0, s0, c1, s1, v0, v1)
     r0, r1 = t0 - n0, t1 - n1
@@ -464,8 +453,11 @@ def _run_one(r, law, variant, P, K, cen, inv2s2, outf, outi, every, trx, trs, tr
     Fh = np.zeros(2)
     aux = np.zeros(2)
     same_alpha = P[r, _AL] == P[r, _AL + 1]  # one exp for both joints' funnels (the same number)
-    dist_sin0 = P[r, _DA] != 0.0  # no sin for a joint with no sinusoidal disturbance (0 sin = 0)
-    dist_sin1 = P[r, _DA + 1] != 0.0
+    # no sin for a joint with no sinusoidal disturbance (0 sin = 0), unless its phase overflows within
+    # the run (0 sin(inf) is NaN on the reference path: the same stop here)
+    wd0, wd1 = 2.0 * math.pi * P[r, _DF], 2.0 * math.pi * P[r, _DF + 1]  # as the phase below is evaluated
+    dist_sin0 = P[r, _DA] != 0.0 or not (math.isfinite(wd0) and math.isfinite(wd0 * (T * Kr)))
+    dist_sin1 = P[r, _DA + 1] != 0.0 or not (math.isfinite(wd1) and math.isfinite(wd1 * (T * Kr)))
     for k in range(Kr + 1):
         tk = k * T
         ex = 0.0

@@ -319,13 +319,14 @@ def _alloc_traces(N, full, every, tidx):
     return np.full((R, J, nx), np.nan), np.full((R, J, ns), np.nan), J
 
 
-def _traces(every, tidx, trx, trs, full):
+def _traces(every, tidx, trx, trs, full, stop):
+    """The traces of the traced runs; t [s] is NaN past each run's last sample (stop: (N,) steps done)."""
     runs = np.flatnonzero(tidx >= 0)
     if every == 0 or runs.size == 0:
         return None
     J = trx.shape[1]
     t = (np.arange(J)[None, :] * every) * full["period"][runs, None]
-    t = np.where(np.arange(J)[None, :] * every <= full["K"][runs, None], t, np.nan)
+    t = np.where(np.arange(J)[None, :] * every <= stop[runs, None], t, np.nan)
     at = {nm: trx[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(kr.TRACE_STATE)}
     step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(kr.TRACE_STEP)}
     return BatchTraces(every, runs, t, **at, **step)
@@ -376,7 +377,7 @@ def _run_numba(structure, full, law, v, vcode, N, every, tidx, threads):
         finally:
             numba.set_num_threads(before)
     wall = time.perf_counter() - t0
-    return _result(law, v, "numba", outf, outi, wall, used, _traces(every, tidx, trx, trs, full), full)
+    return _result(law, v, "numba", outf, outi, wall, used, _traces(every, tidx, trx, trs, full, outi[:, 0]), full)
 
 
 def _row(full: dict, i: int) -> dict:
@@ -404,6 +405,8 @@ def _run_python(structure, full, law, v, N, every, tidx):
         if rec is None:  # refused: initial error outside the funnel
             outi[i] = 0, kr.STOP_INITIAL, row["K"], 0
             outf[i, kr._OSTOP] = 0.0
+            if every and tidx[i] >= 0:  # its one sample, as the kernel traces it
+                _fill_start(trx, tidx[i], row)
             continue
         cut = int(rec.meta["steps"])
         reason = rec.meta["stop_reason"] or ""
@@ -424,7 +427,16 @@ def _run_python(structure, full, law, v, N, every, tidx):
         if every and tidx[i] >= 0:
             _fill_trace(trx, trs, tidx[i], every, rec, row)
     wall = time.perf_counter() - t0
-    return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full), full)
+    return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full, outi[:, 0]), full)
+
+
+def _fill_start(trx, r, row):
+    """Sample 0 of trace row r from the run's parameters: the initial state and the reference at
+    t = 0 (q_d = offset, q_d' = A omega, q_d'' = 0) [rad, rad/s, rad/s^2]."""
+    A, w, c = (np.asarray(row[k], dtype=float) for k in ("ref_amplitude", "ref_omega", "ref_offset"))
+    for i, x in enumerate((row["q0"], row["dq0"], row["z0"], c + A * np.sin(w * 0.0), A * w * np.cos(w * 0.0),
+                           -A * (w * w) * np.sin(w * 0.0))):  # fmt: skip
+        trx[r, 0, 2 * i : 2 * i + 2] = x
 
 
 def _fill_trace(trx, trs, r, every, rec, row):
