@@ -296,3 +296,14 @@ def test_an_overflowing_disturbance_phase_stops_both_engines_alike():
     a, b = run(sc), run(sc, engine="kernels")
     assert not a.complete and not b.complete, "a NaN disturbance ends the run"
     assert a.steps == b.steps, f"stop steps {a.steps} vs {b.steps}"
+
+
+@pytest.mark.parametrize("changes", [["duration=1", "period=0.4"], ["duration=0.0005"]])
+def test_both_engines_refuse_a_bad_duration_in_the_same_words(changes):
+    sc = paper_scenario("bsmc").with_changes(changes)
+    msgs = []
+    for engine in ("pinocchio", "kernels"):
+        with pytest.raises(InputError) as exc:
+            run(sc, engine=engine)
+        msgs.append(str(exc.value))
+    assert msgs[0] == msgs[1] and "sample period" in msgs[0], msgs

@@ -337,9 +337,10 @@ def _run_kernels(scenario: Scenario, b: Built):
 
     from .batch import simulate_batch
     from .record import RunRecord
-    from .simulate import run_meta
+    from .simulate import run_meta, steps_for
     from .study_engine import batch_inputs
 
+    steps_for(b.duration, b.period)  # refused with the reference path's words
     structure, law, variant, params = batch_inputs([scenario])
     if structure.planar is None:
         raise InputError(f"engine 'kernels' needs a planar 2R model ({structure.reason}); use engine 'pinocchio'")

@@ -35,6 +35,28 @@ def _check_positive(name, x):
         raise InputError(f"{name} must be a positive finite number, got {x!r}")
 
 
+def steps_for(duration: float, sample_period: float) -> int:
+    """The number of control steps K of a run of ``duration`` [s] sampled every ``sample_period``
+    [s]; refuses (InputError) a non-positive value, more than MAX_STEPS steps, a run shorter than
+    one period, or a duration that is not a whole number of periods."""
+    _check_positive("duration", duration)
+    _check_positive("sample period", sample_period)
+    ratio = duration / sample_period
+    if ratio > MAX_STEPS:
+        raise InputError(
+            f"{duration:g} s at {sample_period:g} s is more than the limit of {MAX_STEPS:.0e} steps per run"
+        )
+    K = int(round(ratio))
+    if K < 1:
+        raise InputError(f"duration {duration} s is shorter than one sample period {sample_period} s")
+    if abs(K * sample_period - duration) > 1e-9 * duration:
+        raise InputError(
+            f"duration {duration:g} s is not a whole number of sample periods {sample_period:g} s "
+            f"({ratio:.6g} periods); use a multiple, e.g. {K * sample_period:.6g} s"
+        )
+    return K
+
+
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -54,21 +76,7 @@ def simulate(
     dq(0) = 0, z(0) = 0). disturbance: t [s] -> F_d (n,) [N m], sampled and held like u.
     Integration settings are the plant's (:class:`~toolkit.plant.IntegratorSettings`).
     """
-    _check_positive("duration", duration)
-    _check_positive("sample period", sample_period)
-    ratio = duration / sample_period
-    if ratio > MAX_STEPS:
-        raise InputError(
-            f"{duration:g} s at {sample_period:g} s is more than the limit of {MAX_STEPS:.0e} steps per run"
-        )
-    K = int(round(ratio))
-    if K < 1:
-        raise InputError(f"duration {duration} s is shorter than one sample period {sample_period} s")
-    if abs(K * sample_period - duration) > 1e-9 * duration:
-        raise InputError(
-            f"duration {duration:g} s is not a whole number of sample periods {sample_period:g} s "
-            f"({ratio:.6g} periods); use a multiple, e.g. {K * sample_period:.6g} s"
-        )
+    K = steps_for(duration, sample_period)
     n = plant.n
     q = np.array([float(p) for p in PAPER_INITIAL_Q] if q0 is None else q0, dtype=float).reshape(-1)
     dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
