@@ -259,19 +259,6 @@ def test_kernel_engine_keeps_the_step_cap(tmp_path):
     assert res.returncode == 2 and "limit of 5e+07 steps" in res.stderr, res.stderr
 
 
-@pytest.mark.parametrize("name", ["bsmc", "logblf"])
-def test_kernel_engine_refuses_a_start_outside_the_funnel_as_the_reference_path(name):
-    """A start outside the funnel is refused (InputError, exit 2 on the command line) on both
-    engines with the same message, not run into a record that stopped at step 0."""
-    sc = paper_scenario(name).with_changes(["initial.q=[0.3,0.05]"])
-    msgs = []
-    for engine in ("pinocchio", "kernels"):
-        with pytest.raises(InputError) as exc:
-            run(sc, engine=engine)
-        msgs.append(str(exc.value))
-    assert msgs[0] == msgs[1] and "not inside the funnel" in msgs[0], msgs
-
-
 def test_funnel_pickles_and_copies_with_its_read_only_caches():
     """Dask sends scenarios to workers by pickle: the funnel's caches are rebuilt read-only there,
     and rho, rho', rho'' equal the original's."""
@@ -298,12 +285,23 @@ def test_an_overflowing_disturbance_phase_stops_both_engines_alike():
     assert a.steps == b.steps, f"stop steps {a.steps} vs {b.steps}"
 
 
-@pytest.mark.parametrize("changes", [["duration=1", "period=0.4"], ["duration=0.0005"]])
-def test_both_engines_refuse_a_bad_duration_in_the_same_words(changes):
-    sc = paper_scenario("bsmc").with_changes(changes)
+@pytest.mark.parametrize(
+    "name,changes,needle",
+    [
+        ("bsmc", ["initial.q=[0.3,0.05]"], "not inside the funnel"),
+        ("logblf", ["initial.q=[0.3,0.05]"], "not inside the funnel"),
+        ("bsmc", ["duration=1", "period=0.4"], "sample period"),
+        ("bsmc", ["duration=0.0005"], "sample period"),
+    ],
+)
+def test_both_engines_refuse_bad_input_in_the_same_words(name, changes, needle):
+    """A start outside the funnel or a bad duration is refused (InputError, exit 2 on the command
+    line) on both engines with the same message; the kernels do not run it into a record stopped
+    at step 0."""
+    sc = paper_scenario(name).with_changes(changes)
     msgs = []
     for engine in ("pinocchio", "kernels"):
         with pytest.raises(InputError) as exc:
             run(sc, engine=engine)
         msgs.append(str(exc.value))
-    assert msgs[0] == msgs[1] and "sample period" in msgs[0], msgs
+    assert msgs[0] == msgs[1] and needle in msgs[0], msgs

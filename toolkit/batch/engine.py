@@ -28,7 +28,7 @@ from .params import (
     broadcast,
     n_runs,
 )
-from .reference import model_variant, python_run, record_metrics
+from .reference import model_variant, python_run, record_metrics, row_funnel, row_reference
 from .result import STOP_REASONS, BatchResult, BatchTraces
 from .structure import CHECK_RTOL, BatchStructure, _cf_array, _nominal_cf, batch_structure, check_closed_form
 
@@ -431,11 +431,9 @@ def _run_python(structure, full, law, v, N, every, tidx):
 
 
 def _fill_start(trx, r, row):
-    """Sample 0 of trace row r from the run's parameters: the initial state and the reference at
-    t = 0 (q_d = offset, q_d' = A omega, q_d'' = 0) [rad, rad/s, rad/s^2]."""
-    A, w, c = (np.asarray(row[k], dtype=float) for k in ("ref_amplitude", "ref_omega", "ref_offset"))
-    for i, x in enumerate((row["q0"], row["dq0"], row["z0"], c + A * np.sin(w * 0.0), A * w * np.cos(w * 0.0),
-                           -A * (w * w) * np.sin(w * 0.0))):  # fmt: skip
+    """Sample 0 of trace row r from the run's parameters: the initial state and the reference at t = 0."""
+    ref = [x[0] for x in row_reference(row)(np.zeros(1))]
+    for i, x in enumerate((row["q0"], row["dq0"], row["z0"], *ref)):
         trx[r, 0, 2 * i : 2 * i + 2] = x
 
 
@@ -448,8 +446,7 @@ def _fill_trace(trx, trs, r, every, rec, row):
     ks = np.arange(0, len(rec.u), every)
     trs[r, : len(ks), 0:2] = rec.u[ks]
     trs[r, : len(ks), 2:4] = rec.tau_dist[ks]
-    r0, rs, al = (np.asarray(row[k], dtype=float) for k in ("rho_0", "rho_ss", "alpha"))
-    trs[r, : len(ks), 14:16] = (r0 - rs) * np.exp(-al * rec.t[ks, None]) + rs
+    trs[r, : len(ks), 14:16] = row_funnel(row)(rec.t[ks])[0]
     sig = rec.signals
     for col, names in ((4, ("s", "z2")), (6, ("F_hat",)), (8, ("W_norm",)), (10, ("sigma_hat",)),
                        (12, ("ds_target", "V"))):  # fmt: skip

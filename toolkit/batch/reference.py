@@ -105,6 +105,17 @@ def _law_params(law, row: dict, grid: int):
     return dataclasses.replace(obj, **changes)
 
 
+def row_funnel(row: dict) -> Funnel:
+    """The funnel (eq. 8) of a batch row: rho_0, rho_ss [rad], alpha [1/s] per joint."""
+    return Funnel(*(joint(tuple(float(x) for x in row[k]), u, _SRC) for k, u in (
+        ("rho_0", "rad"), ("rho_ss", "rad"), ("alpha", "1/s"))))  # fmt: skip
+
+
+def row_reference(row: dict) -> SineReference:
+    """The reference q_d(t) of a batch row (amplitude [rad], omega [rad/s], offset [rad])."""
+    return SineReference(tuple(row["ref_amplitude"]), tuple(row["ref_omega"]), tuple(row["ref_offset"]), source=_SRC)
+
+
 def python_run(robot: RobotModel, law_name: str, variant, row: dict, grid: int):
     """One run of the batch row ``row`` (name -> value of that run) through the toolkit's Python
     path: the robot (a variant when given closed-form parameters), Plant, LuGre, the registered law.
@@ -137,13 +148,9 @@ def python_run(robot: RobotModel, law_name: str, variant, row: dict, grid: int):
         dv_rel=float(row["dv_rel"]),
     )
     plant = Plant(robot, friction, settings=settings, gravity_compensation=bool(row["gravity_compensation"] > 0.5))
-    funnel = Funnel(*(joint(tuple(float(x) for x in row[k]), u, _SRC) for k, u in (
-        ("rho_0", "rad"), ("rho_ss", "rad"), ("alpha", "1/s"))))  # fmt: skip
     params = _law_params(law, row, grid)
-    controller = law.build(robot, params, variant, funnel)
-    reference = SineReference(
-        tuple(row["ref_amplitude"]), tuple(row["ref_omega"]), tuple(row["ref_offset"]), source=_SRC
-    )
+    controller = law.build(robot, params, variant, row_funnel(row))
+    reference = row_reference(row)
     dist = None
     if np.any(row["dist_constant"] != 0) or np.any(row["dist_amplitude"] != 0):
         dist = Disturbance(tuple(row["dist_constant"]), tuple(row["dist_amplitude"]), tuple(row["dist_frequency"]))
