@@ -1,4 +1,4 @@
-"""The batch engine (issue 11): compiled (numba) kernels that advance many runs of one 2-DoF
+"""The batch engine: compiled (numba) kernels that advance many runs of one 2-DoF
 planar robot at once, with numbers equal to the toolkit's single-run path
 (``simulate(Plant(robot, LuGre), law)``, to 1e-12 rad in the tests).
 
@@ -48,28 +48,27 @@ _cache_dir()
 from .engine import (  # noqa: E402
     CHECK_RTOL,
     STOP_REASONS,
-    VARIANTS,
     BatchResult,
     BatchStructure,
     BatchTraces,
     batch_structure,
     check_closed_form,
     get_threads,
+    law_of,
     resolve_params,
     set_threads,
     simulate_batch,
 )
-from .params import LAW_PARAMS, PARAMS  # noqa: E402
+from .params import PARAMS  # noqa: E402
 
 __all__ = [
     "BatchResult",
     "BatchStructure",
     "BatchTraces",
     "CHECK_RTOL",
-    "LAW_PARAMS",
     "PARAMS",
     "STOP_REASONS",
-    "VARIANTS",
+    "law_of",
     "batch_structure",
     "check_closed_form",
     "get_threads",

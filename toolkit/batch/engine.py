@@ -2,35 +2,31 @@
 :class:`~toolkit.batch.structure.BatchStructure`, per-run parameters as arrays) returning a
 :class:`~toolkit.batch.result.BatchResult`; :func:`resolve_params`; :func:`set_threads`.
 
-Two engines give the same numbers: ``"numba"`` (compiled kernels on the planar 2R closed form,
-parallel over runs) and ``"python"`` (each run through ``simulate(Plant(robot, LuGre), law)`` with
-Pinocchio's ABA, one after another: the reference path, and the path of 2-DoF models the closed
-form does not cover). ``engine="auto"`` picks the first when the model allows it.
+Both engines run the same compiled loop (toolkit/batch/_loop.py): the law's step from its own file,
+the physics of toolkit/physics.py, the metrics of toolkit/metric_defs.py. They differ only in the
+rigid-body solve: ``"numba"`` the planar 2R closed form (checked against Pinocchio when a batch
+starts), parallel over runs; ``"pinocchio"`` Pinocchio's ABA through numba's object mode, run by
+run (the reference path, and the path of a 2-DoF model the closed form does not cover).
+``engine="auto"`` picks the first when the model allows it.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ModelStructureError
-from . import _kernels as kr
-from ._kernels import cf_eval
-from .params import (
-    DEFAULT_DU_THRESHOLD,
-    DEFAULT_HF_WINDOW,
-    LAW_PARAM_NAMES,
-    LAW_PARAMS,
-    broadcast,
-    n_runs,
-)
-from .reference import model_variant, python_run, record_metrics, row_funnel, row_reference
+from ..metric_defs import HF_WINDOW, JUMP_THRESHOLD, WINDOW_START, metric_columns
+from . import _loop as lp
+from ._plant_cf import cf_eval
+from .compile import catching_signals, loop_module
+from .params import MODEL_PARAMS, PARAMS, broadcast, law_infos, n_runs
 from .result import STOP_REASONS, BatchResult, BatchTraces
 from .structure import CHECK_RTOL, BatchStructure, _cf_array, _nominal_cf, batch_structure, check_closed_form
+from .structure import model_variant as _model_variant
 
 __all__ = [
     "BatchStructure",
@@ -42,31 +38,21 @@ __all__ = [
     "check_closed_form",
     "set_threads",
     "get_threads",
+    "law_of",
     "STOP_REASONS",
-    "VARIANTS",
     "CHECK_RTOL",
 ]
 
-VARIANTS = {
-    "smc": ("consistent", "printed"),
-    "ftsmc": ("consistent", "printed"),
-    "bsmc": ("printed", "consistent"),
-    "logblf": ("rbf", "exact"),
-}
-_PRINTED_OR_EXACT = {"printed", "exact"}
-_CF = ("m1", "m2", "I1", "I2", "c1", "p", "c2")
+_CF = MODEL_PARAMS
 
 
-# ------------------------------------------------------------------------------------------------
-# threads
-# ------------------------------------------------------------------------------------------------
 def set_threads(n: int | None = None) -> int:
-    """Threads of the parallel kernel for this thread of the process (numba.set_num_threads);
-    None: all of NUMBA_NUM_THREADS. Use ``set_threads(1)`` in a Dask worker process (or pass
-    ``threads=1`` to :func:`simulate_batch`, which then runs without the threading layer)."""
+    """Set numba's thread count (None: all cores numba may use); returns the count in effect."""
     import numba
 
-    numba.set_num_threads(int(n) if n else numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(
+        numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS))
+    )
     return numba.get_num_threads()
 
 
@@ -76,21 +62,33 @@ def get_threads() -> int:
     return numba.get_num_threads()
 
 
+def law_of(law):
+    """The declaration of ``law`` (a name or a Law); an unknown name is an error, never another law."""
+    from ..controllers import LAWS
+    from ..controllers.base import Law
+
+    if isinstance(law, Law):
+        return law
+    if law not in LAWS:
+        raise InputError(f"unknown law {law!r} (registered: {', '.join(sorted(LAWS))})")
+    return LAWS[law]
+
+
 # ------------------------------------------------------------------------------------------------
 # parameters
 # ------------------------------------------------------------------------------------------------
-def _defaults(structure: BatchStructure, law: str) -> dict:
-    """Defaults of every parameter (one run) from the toolkit's dataclasses."""
-    from ..controllers import LAWS
+def _defaults(structure: BatchStructure) -> dict:
+    """Defaults of every plant and run parameter (one run) from the toolkit's dataclasses."""
     from ..friction import PAPER_LUGRE
     from ..funnel import PAPER_FUNNEL
     from ..plant import IntegratorSettings
     from ..reference import PAPER_INITIAL_Q, PAPER_REFERENCE
-    from ..spec import plain
 
     st = IntegratorSettings()
+    g = float(np.linalg.norm(structure.robot.model.gravity.linear))
     d = {
-        "gravity": float(np.linalg.norm(structure.robot.model.gravity.linear)),
+        "gravity": g,
+        "model_gravity": g,
         "friction": 1.0,
         "gravity_compensation": 0.0,
         **{k: PAPER_LUGRE.array(k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")},
@@ -109,58 +107,73 @@ def _defaults(structure: BatchStructure, law: str) -> dict:
         "dist_constant": [0.0, 0.0],
         "dist_amplitude": [0.0, 0.0],
         "dist_frequency": [0.0, 0.0],
-        "du_threshold": DEFAULT_DU_THRESHOLD,
-        "hf_window": DEFAULT_HF_WINDOW,
+        "du_threshold": JUMP_THRESHOLD,
+        "hf_window": HF_WINDOW,
     }
     d.update(zip(("rho_0", "rho_ss", "alpha"), PAPER_FUNNEL.arrays(), strict=True))
     if structure.planar is not None:
-        d.update(_nominal_cf(structure.planar))
-    lp = LAWS[law].params()
-    for name in LAW_PARAMS[law]:
-        if name in ("q_scale", "dq_scale"):
-            d[name] = float(getattr(lp.rbf, name))
-        elif name == "beta" and law == "logblf":
-            d[name] = [float(lp.beta)] * 2
-        elif name == "omega_n":
-            d[name] = float(lp.omega_n)
-        else:
-            v = getattr(lp, name)
-            if v is not None:
-                d[name] = np.array(plain(v), dtype=float)
+        nom = _nominal_cf(structure.planar)
+        d.update({k: nom[k] for k in _CF})
+        d.update({"model_" + k: nom[k] for k in _CF})
     return d
 
 
-def resolve_params(structure: BatchStructure, params: dict, law: str, n: int | None = None) -> dict:
+def _law_names(law) -> tuple[dict, dict]:
+    """(infos by dotted name, alias -> dotted name for a unique last part)."""
+    infos = law_infos(law)
+    last: dict = {}
+    for k in infos:
+        last.setdefault(k.split(".")[-1], []).append(k)
+    alias = {a: ks[0] for a, ks in last.items() if len(ks) == 1 and a != ks[0]}
+    return infos, alias
+
+
+def resolve_params(structure: BatchStructure, params: dict, law, n: int | None = None) -> dict:
     """Every parameter of a batch as arrays (N,) or (N, 2): the defaults of the toolkit's
-    dataclasses, overridden by ``params``; derived defaults (M_n, kp, kd, rms_window) per run;
-    plus ``K`` (N,) steps and ``hf_window_samples`` (N,). Refuses unknown names with one line."""
-    if law not in LAW_PARAMS:
-        raise InputError(f"unknown law {law!r} for the batch engine (known: {', '.join(LAW_PARAMS)})")
-    params = dict(params or {})
-    foreign = sorted(k for k in params if k in LAW_PARAM_NAMES and k not in LAW_PARAMS[law])
-    if foreign:
-        raise InputError(f"{law} takes no parameter {', '.join(foreign)} (it takes: {', '.join(LAW_PARAMS[law])})")
+    dataclasses, overridden by ``params``; derived defaults per run (the law's, from the
+    controller's model's M_ii(q = 0); rms_window); plus ``K`` (N,) steps and ``hf_window_samples``
+    (N,). Refuses unknown names with one line."""
+    law = law_of(law)
+    infos, alias = _law_names(law)
+    params = {alias.get(k, k): v for k, v in dict(params or {}).items()}
+    if "rbf.grid" in params:
+        raise InputError("rbf.grid is one per batch (batch_structure(rbf_grid=...)), not a per-run parameter")
+    table = {**PARAMS, **{k: v for k, v in infos.items() if k != "rbf.grid"}}
+    own = ", ".join(k for k in infos if k != "rbf.grid") or "none"
+    plant = ", ".join(sorted(PARAMS))
+    for k in params:
+        if k not in table:
+            raise InputError(f"{law.name} takes no batch parameter {k!r} (its own: {own}; plant and run: {plant})")
     if structure.planar is None:
-        cf_given = sorted(k for k in params if k in _CF)
+        cf_given = sorted(k for k in params if k in _CF or k.removeprefix("model_") in _CF)
         if cf_given:
             raise InputError(
                 f"{', '.join(cf_given)}: closed-form parameters need a planar 2R model ({structure.reason})"
             )
-    N = n if n is not None else n_runs(params)
+    N = n if n is not None else n_runs(params, table)
     if not (isinstance(N, (int, np.integer)) and N >= 1):
         raise InputError(f"the number of runs must be a positive integer, got {N!r}")
-    d = _defaults(structure, law)
+    d = _defaults(structure)
+    lobj = law.params()
+    from ..controllers.base import pack_params
+
+    row = pack_params(lobj, 2)
+    for j, name in enumerate(k for k in infos):
+        v = row[2 * j : 2 * j + 2]
+        if not np.isnan(v).all():
+            d[name] = v if infos[name].kind == "joint" else float(v[0])
     out = {}
     for name in set(d) | set(params):
-        if name == "s2":
-            out[name] = np.full(N, float(d[name]))
-            continue
-        out[name] = broadcast(name, params[name] if name in params else d[name], N)
+        if name in params:
+            out[name] = broadcast(name, params[name], N, table)
+        elif name in infos and name != "rbf.grid":
+            out[name] = broadcast(name, d[name], N, table)
+        elif name in PARAMS:
+            out[name] = broadcast(name, d[name], N, table)
     T, dur = out["period"], out["duration"]
     if np.any(T <= 0) or np.any(dur <= 0):
         raise InputError("period and duration must be positive")
-    ratio = dur / T
-    K = np.rint(ratio).astype(np.int64)
+    K = np.rint(dur / T).astype(np.int64)
     if np.any(K < 1) or np.any(np.abs(K * T - dur) > 1e-9 * dur):
         i = int(np.argmax((K < 1) | (np.abs(K * T - dur) > 1e-9 * dur)))
         raise InputError(f"run {i}: duration {dur[i]:g} s is not a positive whole number of periods {T[i]:g} s")
@@ -171,26 +184,19 @@ def resolve_params(structure: BatchStructure, params: dict, law: str, n: int | N
     if structure.planar is not None and (np.any(out["m1"] < 0) or np.any(out["m2"] <= 0)):
         raise InputError("link masses must be positive (m1 >= 0, m2 > 0) [kg]")
     if "rms_window" not in params:
-        out["rms_window"] = np.stack([0.2 * dur, dur], axis=1)
+        out["rms_window"] = np.stack([WINDOW_START * dur, dur], axis=1)
     out["hf_window_samples"] = 2 * np.floor(out["hf_window"] / (2 * T) + 1e-9).astype(np.int64) + 1
-    needs_m0 = ("M_n" in LAW_PARAMS[law] and "M_n" not in params) or (
-        law == "pd" and ("kp" not in params or "kd" not in params)
-    )
-    if needs_m0:
-        M0 = _m0(structure, out, N)
-        if "M_n" in LAW_PARAMS[law] and "M_n" not in params:
-            out["M_n"] = M0
-        if law == "pd":
-            w = out["omega_n"][:, None]
-            if "kp" not in params:
-                out["kp"] = M0 * w**2
-            if "kd" not in params:
-                out["kd"] = 2 * M0 * w
+    M0 = _m0(structure, out, N)
+    for i in range(N):  # the law's derived defaults, from the controller's model
+        for name, val in law.derived(lobj, M0[i]).items():
+            if name not in params:
+                out.setdefault(name, np.zeros((N, 2)))
+                out[name][i] = val
     return out
 
 
 def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
-    """M_ii(q = 0) [kg m^2] of each run's model (N, 2)."""
+    """M_ii(q = 0) [kg m^2] of each run's controller model (N, 2)."""
     if structure.planar is None:
         m = structure.robot.model
         M = pin.crba(m, m.createData(), pin.neutral(m))
@@ -198,36 +204,44 @@ def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
     M0 = np.empty((N, 2))
     z = np.zeros((1, 2))
     for i in range(N):
-        cf = {k: out[k][i] for k in (*_CF, "s2")}
+        cf = {k: out["model_" + k][i] for k in _CF} | {"s2": structure.planar.s2}
         M, _, _ = cf_eval(_cf_array(cf, 0.0, structure.g_down), z, z)
         M0[i] = M[0, 0, 0], M[0, 1, 1]
     return M0
 
 
-def _pack(structure: BatchStructure, full: dict, N: int) -> np.ndarray:
-    P = np.zeros((N, kr.NCOL))
-    for name, width in kr.FIELDS:
-        at = kr.COL[name]
-        if name == "g_plane":
-            P[:, at : at + 2] = full["gravity"][:, None] * structure.g_down[None, :]
-        elif name == "hf_window":
-            P[:, at] = full["hf_window_samples"]
-        elif name in full and full[name] is not None:
-            P[:, at : at + width] = np.asarray(full[name]).reshape(N, width)
+def _pack_common(full: dict, N: int) -> np.ndarray:
+    P = np.zeros((N, lp.NCOL))
+    for name, width in lp.FIELDS:
+        at = lp.COL[name]
+        src = full["hf_window_samples"] if name == "hf_window" else full[name]
+        P[:, at : at + width] = np.asarray(src, dtype=float).reshape(N, width)
     return P
 
 
-def _variant_code(law: str, variant: str | None) -> tuple[str | None, int]:
-    if law not in VARIANTS:
-        if variant is not None:
-            raise InputError(f"{law} has a single form; got variant {variant!r}")
-        return None, 0
-    v = variant if variant is not None else VARIANTS[law][0]
-    if v not in VARIANTS[law]:
-        raise InputError(f"{law} variant must be one of {', '.join(VARIANTS[law])}, got {v!r}")
-    return v, 1 if v in _PRINTED_OR_EXACT else 0
+def _pack_cf(structure, full, N, prefix=""):
+    out = np.empty((N, 12))
+    for i in range(N):
+        cf = {k: full[prefix + k][i] for k in _CF} | {"s2": structure.planar.s2}
+        out[i] = _cf_array(cf, float(full[prefix + "gravity"][i]), structure.g_down)
+    return out
 
 
+def _pack_law(law, full, N) -> np.ndarray:
+    infos, _ = _law_names(law)
+    cols = []
+    for name, info in infos.items():
+        if name == "rbf.grid":
+            cols.append(np.zeros((N, 2)))
+            continue
+        a = np.asarray(full[name], dtype=float)
+        cols.append(a.reshape(N, 2) if info.kind == "joint" else np.repeat(a.reshape(N, 1), 2, axis=1))
+    return np.concatenate(cols, axis=1) if cols else np.zeros((N, 0))
+
+
+# ------------------------------------------------------------------------------------------------
+# runs
+# ------------------------------------------------------------------------------------------------
 def _trace_index(N: int, traces, trace_runs) -> tuple[int, np.ndarray]:
     if traces is None:
         return 0, np.full(N, -1, dtype=np.int64)
@@ -242,10 +256,20 @@ def _trace_index(N: int, traces, trace_runs) -> tuple[int, np.ndarray]:
     return every, idx
 
 
+def _params_object(law, structure):
+    obj = law.params()
+    if hasattr(obj, "rbf"):
+        from ..params import Param
+
+        rbf = dataclasses.replace(obj.rbf, grid=Param(int(structure.rbf_grid), "1", "batch"))
+        obj = dataclasses.replace(obj, rbf=rbf)
+    return obj
+
+
 def simulate_batch(
     structure: BatchStructure,
     params: dict | None = None,
-    law: str = "bsmc",
+    law="bsmc",
     variant: str | None = None,
     *,
     n: int | None = None,
@@ -254,72 +278,129 @@ def simulate_batch(
     threads: int | None = None,
     engine: str = "auto",
     check_runs: int = 4,
+    poll: int = 0,
 ) -> BatchResult:
-    """Run N runs of ``law`` (zero, pd, smc, ftsmc, bsmc, known_model, logblf) on the structure's
-    robot, with per-run ``params`` (name -> array, see :mod:`toolkit.batch.params`; N from their
-    leading dimension or ``n``). variant: the law's reading/form/estimate (default: the law's first).
-    traces: keep every traces-th sample (None: none; 1 with ``trace_runs=[i]``: the full record of
-    run i). threads: kernel threads (1: no threading layer, for Dask workers; None: numba's
-    setting). engine: "numba", "python" (reference path) or "auto". check_runs: how many of the
-    batch's distinct robot parameter rows are checked against Pinocchio before the run (the
-    nominal model is checked by :func:`batch_structure`)."""
-    v, vcode = _variant_code(law, variant)
+    """Run N runs of ``law`` (a registered law's name or its declaration) on the structure's robot,
+    with per-run ``params`` (name -> array, see :mod:`toolkit.batch.params`; N from their leading
+    dimension or ``n``). variant: the law's reading/form/estimate (default: its first). traces:
+    keep every traces-th sample (None: none; 1 with ``trace_runs=[i]``: the full record of run i).
+    threads: kernel threads (1: no threading layer, for Dask workers; None: numba's setting).
+    engine: "numba", "pinocchio" (the reference path) or "auto". check_runs: how many of the
+    batch's distinct robot parameter rows are checked against Pinocchio before the run. poll:
+    check for Ctrl-C / SIGTERM every ``poll`` steps (serial runs only; 0: never)."""
+    law = law_of(law)
+    vi = law.variant_index(variant)
+    v = law.variants[vi] if law.variants else None
     full = resolve_params(structure, params or {}, law, n)
     N = len(full["K"])
     if engine == "auto":
-        engine = "numba" if structure.planar is not None else "python"
-    if engine not in ("numba", "python"):
-        raise InputError(f"engine must be 'numba', 'python' or 'auto', got {engine!r}")
+        engine = "numba" if structure.planar is not None else "pinocchio"
+    if engine not in ("numba", "pinocchio"):
+        raise InputError(f"engine must be 'numba', 'pinocchio' or 'auto', got {engine!r}")
     if engine == "numba" and structure.planar is None:
         raise ModelStructureError(f"the numba engine needs a planar 2R model: {structure.reason}")
     every, tidx = _trace_index(N, traces, trace_runs)
-    if structure.planar is not None and check_runs > 0:
+    if structure.planar is not None and check_runs > 0 and engine == "numba":
         _check_rows(structure, full, N, check_runs)
-    if engine == "python":
-        return _run_python(structure, full, law, v, N, every, tidx)
-    return _run_numba(structure, full, law, v, vcode, N, every, tidx, threads)
+    pobj = _params_object(law, structure)
+    st0 = law.initial_state(pobj, 2)
+    nsig = len(law.signals)
+    fin = np.array([law.signals.index(s) for s in law.finals], dtype=np.int64)
+    ncols = len(metric_columns(law.finals))
+    outf = np.zeros((N, 2 * ncols + 2))
+    outi = np.zeros((N, len(lp.OUT_INT)), dtype=np.int64)
+    R = int((tidx >= 0).sum())
+    J = int(full["K"].max()) // every + 1 if every and R else 1
+    trx = np.full((max(R, 1), J, 12), np.nan)
+    trs = np.full((max(R, 1), J, 2 * (3 + nsig)), np.nan)
+    P = _pack_common(full, N)
+    L = _pack_law(law, full, N)
+    K = full["K"]
+    args = (vi, K, st0, nsig, fin, 1 if law.start_inside else 0, outf, outi, every, trx, trs)
+    t0 = time.perf_counter()
+    if engine == "pinocchio":
+        mod = loop_module(law, "pin")
+        used = 1
+        _run_pinocchio(mod, structure, full, N, P, L, args, tidx, poll)
+    else:
+        mod = loop_module(law, "cf")
+        PM, CM = _pack_cf(structure, full, N), _pack_cf(structure, full, N, "model_")
+        if threads == 1 or N == 1:
+            with catching_signals():
+                mod.run_serial(P, PM, CM, L, *args, tidx, poll)
+            used = 1
+        else:
+            import numba
+
+            before = numba.get_num_threads()
+            if threads is not None:
+                numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
+            used = numba.get_num_threads()
+            order = np.random.default_rng(0).permutation(N).astype(np.int64)  # balances early stops
+            try:
+                mod.run_parallel(P, PM, CM, L, *args, tidx, order)
+            finally:
+                numba.set_num_threads(before)
+    wall = time.perf_counter() - t0
+    return _result(law, v, engine, outf, outi, wall, used, _traces(law, every, tidx, trx, trs, full, outi[:, 0]), full)
+
+
+def _pin_models(structure, full, i):
+    """(plant model, controller model) of run i as Pinocchio models."""
+    if structure.planar is not None:
+        plant = _model_variant(structure.robot, **{k: full[k][i] for k in _CF}, gravity=full["gravity"][i])
+        ctrl = _model_variant(
+            structure.robot, **{k: full["model_" + k][i] for k in _CF}, gravity=full["model_gravity"][i]
+        )
+        return plant.model, ctrl.model
+
+    def with_g(g):
+        m = pin.Model(structure.robot.model)
+        m.gravity = pin.Motion(np.array([0.0, 0.0, -float(g), 0.0, 0.0, 0.0]))
+        return m
+
+    return with_g(full["gravity"][i]), with_g(full["model_gravity"][i])
+
+
+def _run_pinocchio(mod, structure, full, N, P, L, args, tidx, poll):
+    from . import _plant_pin
+
+    for i in range(N):
+        plant, ctrl = _pin_models(structure, full, i)
+        kp, kc = _plant_pin.register(plant), _plant_pin.register(ctrl)
+        try:
+            PM = np.full((N, 1), float(kp))
+            CM = np.full((N, 1), float(kc))
+            with catching_signals():
+                mod.run_one(i, P, PM, CM, L, *args, tidx[i], poll)
+        finally:
+            _plant_pin.unregister(kp)
+            _plant_pin.unregister(kc)
 
 
 def _check_rows(structure, full, N, count):
     """Check the closed form of up to ``count`` distinct parameter rows (the extremes of m2 first)
-    against Pinocchio models built with those parameters."""
-    keys = (*_CF, "gravity")
-    rows = np.concatenate([np.asarray(full[k]).reshape(N, -1) for k in keys], axis=1)
-    _, first = np.unique(rows, axis=0, return_index=True)
-    if first.size <= 1 and np.allclose(rows[0], rows[0]):
+    against Pinocchio models built with those parameters (plant and controller models)."""
+    for prefix in ("", "model_"):
+        keys = [prefix + k for k in _CF] + [prefix + "gravity"]
+        rows = np.concatenate([np.asarray(full[k]).reshape(N, -1) for k in keys], axis=1)
+        _, first = np.unique(rows, axis=0, return_index=True)
         nominal = np.concatenate(
             [np.ravel(_nominal_cf(structure.planar)[k]) for k in _CF]
             + [[np.linalg.norm(structure.robot.model.gravity.linear)]]
         )
-        if np.array_equal(rows[0], nominal):
-            return
-    m2 = full["m2"][first]
-    pick = list(dict.fromkeys([first[np.argmin(m2)], first[np.argmax(m2)], *first.tolist()]))[:count]
-    for i in pick:
-        cf = {k: full[k][i] for k in (*_CF, "s2")}
-        robot = model_variant(structure.robot, **{k: full[k][i] for k in _CF}, gravity=full["gravity"][i])
-        check_closed_form(robot, cf, structure.g_down, float(full["gravity"][i]), states=16, seed=int(i))
+        if first.size == 1 and np.array_equal(rows[first[0]], nominal):
+            continue
+        m2 = full[prefix + "m2"][first]
+        pick = list(dict.fromkeys([first[np.argmin(m2)], first[np.argmax(m2)], *first.tolist()]))[:count]
+        for i in pick:
+            cf = {k: full[prefix + k][i] for k in _CF} | {"s2": structure.planar.s2}
+            g = float(full[prefix + "gravity"][i])
+            robot = _model_variant(structure.robot, **{k: full[prefix + k][i] for k in _CF}, gravity=g)
+            check_closed_form(robot, cf, structure.g_down, g, states=16, seed=int(i))
 
 
-@functools.lru_cache(maxsize=8)
-def _centres(grid: int):
-    from ..params import Param
-    from ..rbf import RBFDesign, RBFNetwork
-
-    net = RBFNetwork(RBFDesign(grid=Param(int(grid), "1", "batch")))
-    return np.ascontiguousarray(net.centres), float(net._inv2s2)
-
-
-def _alloc_traces(N, full, every, tidx):
-    R = int((tidx >= 0).sum())
-    nx, ns = 2 * len(kr.TRACE_STATE), 2 * len(kr.TRACE_STEP)
-    if every == 0 or R == 0:
-        return np.zeros((1, 1, nx)), np.zeros((1, 1, ns)), 0
-    J = int(full["K"].max()) // every + 1
-    return np.full((R, J, nx), np.nan), np.full((R, J, ns), np.nan), J
-
-
-def _traces(every, tidx, trx, trs, full, stop):
+def _traces(law, every, tidx, trx, trs, full, stop):
     """The traces of the traced runs; t [s] is NaN past each run's last sample (stop: (N,) steps done)."""
     runs = np.flatnonzero(tidx >= 0)
     if every == 0 or runs.size == 0:
@@ -327,21 +408,25 @@ def _traces(every, tidx, trx, trs, full, stop):
     J = trx.shape[1]
     t = (np.arange(J)[None, :] * every) * full["period"][runs, None]
     t = np.where(np.arange(J)[None, :] * every <= stop[runs, None], t, np.nan)
-    at = {nm: trx[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(kr.TRACE_STATE)}
-    step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(kr.TRACE_STEP)}
-    return BatchTraces(every, runs, t, **at, **step)
+    at = {nm: trx[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(lp.TRACE_STATE)}
+    step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(lp.TRACE_STEP)}
+    sig = {nm: trs[:, :, 2 * (3 + m) : 2 * (4 + m)] for m, nm in enumerate(law.signals)}
+    return BatchTraces(every, runs, t, **at, **step, signals=sig)
 
 
 def _result(law, v, engine, outf, outi, wall, threads, traces, full=None):
-    metrics = {name: outf[:, 2 * i : 2 * i + 2].copy() for i, name in enumerate(kr.OUT_FIELDS)}
+    names = metric_columns(law.finals)
+    metrics = {name: outf[:, 2 * i : 2 * i + 2].copy() for i, name in enumerate(names)}
     return BatchResult(
-        law=law,
+        law=law.name,
         variant=v,
         engine=engine,
-        completed=outi[:, 1] == kr.STOP_NONE,
+        completed=outi[:, 1] == 0,
         stop_step=outi[:, 0].copy(),
         stop_code=outi[:, 1].copy(),
-        stop_time=outf[:, kr._OSTOP].copy(),
+        stop_time=outf[:, -2].copy(),
+        stop_joint=outi[:, 4].copy(),
+        stop_value=outf[:, -1].copy(),
         steps=outi[:, 2].copy(),
         refined_steps=outi[:, 3].copy(),
         metrics=metrics,
@@ -349,107 +434,5 @@ def _result(law, v, engine, outf, outi, wall, threads, traces, full=None):
         threads=threads,
         traces=traces,
         params=full or {},
+        signals=law.signals,
     )
-
-
-def _run_numba(structure, full, law, v, vcode, N, every, tidx, threads):
-    P = _pack(structure, full, N)
-    cen, inv2s2 = _centres(structure.rbf_grid)
-    outf = np.zeros((N, kr.NOUT))
-    outi = np.zeros((N, len(kr.OUT_INT)), dtype=np.int64)
-    trx, trs, _ = _alloc_traces(N, full, every, tidx)
-    K = full["K"]
-    code = kr.LAW_CODES[law]
-    t0 = time.perf_counter()
-    if threads == 1 or N == 1:
-        kr.run_serial(code, vcode, P, K, cen, inv2s2, outf, outi, every, trx, trs, tidx)
-        used = 1
-    else:
-        import numba
-
-        before = numba.get_num_threads()
-        if threads is not None:
-            numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
-        used = numba.get_num_threads()
-        order = np.random.default_rng(0).permutation(N).astype(np.int64)  # balances early stops
-        try:
-            kr.run_parallel(code, vcode, P, K, cen, inv2s2, outf, outi, every, trx, trs, tidx, order)
-        finally:
-            numba.set_num_threads(before)
-    wall = time.perf_counter() - t0
-    return _result(law, v, "numba", outf, outi, wall, used, _traces(every, tidx, trx, trs, full, outi[:, 0]), full)
-
-
-def _row(full: dict, i: int) -> dict:
-    return {k: (v[i] if v is not None else None) for k, v in full.items()}
-
-
-def _run_python(structure, full, law, v, N, every, tidx):
-    outf = np.full((N, kr.NOUT), np.nan)
-    outi = np.zeros((N, len(kr.OUT_INT)), dtype=np.int64)
-    trx, trs, J = _alloc_traces(N, full, every, tidx)
-    t0 = time.perf_counter()
-    base = None
-    for i in range(N):
-        row = _row(full, i)
-        if structure.planar is not None:
-            robot = model_variant(structure.robot, **{k: row[k] for k in _CF}, gravity=row["gravity"])
-        else:
-            if base is None or base[0] != row["gravity"]:
-                m = pin.Model(structure.robot.model)
-                m.gravity = pin.Motion(np.array([0.0, 0.0, -float(row["gravity"]), 0.0, 0.0, 0.0]))
-                base = (row["gravity"], dataclasses.replace(structure.robot, model=m))
-            robot = base[1]
-        rec = python_run(robot, law, v, row, structure.rbf_grid)
-        T = row["period"]
-        if rec is None:  # refused: initial error outside the funnel
-            outi[i] = 0, kr.STOP_INITIAL, row["K"], 0
-            outf[i, kr._OSTOP] = 0.0
-            if every and tidx[i] >= 0:  # its one sample, as the kernel traces it
-                _fill_start(trx, tidx[i], row)
-            continue
-        cut = int(rec.meta["steps"])
-        reason = rec.meta["stop_reason"] or ""
-        if rec.meta["complete"]:
-            code = kr.STOP_NONE
-        elif "funnel" in reason:
-            code = kr.STOP_FUNNEL
-        elif "torque" in reason or "controller" in reason:
-            code = kr.STOP_TORQUE
-        else:
-            code = kr.STOP_STATE
-        outi[i] = cut, code, row["K"], 0
-        outf[i, kr._OSTOP] = cut * T
-        row["hf_window_samples"] = full["hf_window_samples"][i]
-        met = record_metrics(rec, row)
-        for j, name in enumerate(kr.OUT_FIELDS):
-            outf[i, 2 * j : 2 * j + 2] = met[name]
-        if every and tidx[i] >= 0:
-            _fill_trace(trx, trs, tidx[i], every, rec, row)
-    wall = time.perf_counter() - t0
-    return _result(law, v, "python", outf, outi, wall, 1, _traces(every, tidx, trx, trs, full, outi[:, 0]), full)
-
-
-def _fill_start(trx, r, row):
-    """Sample 0 of trace row r from the run's parameters: the initial state and the reference at t = 0."""
-    ref = [x[0] for x in row_reference(row)(np.zeros(1))]
-    for i, x in enumerate((row["q0"], row["dq0"], row["z0"], *ref)):
-        trx[r, 0, 2 * i : 2 * i + 2] = x
-
-
-def _fill_trace(trx, trs, r, every, rec, row):
-    """Row r of the traces from a reference-path record; rho(t_k) [rad] from the run's funnel (eq. 8)."""
-    ns = len(rec.t)
-    js = np.arange(0, ns, every)
-    for i, nm in enumerate(kr.TRACE_STATE):
-        trx[r, : len(js), 2 * i : 2 * i + 2] = getattr(rec, nm)[js]
-    ks = np.arange(0, len(rec.u), every)
-    trs[r, : len(ks), 0:2] = rec.u[ks]
-    trs[r, : len(ks), 2:4] = rec.tau_dist[ks]
-    trs[r, : len(ks), 14:16] = row_funnel(row)(rec.t[ks])[0]
-    sig = rec.signals
-    for col, names in ((4, ("s", "z2")), (6, ("F_hat",)), (8, ("W_norm",)), (10, ("sigma_hat",)),
-                       (12, ("ds_target", "V"))):  # fmt: skip
-        for nm in names:
-            if nm in sig:
-                trs[r, : len(ks), col : col + 2] = sig[nm][ks]

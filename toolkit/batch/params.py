@@ -22,17 +22,16 @@ to every run; a joint parameter given as (N,) with N != 2 is one value per run o
 * reference q_d = ``ref_offset`` + ``ref_amplitude`` sin(``ref_omega`` t) [rad, rad, rad/s];
 * funnel rho(t) = (rho_0 - rho_ss) exp(-alpha t) + rho_ss (eq. 8): ``rho_0, rho_ss`` [rad],
   ``alpha`` [1/s]; used by the laws that have one and by every run's metrics;
-* laws (their dataclasses in :mod:`toolkit.controllers`): ``c`` [1/s], ``k`` [1/s], ``varsigma``
-  [1/s for bsmc, rad/s for smc and logblf], ``M_n`` [kg m^2] (nominal inertia; default M_ii(q = 0)
-  of the run's model), ``kp`` [N m/rad], ``kd`` [N m s/rad], ``omega_n`` [rad/s] (PD gain rule),
-  ``beta`` (ftsmc: [s^gamma rad^(1-gamma)], joint; logblf: [1/s^2], scalar), ``gamma, zeta`` [1],
-  ``K1`` [1/s^2], ``K2`` [rad^(1-zeta)/s^2], ``g`` [1/s^2] (known model's -g sgn(s)), ``k1, k2``
-  [1/s] (logblf); adaptive laws (eqs. 28-29): ``eta_f, eta_f_leak, eta_s, eta_s_leak`` [1],
-  ``q_scale`` [rad], ``dq_scale`` [rad/s] (RBF inputs; the lattice ``grid`` is one per batch);
-* metrics: ``rms_window`` [s] (t_lo, t_hi; default [0.2 T, T] of the run's duration T, as
-  :func:`toolkit.metrics.rms_window`), ``du_threshold`` [N m] (|u_k - u_k-1| counted above it),
-  ``hf_window`` [s] (moving-average window of the high-frequency RMS of u, default 51 ms; used as
-  the odd number of samples 2 floor(hf_window / (2 period)) + 1).
+* the controller's model (what the law believes: its M_n, its G and inverse dynamics): ``model_m1``
+  ... ``model_c2`` [as above], ``model_gravity`` [m/s^2]; default: the nominal robot (the URDF
+  without the plant's link-mass changes), so that perturbing the plant never perturbs the law;
+* laws: every numeric leaf of the law's parameter dataclass, by its dotted name (``c``,
+  ``varsigma``, ``rbf.q_scale``; a last part that is unique also works: ``q_scale``), with the
+  leaf's unit (``toolkit.controllers.base.leaf_names``; the lattice ``rbf.grid`` is one per batch);
+* metrics (toolkit.metric_defs declares them and their defaults): ``rms_window`` [s] (t_lo, t_hi;
+  default [0.2 T, T] of the run's duration T), ``du_threshold`` [N m] (a jump: |u_k - u_k-1|
+  above it), ``hf_window`` [s] (moving-average window of chatter_hf_rms_u; used as the odd number
+  of samples 2 floor(hf_window / (2 period)) + 1).
 """
 
 from __future__ import annotations
@@ -43,10 +42,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["ParamInfo", "PARAMS", "LAW_PARAMS", "ADAPTIVE", "SIGMA", "DEFAULT_HF_WINDOW", "DEFAULT_DU_THRESHOLD"]
-
-DEFAULT_HF_WINDOW = 0.051  # choice: 51 ms, about 20 periods of the 0.4 Hz reference's harmonics apart
-DEFAULT_DU_THRESHOLD = 0.1  # choice: 0.1 N m per sample, ~1/30 of the paper's plotted input range
+__all__ = ["ParamInfo", "PARAMS", "MODEL_PARAMS", "law_infos", "broadcast", "n_runs"]
 
 
 @dataclass(frozen=True)
@@ -101,50 +97,33 @@ PARAMS: dict[str, ParamInfo] = {
     "rho_0": _j("rad", "rho(0) of eq. 8"),
     "rho_ss": _j("rad", "rho(inf) of eq. 8"),
     "alpha": _j("1/s", "decay rate of eq. 8"),
-    "c": _j("1/s", "surface slope (eqs. 9, 10)"),
-    "k": _j("1/s", "reaching gain"),
-    "varsigma": _j("1/s (bsmc) or rad/s (smc, logblf)", "boundary layer of the sigma^ term"),
-    "M_n": _j("kg m^2", "nominal inertia M^_i / M_ni (default M_ii(q = 0) of the run's model)"),
-    "kp": _j("N m/rad", "PD stiffness (default M_ii(0) omega_n^2)"),
-    "kd": _j("N m s/rad", "PD damping (default 2 M_ii(0) omega_n)"),
-    "omega_n": _s("rad/s", "PD gain rule"),
-    "beta": _j("s^gamma rad^(1-gamma) (ftsmc) or 1/s^2 (logblf, joint 1's column)", "beta"),
-    "gamma": _j("1", "FTSMC gamma (eq. 36)"),
-    "K1": _j("1/s^2", "FTSMC K1 (eq. 38)"),
-    "K2": _j("rad^(1-zeta)/s^2", "FTSMC K2 (eq. 38)"),
-    "zeta": _j("1", "FTSMC zeta (eq. 38)"),
-    "g": _j("1/s^2", "known model: gain of -g sgn(s) (eq. 21)"),
-    "k1": _j("1/s", "logblf: gain of the virtual rate"),
-    "k2": _j("1/s", "logblf: gain of -k2 z2"),
-    "eta_f": _j("1", "Gamma_f of eq. 28"),
-    "eta_f_leak": _j("1", "eta'_f of eq. 28"),
-    "eta_s": _j("1", "eta_sigma of eq. 29"),
-    "eta_s_leak": _j("1", "eta'_sigma of eq. 29"),
-    "q_scale": _s("rad", "RBF input scale of q_i"),
-    "dq_scale": _s("rad/s", "RBF input scale of dq_i"),
     "rms_window": ParamInfo("plane", "s", "(t_lo, t_hi) of the RMS error (default [0.2 T, T])"),
-    "du_threshold": _s("N m", "a step |u_k - u_k-1| above it is counted (du_fraction)"),
-    "hf_window": _s("s", "moving-average window of hf_rms_u"),
+    "du_threshold": _s("N m", "a step |u_k - u_k-1| above it is a jump (chatter_jump_fraction)"),
+    "hf_window": _s("s", "moving-average window of chatter_hf_rms_u"),
 }
 
-ADAPTIVE = ("eta_f", "eta_f_leak", "q_scale", "dq_scale", "M_n")
-SIGMA = ADAPTIVE + ("eta_s", "eta_s_leak")
-LAW_PARAMS: dict[str, tuple[str, ...]] = {
-    "zero": (),
-    "pd": ("kp", "kd", "omega_n"),
-    "smc": ("c", "k", "varsigma") + SIGMA,
-    "ftsmc": ("beta", "gamma", "K1", "K2", "zeta") + ADAPTIVE,
-    "bsmc": ("c", "k", "varsigma") + SIGMA,
-    "known_model": ("c", "k", "g"),
-    "logblf": ("k1", "k2", "beta", "varsigma") + SIGMA,
-}
-LAW_PARAM_NAMES = {n for v in LAW_PARAMS.values() for n in v}
+MODEL_PARAMS = ("m1", "m2", "I1", "I2", "c1", "p", "c2")
+for _k in MODEL_PARAMS:  # the controller's model (its M_n, G, RNEA): the nominal robot unless given
+    PARAMS["model_" + _k] = ParamInfo(PARAMS[_k].kind, PARAMS[_k].unit, "the controller's model: " + PARAMS[_k].doc)
+PARAMS["model_gravity"] = ParamInfo("scalar", "m/s^2", "the controller's model: gravity along the world's -z")
 
 
-def broadcast(name: str, value, n: int) -> np.ndarray:
+def law_infos(law) -> dict[str, ParamInfo]:
+    """The batch parameters of a law, from its declaration (toolkit.controllers.base.leaf_names):
+    dotted leaf name -> info (joint: (N, 2); scalar, int: (N,))."""
+    from ..spec import keys
+
+    out = {}
+    for key, info, _ in keys(law.params()):
+        if info.kind in ("joint", "scalar", "int", "bool"):
+            out[key] = ParamInfo("joint" if info.kind == "joint" else "scalar", info.unit, info.doc)
+    return out
+
+
+def broadcast(name: str, value, n: int, infos: dict | None = None) -> np.ndarray:
     """The value of parameter ``name`` as an array of shape (n,) or (n, 2); refuses a wrong shape
-    or a non-finite entry with one line."""
-    info = PARAMS.get(name)
+    or a non-finite entry with one line. infos: the table to look ``name`` up in (default PARAMS)."""
+    info = (infos or PARAMS).get(name)
     if info is None:
         raise InputError(f"unknown batch parameter {name!r} (known: {', '.join(sorted(PARAMS))})")
     a = np.asarray(value, dtype=float)
@@ -163,12 +142,12 @@ def broadcast(name: str, value, n: int) -> np.ndarray:
     return out
 
 
-def n_runs(params: dict) -> int:
+def n_runs(params: dict, infos: dict | None = None) -> int:
     """The number of runs N: the largest leading dimension among the arrays given (1 if none)."""
     n = 1
     for name, v in params.items():
         a = np.asarray(v)
-        info = PARAMS.get(name)
+        info = (infos or PARAMS).get(name)
         if info is None:
             raise InputError(f"unknown batch parameter {name!r} (known: {', '.join(sorted(PARAMS))})")
         lead = a.ndim >= (1 if info.kind == "scalar" else 2) or (info.kind != "scalar" and a.ndim == 1 and a.size != 2)

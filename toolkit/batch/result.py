@@ -1,5 +1,6 @@
 """What a batch returns: :class:`BatchResult` (bounded per-run outputs) and :class:`BatchTraces`
-(decimated traces, only when asked)."""
+(decimated traces, only when asked); the stop reasons in words (:func:`stop_text`), one
+enumeration for both engines (toolkit/physics.py)."""
 
 from __future__ import annotations
 
@@ -7,31 +8,48 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import physics as ph
 from ..errors import InputError
-from . import _kernels as kr
 
-__all__ = ["BatchResult", "BatchTraces", "STOP_REASONS"]
+__all__ = ["BatchResult", "BatchTraces", "STOP_REASONS", "stop_text"]
 
 STOP_REASONS = {
-    kr.STOP_NONE: "completed",
-    kr.STOP_FUNNEL: "the error left the funnel (|e| >= rho at a sample; the barrier law stops)",
-    kr.STOP_TORQUE: "non-finite torque from the controller",
-    kr.STOP_STATE: "non-finite plant state (or a numerical failure of the plant)",
-    kr.STOP_INITIAL: "initial error outside the funnel (|e(0)| >= rho(0)); refused",
+    ph.STOP_NONE: "completed",
+    ph.STOP_FUNNEL: "left the funnel",
+    ph.STOP_TORQUE: "non-finite torque",
+    ph.STOP_STATE: "non-finite plant state",
+    ph.STOP_INITIAL: "start outside the funnel",
+    ph.STOP_INTERRUPTED: "interrupted",
 }
+"""code -> the reason's name (the store's ``stop_reason`` column)."""
 
 
-# ------------------------------------------------------------------------------------------------
-# results
-# ------------------------------------------------------------------------------------------------
+def stop_text(code: int, t: float, joint: int = -1, value: float = float("nan")) -> str | None:
+    """The stop in words with the numbers that triggered it (None: the run completed). t: the
+    sample where it stopped [s]; joint (0-based) and value: the joint and its |e| / rho [1]."""
+    j = joint + 1
+    if code == ph.STOP_NONE:
+        return None
+    if code == ph.STOP_FUNNEL:
+        return f"the error left the funnel: |e_{j}| / rho_{j} = {value:.6g} >= 1 at t = {t:.6g} s"
+    if code == ph.STOP_INITIAL:
+        return f"the start is outside the funnel: |e_{j}(0)| / rho_{j}(0) = {value:.6g} >= 1"
+    if code == ph.STOP_TORQUE:
+        return f"non-finite torque from the controller at t = {t:.6g} s"
+    if code == ph.STOP_STATE:
+        return f"non-finite plant state after the step at t = {t:.6g} s"
+    if code == ph.STOP_INTERRUPTED:
+        return f"interrupted at t = {t:.6g} s"
+    raise ValueError(f"unknown stop code {code}")
+
+
 @dataclass(frozen=True)
 class BatchTraces:
     """Every ``every``-th sample of the traced runs ``runs`` (R,), J = K_max // every + 1 slots,
-    NaN where a run has no such sample. t: (R, J) [s]. States at t_j: q (R, J, 2) [rad], dq
-    [rad/s], z [rad], and the reference q_des [rad], dq_des [rad/s], ddq_des [rad/s^2]. Values
-    held on [t_j, t_j + T) (steps j * every < K): u [N m], tau_dist [N m], s (the law's surface: s,
-    S, or z2 of logblf), F_hat [rad/s^2], W_norm [1], sigma_hat, aux (BSMC and logblf: V; known
-    model: ds_target), rho [rad] (the funnel of eq. 8 at t_j), each (R, J, 2)."""
+    NaN where a run has no such sample. t: (R, J) [s]. States at t_j (R, J, n): q [rad], dq
+    [rad/s], z [rad], the reference q_des [rad], dq_des [rad/s], ddq_des [rad/s^2]. Held on
+    [t_j, t_j + T): u, tau_dist [N m], rho [rad] (eq. 8 at t_j), and the law's signals
+    {name: (R, J, n)} (units: ``Law.signal_units``)."""
 
     every: int
     runs: np.ndarray
@@ -44,30 +62,24 @@ class BatchTraces:
     ddq_des: np.ndarray
     u: np.ndarray
     tau_dist: np.ndarray
-    s: np.ndarray
-    F_hat: np.ndarray
-    W_norm: np.ndarray
-    sigma_hat: np.ndarray
-    aux: np.ndarray
     rho: np.ndarray
+    signals: dict = field(default_factory=dict)
 
     @property
     def nbytes(self) -> int:
-        return sum(getattr(self, f).nbytes for f in ("t", *kr.TRACE_STATE, *kr.TRACE_STEP))
+        names = ("t", "q", "dq", "z", "q_des", "dq_des", "ddq_des", "u", "tau_dist", "rho")
+        return sum(getattr(self, f).nbytes for f in names) + sum(a.nbytes for a in self.signals.values())
 
 
 @dataclass(frozen=True)
 class BatchResult:
     """Per run (N runs): completed (N,) bool; stop_step (N,) int (steps done: the run's samples are
-    0..stop_step); stop_code (N,) int (:data:`STOP_REASONS`); stop_time (N,) [s]; steps (N,) planned
-    K; refined_steps (N,) substeps the plant refined. metrics: name -> (N, 2) per joint: max_abs_xi
-    [1], violation_fraction [1], first_violation_time [s] (NaN: none), rms_error [rad] (over
-    rms_window), max_abs_xi_window [1] (max |xi| over rms_window), max_abs_u [N m],
-    total_variation_u [N m], hf_rms_u [N m] (RMS of u about its centred moving average over
-    hf_window), du_fraction [1] (share of steps with |u_k - u_k-1| > du_threshold), final_W_norm
-    [1], final_sigma_hat [rad/s^2 or as the law's sigma^] (NaN: the law has none). engine: "numba"
-    or "python"; wall_time [s]; threads used; traces: :class:`BatchTraces` or None; params: the
-    resolved per-run parameters (name -> (N,) or (N, 2), :func:`resolve_params`)."""
+    0..stop_step); stop_code (N,) int (:data:`STOP_REASONS`); stop_time (N,) [s]; stop_joint (N,)
+    (0-based, -1: none) and stop_value (N,) [1] (|e| / rho that stopped it); steps (N,) planned K;
+    refined_steps (N,) substeps the plant refined. metrics: name -> (N, n) per joint, the
+    metrics of :mod:`toolkit.metric_defs` (NaN: undefined, e.g. no violation). engine: "numba"
+    or "pinocchio"; wall_time [s]; threads used; traces: :class:`BatchTraces` or None; params:
+    the resolved per-run parameters."""
 
     law: str
     variant: str | None
@@ -76,6 +88,8 @@ class BatchResult:
     stop_step: np.ndarray
     stop_code: np.ndarray
     stop_time: np.ndarray
+    stop_joint: np.ndarray
+    stop_value: np.ndarray
     steps: np.ndarray
     refined_steps: np.ndarray
     metrics: dict
@@ -83,46 +97,36 @@ class BatchResult:
     threads: int
     traces: BatchTraces | None = None
     params: dict = field(default_factory=dict, repr=False)
+    signals: tuple = ()
 
     @property
     def n(self) -> int:
         return len(self.completed)
 
-    def record_arrays(self, i: int) -> dict:
+    def record_arrays(self, i: int, signals: tuple | None = None) -> dict:
         """The arrays of a :class:`~toolkit.record.RunRecord` of run i, traced with ``traces=1``:
-        t (K+1,) [s]; q, dq, z, q_des, dq_des, ddq_des (K+1, 2); u, tau_dist (K, 2) [N m]; signals
-        {name: (K, 2)} for the law's declared signals (``LAWS[law].signals``: e, xi, s or z2, rho,
-        F_hat, W_norm, sigma_hat, ds_target, V). K: the run's stop step."""
+        t (K+1,) [s]; q, dq, z, q_des, dq_des, ddq_des (K+1, n); u, tau_dist (K, n) [N m]; signals
+        {name: (K, n)} for the law's signals (or those named). K: the run's stop step."""
         tr = self.traces
         if tr is None or tr.every != 1 or i not in set(tr.runs.tolist()):
             raise InputError(f"run {i} was not traced with traces=1 (pass traces=1, trace_runs=[{i}])")
         j = int(np.flatnonzero(tr.runs == i)[0])
         K = int(self.stop_step[i])
-        t = tr.t[j, : K + 1]
-        rho = tr.rho[j, :K]
-        q = tr.q[j, : K + 1]
-        q_des = tr.q_des[j, : K + 1]
-        e = q[:K] - q_des[:K]
-        from ..controllers import LAWS
-
-        law = self.law
-        avail = {"e": e, "xi": e / rho, "rho": rho, "s": tr.s[j, :K], "z2": tr.s[j, :K]}
-        avail["V" if law in ("bsmc", "logblf") else "ds_target"] = tr.aux[j, :K]
-        if not (law == "logblf" and self.variant == "exact"):
-            avail |= {"F_hat": tr.F_hat[j, :K], "W_norm": tr.W_norm[j, :K], "sigma_hat": tr.sigma_hat[j, :K]}
-        sig = {name: avail[name] for name in LAWS[law].signals if name in avail}
+        names = self.signals if signals is None else signals
         return {
-            "t": t,
-            "q": q,
-            "dq": tr.dq[j, : K + 1],
-            "z": tr.z[j, : K + 1],
-            "q_des": q_des,
-            "dq_des": tr.dq_des[j, : K + 1],
-            "ddq_des": tr.ddq_des[j, : K + 1],
+            "t": tr.t[j, : K + 1],
+            **{nm: getattr(tr, nm)[j, : K + 1] for nm in ("q", "dq", "z", "q_des", "dq_des", "ddq_des")},
             "u": tr.u[j, :K],
             "tau_dist": tr.tau_dist[j, :K],
-            "signals": sig,
+            "signals": {nm: tr.signals[nm][j, :K] for nm in names},
         }
 
     def stop_reason(self, i: int) -> str:
+        """The reason's name (:data:`STOP_REASONS`)."""
         return STOP_REASONS[int(self.stop_code[i])]
+
+    def stop_words(self, i: int) -> str | None:
+        """The stop of run i in words with its numbers (None: completed)."""
+        return stop_text(
+            int(self.stop_code[i]), float(self.stop_time[i]), int(self.stop_joint[i]), float(self.stop_value[i])
+        )

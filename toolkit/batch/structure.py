@@ -4,6 +4,7 @@ Units: SI (kg, m, kg m^2, m/s^2, N m)."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,10 +13,9 @@ import pinocchio as pin
 from ..closed_form import Planar2R, planar2r_from_model
 from ..errors import InputError, ModelStructureError, ToolkitError
 from ..model import RobotModel, load_model
-from ._kernels import cf_derive, cf_eval
-from .reference import plane_basis
+from ._plant_cf import cf_derive, cf_eval
 
-__all__ = ["BatchStructure", "batch_structure", "check_closed_form", "CHECK_RTOL"]
+__all__ = ["BatchStructure", "batch_structure", "check_closed_form", "CHECK_RTOL", "plane_basis", "model_variant"]
 
 CHECK_RTOL = 1e-10  # closed form against Pinocchio, relative to the largest entry
 
@@ -107,3 +107,50 @@ def _nominal_cf(planar: Planar2R) -> dict:
         "m1": planar.m1, "m2": planar.m2, "I1": planar.I1, "I2": planar.I2,
         "c1": np.array(planar.c1), "p": np.array(planar.p), "c2": np.array(planar.c2), "s2": planar.s2,
     }  # fmt: skip
+
+
+def plane_basis(robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(o1, e1, e2, n) [m, 1, 1, 1]: joint 1's origin and the plane's axes at q = 0, the basis of
+    :func:`toolkit.closed_form.planar2r_from_model`."""
+    m = robot.model
+    d = m.createData()
+    q0 = pin.neutral(m)
+    pin.forwardKinematics(m, d, q0)
+    pin.computeJointJacobians(m, d, q0)
+    n = d.J[3:, 0] / np.linalg.norm(d.J[3:, 0])
+    o1, o2 = d.oMi[1].translation.copy(), d.oMi[2].translation.copy()
+    rel = o2 - o1
+    e1 = rel - (rel @ n) * n
+    if np.linalg.norm(e1) < 1e-12:
+        e1 = np.cross(n, [1.0, 0, 0]) if abs(n[0]) < 0.9 else np.cross(n, [0, 1.0, 0])
+    e1 = e1 / np.linalg.norm(e1)
+    return o1, e1, np.cross(n, e1), n
+
+
+def model_variant(robot: RobotModel, *, m1, m2, I1, I2, c1, p, c2, gravity) -> RobotModel:
+    """A copy of a planar 2R robot whose Pinocchio model has the closed-form parameters given (in
+    the plane basis of :func:`plane_basis`): link masses m1, m2 [kg], inertias about the centre of
+    mass along the axis I1, I2 [kg m^2], centres of mass c1, c2 [m] and joint 2's position p [m];
+    out-of-plane offsets and the other inertia components are kept. gravity [m/s^2] along -z."""
+    o1, e1, e2, n = plane_basis(robot)
+    m = pin.Model(robot.model)
+    d = m.createData()
+    pin.forwardKinematics(m, d, pin.neutral(m))
+    R1, R2 = d.oMi[1].rotation.copy(), d.oMi[2].rotation.copy()
+    o2 = d.oMi[2].translation.copy()
+    o2n = o1 + e1 * p[0] + e2 * p[1] + n * ((o2 - o1) @ n)
+    jp = m.jointPlacements[2]
+    m.jointPlacements[2] = pin.SE3(jp.rotation, R1.T @ (o2n - o1))
+    for j, mass, inertia, com, origin_old, origin, R in (
+        (1, m1, I1, c1, o1, o1, R1),
+        (2, m2, I2, c2, o2, o2n, R2),
+    ):
+        old = m.inertias[j]
+        normal = (d.oMi[j].act(old.lever) - origin_old) @ n
+        com_w = origin + e1 * com[0] + e2 * com[1] + n * normal
+        nl = R.T @ n
+        Ic = np.array(old.inertia)
+        Ic = Ic + (float(inertia) - nl @ Ic @ nl) * np.outer(nl, nl)
+        m.inertias[j] = pin.Inertia(float(mass), R.T @ (com_w - origin), Ic)
+    m.gravity = pin.Motion(np.array([0.0, 0.0, -float(gravity), 0.0, 0.0, 0.0]))
+    return dataclasses.replace(robot, model=m)

@@ -7,10 +7,12 @@ eta_f, eta_f' the W^ gains of eq. 28; eta_rho, eta_rho' (the paper's names) the 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from ..errors import InputError
 from ..model import RobotModel
@@ -163,3 +165,131 @@ class RBFSlidingMode:
             out[self.variant_key] = self.variant
         out["adaptive"] = {"units_per_joint": self.adaptive.net.units, "initial": "choice: W^(0) = 0, sigma^(0) = 0"}
         return out
+
+
+# -- the compiled adaptive part (eqs. 11-12, 28-29), shared by the RBF laws' steps -------------------
+# One flat state vector (float64; no views or tuples in the hot loop, which would cost reference
+# counts per step), for n joints and a grid x grid lattice (U = grid^2 units):
+#   [0] grid, [1] 1 / (2 width^2), [2 : 2+G] the lattice's axis values, then at b = 2 + G:
+#   [b] pending (1: the previous sample's regressors wait), [b+1] t_prev [s], sigma^ (n),
+#   r_W (n), r_s (n), W^ (n U), per-axis Gaussians of Phi (2 n G).
+
+
+def rbf_state(params, n: int) -> np.ndarray:
+    """The initial state of an RBF law: W^(0) = 0, sigma^(0) = 0 (choice, not in the paper)."""
+    G = int(params.rbf.grid.value)
+    U = G * G
+    head = [float(G), 1.0 / (2.0 * params.rbf.width**2)] + np.linspace(-1.0, 1.0, G).tolist()
+    return np.concatenate([np.array(head), np.zeros(2 + 3 * n + n * U + 2 * n * G)])
+
+
+@njit(cache=False)
+def rbf_init(st0, n):
+    """The working state: a copy of the state vector."""
+    return st0.copy()
+
+
+@njit(cache=False, inline="always")
+def rbf_advance(st, n, t, p, ef, efl, es, esl):
+    """Explicit Euler of eqs. 28-29 over dt = t - t_prev [s] with the previous sample's regressors
+    (in place; Phi_i of the previous sample from its per-axis Gaussians); ef, efl, es, esl: the leaf
+    indices of Gamma_f, eta'_f, eta_sigma, eta'_sigma in p (es < 0: the law has no sigma^)."""
+    G = int(st[0])
+    U = G * G
+    b = 2 + G
+    if st[b] == 0.0:
+        return
+    dt = t - st[b + 1]
+    sg, rW, rS = b + 2, b + 2 + n, b + 2 + 2 * n
+    W = b + 2 + 3 * n
+    ex = W + n * U
+    for i in range(n):
+        a = dt * p[ef * n + i]
+        lk = p[efl * n + i]
+        r = st[rW + i]
+        e0, e1, w0 = ex + 2 * i * G, ex + (2 * i + 1) * G, W + i * U
+        for ia in range(G):
+            xa = st[e0 + ia]
+            for ib in range(G):
+                j = w0 + ia * G + ib
+                w = st[j]
+                st[j] = w + a * (r * (xa * st[e1 + ib]) - lk * w)
+    if es >= 0:
+        for i in range(n):
+            st[sg + i] = st[sg + i] + dt * p[es * n + i] * (st[rS + i] - p[esl * n + i] * st[sg + i])
+
+
+@njit(cache=False, inline="always")
+def rbf_estimate(st, n, q, dq, qs, dqs, sig, row):
+    """Phi_i(X_i) (eqs. 11-12, kept as its per-axis Gaussians) and F_i = W^_i^T Phi_i into
+    sig[row, i]; X_i = (q_i / q_scale, dq_i / dq_scale). The Gaussian of the lattice unit (a, b) is
+    exp(-da^2 k) exp(-db^2 k) (2 grid exponentials per joint instead of grid^2; a few ulp from
+    exp(-(da^2 + db^2) k))."""
+    G = int(st[0])
+    U = G * G
+    k = st[1]
+    W = 2 + G + 2 + 3 * n
+    ex = W + n * U
+    for i in range(n):
+        X0, X1 = q[i] / qs, dq[i] / dqs
+        e0, e1, w0 = ex + 2 * i * G, ex + (2 * i + 1) * G, W + i * U
+        for a in range(G):
+            c = st[2 + a]
+            d = X0 - c
+            st[e0 + a] = math.exp(-(d * d) * k)
+            d = X1 - c
+            st[e1 + a] = math.exp(-(d * d) * k)
+        acc = 0.0
+        for a in range(G):
+            xa = st[e0 + a]
+            for b in range(G):
+                acc += st[w0 + a * G + b] * (xa * st[e1 + b])
+        sig[row, i] = acc
+
+
+@njit(cache=False, inline="always")
+def rbf_remember(st, n, t, i, r_W, r_s):
+    """The regressors of joint i at this sample, applied at the next (eqs. 28-29)."""
+    b = 2 + int(st[0])
+    st[b] = 1.0
+    st[b + 1] = t
+    st[b + 2 + n + i] = r_W
+    st[b + 2 + 2 * n + i] = r_s
+
+
+@njit(cache=False, inline="always")
+def rbf_sigma(st, n, i):
+    """sigma^_i [as the law's sigma^]."""
+    return st[2 + int(st[0]) + 2 + i]
+
+
+@njit(cache=False)
+def rbf_wnorm(st, n, i):
+    """||W^_i|| [1]."""
+    G = int(st[0])
+    U = G * G
+    W = 2 + G + 2 + 3 * n
+    acc = 0.0
+    for u in range(U):
+        w = st[W + i * U + u]
+        acc += w * w
+    return math.sqrt(acc)
+
+
+@njit(cache=False)
+def rbf_final(st, n, sig):
+    """||W^_i|| [1] into sig[0] and sigma^_i into sig[1] (the laws' first two signals)."""
+    for i in range(n):
+        sig[0, i], sig[1, i] = rbf_wnorm(st, n, i), rbf_sigma(st, n, i)
+
+
+@njit(cache=False)
+def rbf_final_w(st, n, sig):
+    """||W^_i|| [1] into sig[0] (a law without sigma^)."""
+    for i in range(n):
+        sig[0, i] = rbf_wnorm(st, n, i)
+
+
+def nominal_M_n(params, M0):
+    """M_n's derived default: M_ii(q = 0) of the controller's model (eqs. 27, 35, 39's M^_i / M_ni)."""
+    return {} if params.M_n is not None else {"M_n": np.asarray(M0, dtype=float)}

@@ -11,8 +11,59 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 
-__all__ = ["Controller", "Law", "ZeroTorque", "LAW"]
+from ..spec import keys as _leaf_keys
+
+__all__ = ["Controller", "Law", "ZeroTorque", "LAW", "leaf_names", "col", "pack_params", "step"]
+
+_NUMERIC = ("joint", "scalar", "int", "bool")
+
+
+def leaf_names(params_cls) -> tuple[str, ...]:
+    """The dotted names of a parameter dataclass's numeric leaves, in declaration order: the law's
+    columns. Leaf j takes the n columns [j n, (j + 1) n) of the law's row (a scalar repeated per
+    joint), so a compiled step reads joint i of leaf j at p[j * n + i] for any number of joints n."""
+    return tuple(k for k, info, _ in _leaf_keys(params_cls()) if info.kind in _NUMERIC)
+
+
+def col(params_cls, name: str) -> int:
+    """The leaf index of ``name`` among :func:`leaf_names` (a compile-time constant of a step)."""
+    return leaf_names(params_cls).index(name)
+
+
+def pack_params(params, n: int) -> np.ndarray:
+    """A parameter object as its law row (len(leaf_names) * n,) [SI]; an unset (derived) leaf is NaN."""
+    out = []
+    for _, info, v in _leaf_keys(params):
+        if info.kind not in _NUMERIC:
+            continue
+        if v is None:
+            out.extend([np.nan] * n)
+        elif isinstance(v, tuple):
+            vals = [float(p.value) for p in v]
+            if len(vals) != n:
+                vals = (vals * n)[:n] if len(vals) == 1 else vals
+            out.extend(vals)
+        else:
+            out.extend([float(v.value)] * n)
+    return np.array(out, dtype=float)
+
+
+def step(fn):
+    """Decorate a law's control step: compiled (numba), not cached on its own (the run loop that
+    calls it is cached under the hash of every source it compiles, toolkit/batch/compile.py).
+
+    The step's signature, for n joints: ``step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho,
+    ddrho, st, u, sig, want, stop) -> kind``. p: the law's row (:func:`leaf_names`); variant: index into
+    ``Law.variants``; t [s]; q, dq, e = q - q_d, de, q_d, q_d', q_d'' (n,) [rad, rad/s, rad/s^2];
+    rho, rho', rho'' (n,) the funnel of eq. 8; st: the law's state (in place); writes u (n,) and
+    its signals sig (len(Law.signals), n) (those costly to form, such as ||W^||, only where ``want``:
+    at a traced sample; ``Law.final(st, n, sig)`` forms them at the end of a run); kind
+    (toolkit/physics.py): STEP_TORQUE (u is the torque [N m]), STEP_ACCEL (u is an acceleration
+    [rad/s^2] for the controller's inverse model), STEP_PLUS_GRAVITY (the controller's model's G(q) is added to u) or STEP_STOP (the law stops the
+    run: stop[0] = the joint, stop[1] = the number that decided it)."""
+    return njit(cache=False, inline="always")(fn)
 
 
 @dataclass(frozen=True)
@@ -34,6 +85,41 @@ class Law:
     signals: tuple[str, ...] = ()
     summary: str = ""
     uses_funnel: bool = False
+    step: Callable | None = None
+    state: Callable | None = None
+    signal_units: tuple[str, ...] = ()
+    finals: tuple[str, ...] = ()
+    derive: Callable | None = None
+    start_inside: bool = False
+    init: Callable | None = None
+    final: Callable | None = None
+
+    def initial_state(self, params, n: int) -> np.ndarray:
+        """The law's state vector at t = 0 (``state(params, n)``; empty for a law without state)."""
+        return np.zeros(0) if self.state is None else np.asarray(self.state(params, n), dtype=float)
+
+    def variant_index(self, variant: str | None) -> int:
+        """Index of ``variant`` in ``variants`` (0: the default, or a law with a single form)."""
+        if not self.variants:
+            if variant is not None:
+                from ..errors import InputError
+
+                raise InputError(f"{self.name} has a single form; got {variant!r}")
+            return 0
+        v = self.variants[0] if variant is None else variant
+        if v not in self.variants:
+            from ..errors import InputError
+
+            raise InputError(f"{self.name} {self.variant_key} must be one of {', '.join(self.variants)}, got {v!r}")
+        return self.variants.index(v)
+
+    def derived(self, params, M0: np.ndarray) -> dict:
+        """{leaf name: (n,) values [SI]} of the leaves left unset, by the law's rule from the
+        controller's model's M_ii(q = 0) ``M0`` (n,) [kg m^2] (``derive(params, M0)``)."""
+        return {} if self.derive is None else self.derive(params, np.asarray(M0, dtype=float))
+
+    def signal_index(self, name: str) -> int:
+        return self.signals.index(name)
 
     @property
     def default_variant(self) -> str | None:
@@ -77,11 +163,27 @@ class ZeroTorque:
     def reset(self) -> None:
         pass
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        return self._u, {}
-
     def describe(self) -> dict:
         return {"name": self.name, "parameters": {}}
+
+
+@njit(cache=False)
+def no_state(st0, n):
+    """The working state of a law without one: its state vector."""
+    return st0
+
+
+@njit(cache=False)
+def no_final(st, n, sig):
+    """A law whose signals need nothing at the end of a run."""
+    return
+
+
+@step
+def _zero_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    for i in range(q.shape[0]):
+        u[i] = 0.0
+    return 0  # STEP_TORQUE
 
 
 LAW = Law(
@@ -89,4 +191,5 @@ LAW = Law(
     params=NoParams,
     build=lambda robot, params, variant, funnel: ZeroTorque(robot.model.nv),
     summary="u = 0: the arm falls under gravity and friction (not in the paper)",
+    step=_zero_step,
 )

@@ -28,12 +28,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ControllerStop
-from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside, transform
+from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside
 from ..model import RobotModel
 from ..spec import joint, leaf, plain
-from ._adaptive import S4, RBFSlidingMode, SigmaParams
-from .base import Law
+from ._adaptive import (
+    S4,
+    RBFSlidingMode,
+    SigmaParams,
+    nominal_M_n,
+    rbf_advance,
+    rbf_estimate,
+    rbf_final,
+    rbf_init,
+    rbf_remember,
+    rbf_sigma,
+    rbf_state,
+)
+from .base import Law, col, step
 
 __all__ = ["BSMC", "BSMCParams", "PAPER_BSMC", "LAW"]
 
@@ -67,13 +78,15 @@ class BSMCParams(SigmaParams):
 
 
 PAPER_BSMC = BSMCParams()
+SIGNALS = ("W_norm", "sigma_hat", "e", "xi", "s", "rho", "V", "F_hat")
+UNITS = ("1", "1/s^2", "rad", "1", "1/s", "rad", "1/s^2", "rad/s^2")
 
 
 class BSMC(RBFSlidingMode):
     name = "bsmc"
     variant_key = "reading"
     variants = ("printed", "consistent")
-    signal_names = ("e", "xi", "s", "rho", "V", "W_norm", "sigma_hat", "F_hat")
+    signal_names = SIGNALS
     law = (
         "eq. 27 (barrier term factor b = 2 printed / 1 consistent), eq. 28 (s Phi / rho printed, "
         "s Phi / (rho (1 - xi^2)) consistent), eq. 29; stops the run when |xi_i| >= 1 at a sample"
@@ -96,27 +109,41 @@ class BSMC(RBFSlidingMode):
         """Refuse a start outside the funnel: |e_i(0)| < rho_i(0) is required (eq. 8)."""
         check_start_inside(self.funnel, t0, q, q_des)
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        self.adaptive.advance(t)
-        rho, drho, ddrho = self.funnel(t)
-        e, de = q - q_des, dq - dq_des
-        xi, dxi, s, theta, _ = transform(e, de, rho, drho, ddrho, self.c, lam=False)
-        if (np.abs(xi) >= 1.0).any():
-            i = int(np.argmax(np.abs(xi)))
-            raise ControllerStop(
-                f"|xi_{i + 1}| = {abs(xi[i]):.6g} reached 1 at t = {t:.6g} s: the error left the funnel |e| < rho"
-            )
-        phi, F_hat = self.adaptive.estimate(q, dq)
+
+_EF, _EFL, _ES, _ESL = (col(BSMCParams, k) for k in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak"))
+_QS, _DQS, _MN = (col(BSMCParams, k) for k in ("rbf.q_scale", "rbf.dq_scale", "M_n"))
+_C, _K, _VS = (col(BSMCParams, k) for k in ("c", "k", "varsigma"))
+
+
+@step
+def bsmc_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    """Eqs. 7, 9, 17, 27-29 per joint; variant 0 = printed (b = 2, d = 1), 1 = consistent."""
+    n = q.shape[0]
+    for i in range(n):  # the barrier is meaningless at |xi| >= 1: stop before the estimates move
+        x = abs(e[i] / rho[i])
+        if x >= 1.0:
+            stop[0], stop[1] = i, x
+            return 1  # STEP_STOP
+    rbf_advance(st, n, t, p, _EF, _EFL, _ES, _ESL)
+    rbf_estimate(st, n, q, dq, p[_QS * n], p[_DQS * n], sig, 7)
+    b = 2.0 if variant == 0 else 1.0
+    for i in range(n):
+        c, vs = p[_C * n + i], p[_VS * n + i]
+        xi = e[i] / rho[i]
+        dxi = (de[i] - xi * drho[i]) / rho[i]
+        s = c * xi + dxi
+        theta = c * (de[i] - xi * drho[i])
         bar = 1.0 - xi * xi
-        sig = self.adaptive.state.sigma
-        robust = sig * s / (bar * (np.abs(s) + self.vs))
-        barrier = self.b * rho * s * xi * dxi / bar
-        u = self.M_n * (-F_hat - self.k * rho * s + ddq_des - theta - robust - barrier)
-        r_W = s / rho if self.reading == "printed" else s / (rho * bar)
-        r_s = s * s / (rho * bar * (np.abs(s) + self.vs))
-        self.adaptive.remember(t, phi, r_W, r_s)
-        V = 0.5 * s * s / bar  # the barrier part of eq. 24 [1/s^2]
-        return u, {"e": e, "xi": xi, "s": s, "rho": rho, "V": V, "F_hat": F_hat, **self.adaptive.signals()}
+        robust = rbf_sigma(st, n, i) * s / (bar * (abs(s) + vs))
+        barrier = b * rho[i] * s * xi * dxi / bar
+        u[i] = p[_MN * n + i] * (-sig[7, i] - p[_K * n + i] * rho[i] * s + ddqd[i] - theta - robust - barrier)
+        rW = s / rho[i] if variant == 0 else s / (rho[i] * bar)
+        rbf_remember(st, n, t, i, rW, s * s / (rho[i] * bar * (abs(s) + vs)))
+        sig[2, i], sig[3, i], sig[4, i], sig[5, i] = e[i], xi, s, rho[i]
+        sig[6, i] = 0.5 * s * s / bar  # V: the barrier part of eq. 24 [1/s^2]
+    if want:
+        rbf_final(st, n, sig)
+    return 0  # STEP_TORQUE
 
 
 LAW = Law(
@@ -125,7 +152,15 @@ LAW = Law(
     build=lambda robot, params, variant, funnel: BSMC(robot, params, variant, funnel),
     variant_key="reading",
     variants=BSMC.variants,
-    signals=BSMC.signal_names,
+    signals=SIGNALS,
+    signal_units=UNITS,
+    finals=("W_norm", "sigma_hat"),
     summary="the paper's barrier-Lyapunov SMC (eqs. 27-29), readings printed / consistent",
     uses_funnel=True,
+    start_inside=True,
+    step=bsmc_step,
+    state=rbf_state,
+    init=rbf_init,
+    final=rbf_final,
+    derive=nominal_M_n,
 )

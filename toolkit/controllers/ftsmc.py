@@ -21,9 +21,20 @@ import numpy as np
 from ..errors import InputError
 from ..funnel import Funnel
 from ..model import RobotModel
+from ..physics import sig as sgn_pow
 from ..spec import joint, leaf, plain
-from ._adaptive import RBFParams, RBFSlidingMode
-from .base import Law
+from ._adaptive import (
+    RBFParams,
+    RBFSlidingMode,
+    nominal_M_n,
+    rbf_advance,
+    rbf_estimate,
+    rbf_final_w,
+    rbf_init,
+    rbf_remember,
+    rbf_state,
+)
+from .base import Law, col, step
 
 __all__ = ["FTSMC", "FTSMCParams", "PAPER_FTSMC", "LAW", "sig"]
 
@@ -74,13 +85,14 @@ class FTSMCParams(RBFParams):
 
 
 PAPER_FTSMC = FTSMCParams()
+SIGNALS = ("W_norm", "e", "s", "F_hat")
 
 
 class FTSMC(RBFSlidingMode):
     name = "ftsmc"
     variant_key = "form"
     variants = ("consistent", "printed")
-    signal_names = ("e", "s", "W_norm", "F_hat")
+    signal_names = SIGNALS
     law = (
         "eqs. 36, 39 (form 'consistent': signs fixed, toolkit/PAPER.md §8; 'printed': as printed); "
         "W^' = Gamma (S Phi - eta' W^)"
@@ -102,18 +114,30 @@ class FTSMC(RBFSlidingMode):
         if np.any(self.zeta <= 0) or np.any(self.zeta >= 1):
             raise InputError(f"FTSMC zeta must lie in (0, 1), got {self.zeta.tolist()}")
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        self.adaptive.advance(t)
-        e, de = q - q_des, dq - dq_des
-        S = e + self.beta * sig(de, self.gamma)
-        phi, F_hat = self.adaptive.estimate(q, dq)
-        terms = sig(de, 2 - self.gamma) / (self.beta * self.gamma) + self.K1 * S + self.K2 * sig(S, self.zeta)
-        if self.form == "consistent":
-            u = self.M_n * (ddq_des - F_hat - terms)
+
+_EF, _EFL, _QS, _DQS, _MN = (col(FTSMCParams, k) for k in ("eta_f", "eta_f_leak", "rbf.q_scale", "rbf.dq_scale", "M_n"))
+_BE, _GA, _K1, _K2, _ZE = (col(FTSMCParams, k) for k in ("beta", "gamma", "K1", "K2", "zeta"))
+
+
+@step
+def ftsmc_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    """Eqs. 36-39; variant 0 = consistent (signs fixed), 1 = printed. No sigma^ (eq. 39)."""
+    n = q.shape[0]
+    rbf_advance(st, n, t, p, _EF, _EFL, -1, -1)
+    rbf_estimate(st, n, q, dq, p[_QS * n], p[_DQS * n], sig, 3)
+    for i in range(n):
+        be, ga = p[_BE * n + i], p[_GA * n + i]
+        S = e[i] + be * sgn_pow(de[i], ga)
+        terms = sgn_pow(de[i], 2.0 - ga) / (be * ga) + p[_K1 * n + i] * S + p[_K2 * n + i] * sgn_pow(S, p[_ZE * n + i])
+        if variant == 0:
+            u[i] = p[_MN * n + i] * (ddqd[i] - sig[3, i] - terms)
         else:  # eq. 39 as printed: u = W^T Phi - M_n [q_d'' + ...]
-            u = F_hat - self.M_n * (ddq_des + terms)
-        self.adaptive.remember(t, phi, S, np.zeros_like(S))
-        return u, {"e": e, "s": S, "F_hat": F_hat, **self.adaptive.signals()}
+            u[i] = sig[3, i] - p[_MN * n + i] * (ddqd[i] + terms)
+        rbf_remember(st, n, t, i, S, 0.0)
+        sig[1, i], sig[2, i] = e[i], S
+    if want:
+        rbf_final_w(st, n, sig)
+    return 0  # STEP_TORQUE
 
 
 LAW = Law(
@@ -122,6 +146,13 @@ LAW = Law(
     build=lambda robot, params, variant, funnel: FTSMC(robot, params, variant),
     variant_key="form",
     variants=FTSMC.variants,
-    signals=FTSMC.signal_names,
+    signals=SIGNALS,
+    signal_units=("1", "rad", "rad", "rad/s^2"),
+    finals=("W_norm",),
     summary="continuous finite-time terminal SMC with RBF (eqs. 36-39), forms consistent / printed",
+    step=ftsmc_step,
+    state=rbf_state,
+    init=rbf_init,
+    final=rbf_final_w,
+    derive=nominal_M_n,
 )

@@ -16,12 +16,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from ..funnel import PAPER_FUNNEL, Funnel, transform
+from ..funnel import PAPER_FUNNEL, Funnel
 from ..model import RobotModel
+from ..physics import sgn
 from ..spec import joint, leaf, plain
-from .base import Law
+from .base import Law, col, step
 
 __all__ = ["KnownModel", "KnownModelParams", "LAW"]
 
@@ -52,15 +52,6 @@ class KnownModel:
     def reset(self):
         pass
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        rho, drho, ddrho = self.funnel(t)
-        e, de = q - q_des, dq - dq_des
-        xi, dxi, s, theta, lam = transform(e, de, rho, drho, ddrho, self.c)
-        ds = -self.k * s - self.g * np.sign(s)
-        ddq = ddq_des - theta - lam + rho * ds
-        u = pin.rnea(self.model, self.data, q, dq, ddq)
-        return u, {"e": e, "xi": xi, "s": s, "rho": rho, "ds_target": ds}
-
     def describe(self) -> dict:
         from ..spec import to_dict
 
@@ -71,11 +62,34 @@ class KnownModel:
         }
 
 
+_C, _K, _G = (col(KnownModelParams, k) for k in ("c", "k", "g"))
+
+
+@step
+def known_model_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    """Eq. 20 in computed-torque form: the accelerations of eq. 21 through the controller's
+    inverse model (RNEA)."""
+    n = q.shape[0]
+    for i in range(n):
+        c = p[_C * n + i]
+        xi = e[i] / rho[i]
+        dxi = (de[i] - xi * drho[i]) / rho[i]
+        s = c * xi + dxi
+        theta = c * (de[i] - xi * drho[i])
+        lam = -(dxi * drho[i] + xi * ddrho[i]) - (de[i] * drho[i] - xi * drho[i] * drho[i]) / rho[i]
+        ds = -p[_K * n + i] * s - p[_G * n + i] * sgn(s)
+        u[i] = ddqd[i] - theta - lam + rho[i] * ds
+        sig[0, i], sig[1, i], sig[2, i], sig[3, i], sig[4, i] = e[i], xi, s, rho[i], ds
+    return 2  # STEP_ACCEL
+
+
 LAW = Law(
     name="known_model",
     params=KnownModelParams,
     build=lambda robot, params, variant, funnel: KnownModel(robot, params, funnel),
     signals=KnownModel.signal_names,
+    signal_units=("rad", "1", "1/s", "rad", "1/s^2"),
+    step=known_model_step,
     summary="eq. 20 with the exact model (an oracle: exact for a frictionless plant)",
     uses_funnel=True,
 )

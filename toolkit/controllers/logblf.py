@@ -41,18 +41,28 @@ F_hat. As BSMC, the run stops at a sample where |e| >= rho (the barrier is undef
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from ..errors import ControllerStop
 from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside
 from ..model import RobotModel
 from ..params import Param
 from ..spec import joint, leaf, plain
-from ._adaptive import RBFSlidingMode, SigmaParams
-from .base import Law
+from ._adaptive import (
+    RBFSlidingMode,
+    SigmaParams,
+    nominal_M_n,
+    rbf_advance,
+    rbf_estimate,
+    rbf_final,
+    rbf_init,
+    rbf_remember,
+    rbf_sigma,
+    rbf_state,
+)
+from .base import Law, col, step
 
 __all__ = ["LogBLF", "LogBLFParams", "LAW"]
 
@@ -92,11 +102,56 @@ class LogBLFParams(SigmaParams):
     )
 
 
+SIGNALS = ("W_norm", "sigma_hat", "e", "xi", "z2", "rho", "V", "F_hat")
+_EF, _EFL, _ES, _ESL = (col(LogBLFParams, k) for k in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak"))
+_QS, _DQS, _MN = (col(LogBLFParams, k) for k in ("rbf.q_scale", "rbf.dq_scale", "M_n"))
+_K1, _K2, _BETA, _VS = (col(LogBLFParams, k) for k in ("k1", "k2", "beta", "varsigma"))
+
+
+@step
+def logblf_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    """Log-barrier backstepping; variant 0 = rbf (the network), 1 = exact (RNEA of the model)."""
+    n = q.shape[0]
+    beta = p[_BETA * n]
+    for i in range(n):
+        D = rho[i] * rho[i] - e[i] * e[i]
+        if D <= 0.0:
+            stop[0], stop[1] = i, abs(e[i]) / rho[i]
+            return 1  # STEP_STOP
+    if variant == 0:
+        rbf_advance(st, n, t, p, _EF, _EFL, _ES, _ESL)
+        rbf_estimate(st, n, q, dq, p[_QS * n], p[_DQS * n], sig, 7)
+    for i in range(n):
+        D = rho[i] * rho[i] - e[i] * e[i]
+        rr = drho[i] / rho[i]
+        dr = (ddrho[i] * rho[i] - drho[i] * drho[i]) / (rho[i] * rho[i])
+        kappa = math.sqrt(rr * rr + beta)
+        dkappa = rr * dr / kappa
+        k1 = p[_K1 * n + i]
+        alpha = -(k1 + kappa) * e[i]
+        da = -dkappa * e[i] - (k1 + kappa) * de[i]
+        z2 = de[i] - alpha
+        sig[2, i], sig[3, i], sig[4, i], sig[5, i] = e[i], e[i] / rho[i], z2, rho[i]
+        sig[6, i] = 0.5 * math.log(rho[i] * rho[i] / D) + 0.5 * z2 * z2
+        if variant == 1:
+            u[i] = ddqd[i] + da - p[_K2 * n + i] * z2 - e[i] / D
+        else:
+            vs = p[_VS * n + i]
+            robust = rbf_sigma(st, n, i) * z2 / (abs(z2) + vs)
+            u[i] = p[_MN * n + i] * (ddqd[i] + da - sig[7, i] - p[_K2 * n + i] * z2 - e[i] / D - robust)
+            rbf_remember(st, n, t, i, z2, z2 * z2 / (abs(z2) + vs))
+    if variant == 1:
+        return 2  # STEP_ACCEL
+    if want:
+        rbf_final(st, n, sig)
+    return 0  # STEP_TORQUE
+
+
 class LogBLF(RBFSlidingMode):
     name = "logblf"
     variant_key = "estimate"
     variants = ("rbf", "exact")
-    signal_names = ("e", "xi", "z2", "rho", "V", "W_norm", "sigma_hat", "F_hat")
+    signal_names = SIGNALS
     law = (
         "log-barrier backstepping (Remark 1, eq. 25 with k_b = rho(t); Tee, Ren & Ge 2011): "
         "alpha = -(k1 + kappa) e, u = M_n [q_d'' + alpha' - W^T Phi - k2 z2 - e / D - sigma^ z2 / (|z2| + varsigma)]; "
@@ -138,28 +193,6 @@ class LogBLF(RBFSlidingMode):
         dalpha = -dkappa * e - (self.k1 + kappa) * de
         return rho, D, alpha, dalpha, de - alpha, kappa, r
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        e, de = q - q_des, dq - dq_des
-        rho, D, alpha, dalpha, z2, _, _ = self.terms(t, e, de)
-        if np.any(D <= 0.0):
-            i = int(np.argmax(np.abs(e) / rho))
-            raise ControllerStop(
-                f"|e_{i + 1}| / rho_{i + 1} = {abs(e[i]) / rho[i]:.6g} reached 1 at t = {t:.6g} s: "
-                "the error left the funnel |e| < rho"
-            )
-        V = 0.5 * np.log(rho * rho / D) + 0.5 * z2 * z2
-        sig = {"e": e, "xi": e / rho, "z2": z2, "rho": rho, "V": V}
-        if self.exact:
-            ddq = ddq_des + dalpha - self.k2 * z2 - e / D
-            return pin.rnea(self.model, self.data, q, dq, ddq), sig
-        self.adaptive.advance(t)
-        phi, F_hat = self.adaptive.estimate(q, dq)
-        sigma = self.adaptive.state.sigma
-        robust = sigma * z2 / (np.abs(z2) + self.vs)
-        u = self.M_n * (ddq_des + dalpha - F_hat - self.k2 * z2 - e / D - robust)
-        self.adaptive.remember(t, phi, z2, z2 * z2 / (np.abs(z2) + self.vs))
-        return u, {**sig, "F_hat": F_hat, **self.adaptive.signals()}
-
 
 LAW = Law(
     name="logblf",
@@ -167,7 +200,15 @@ LAW = Law(
     build=lambda robot, params, variant, funnel: LogBLF(robot, params, variant, funnel),
     variant_key="estimate",
     variants=LogBLF.variants,
-    signals=LogBLF.signal_names,
+    signals=SIGNALS,
+    signal_units=("1", "rad/s^2", "rad", "1", "rad/s", "rad", "1", "rad/s^2"),
+    finals=("W_norm", "sigma_hat"),
+    step=logblf_step,
+    state=rbf_state,
+    init=rbf_init,
+    final=rbf_final,
+    derive=nominal_M_n,
+    start_inside=True,
     summary="log-barrier backstepping on the funnel (Remark 1, eq. 25; Tee, Ren & Ge 2011), estimate rbf / exact",
     uses_funnel=True,
 )

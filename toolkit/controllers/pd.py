@@ -15,7 +15,7 @@ import pinocchio as pin
 from ..model import RobotModel
 from ..params import Param
 from ..spec import leaf, plain
-from .base import Law
+from .base import Law, col, step
 
 __all__ = ["PDGravity", "PDParams", "LAW"]
 
@@ -57,11 +57,6 @@ class PDGravity:
     def reset(self) -> None:
         pass
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        e = q - q_des
-        u = pin.computeGeneralizedGravity(self.model, self.data, q) - self.kp * e - self.kd * (dq - dq_des)
-        return u, {"e": e}
-
     def describe(self) -> dict:
         return {
             "name": self.name,
@@ -74,10 +69,37 @@ class PDGravity:
         }
 
 
+_KP, _KD = col(PDParams, "kp"), col(PDParams, "kd")
+
+
+def _pd_derive(params, M0):
+    """kp = M_ii(0) omega_n^2, kd = 2 M_ii(0) omega_n where unset (the critically damped rule)."""
+    w = float(params.omega_n)
+    out = {}
+    if params.kp is None:
+        out["kp"] = M0 * w**2
+    if params.kd is None:
+        out["kd"] = 2 * M0 * w
+    return out
+
+
+@step
+def pd_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    """u = G(q) - Kp e - Kd e' (G of the controller's model, added by the run loop)."""
+    n = q.shape[0]
+    for i in range(n):
+        u[i] = -p[_KP * n + i] * e[i] - p[_KD * n + i] * de[i]
+        sig[0, i] = e[i]
+    return 3  # STEP_PLUS_GRAVITY
+
+
 LAW = Law(
     name="pd",
     params=PDParams,
     build=lambda robot, params, variant, funnel: PDGravity(robot, params),
     signals=PDGravity.signal_names,
+    signal_units=("rad",),
     summary="PD plus gravity compensation (a baseline, not in the paper)",
+    step=pd_step,
+    derive=_pd_derive,
 )

@@ -19,8 +19,19 @@ import numpy as np
 from ..funnel import Funnel
 from ..model import RobotModel
 from ..spec import joint, leaf, plain
-from ._adaptive import RBFSlidingMode, SigmaParams
-from .base import Law
+from ._adaptive import (
+    RBFSlidingMode,
+    SigmaParams,
+    nominal_M_n,
+    rbf_advance,
+    rbf_estimate,
+    rbf_final,
+    rbf_init,
+    rbf_remember,
+    rbf_sigma,
+    rbf_state,
+)
+from .base import Law, col, step
 
 __all__ = ["SMC", "SMCParams", "PAPER_SMC", "LAW"]
 
@@ -58,13 +69,14 @@ class SMCParams(SigmaParams):
 
 
 PAPER_SMC = SMCParams()
+SIGNALS = ("W_norm", "sigma_hat", "e", "s", "F_hat")
 
 
 class SMC(RBFSlidingMode):
     name = "smc"
     variant_key = "form"
     variants = ("consistent", "printed")
-    signal_names = ("e", "s", "W_norm", "sigma_hat", "F_hat")
+    signal_names = SIGNALS
     law = (
         "eq. 35 (form 'consistent': with -c e' added, toolkit/PAPER.md §8; 'printed': without), surface eq. 10, "
         "laws eqs. 28-29 with rho = 1"
@@ -78,15 +90,29 @@ class SMC(RBFSlidingMode):
         self._ce = 1.0 if form == "consistent" else 0.0
         self.c, self.k, self.vs = (np.array(plain(x)) for x in (params.c, params.k, params.varsigma))
 
-    def control(self, t, q, dq, q_des, dq_des, ddq_des):
-        self.adaptive.advance(t)
-        e, de = q - q_des, dq - dq_des
-        s = de + self.c * e
-        phi, F_hat = self.adaptive.estimate(q, dq)
-        sig = self.adaptive.state.sigma
-        u = self.M_n * (-F_hat - self.k * s - self._ce * self.c * de + ddq_des - sig * s / (np.abs(s) + self.vs))
-        self.adaptive.remember(t, phi, s, s * s / (np.abs(s) + self.vs))
-        return u, {"e": e, "s": s, "F_hat": F_hat, **self.adaptive.signals()}
+
+_EF, _EFL, _ES, _ESL = (col(SMCParams, k) for k in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak"))
+_QS, _DQS, _MN = (col(SMCParams, k) for k in ("rbf.q_scale", "rbf.dq_scale", "M_n"))
+_C, _K, _VS = (col(SMCParams, k) for k in ("c", "k", "varsigma"))
+
+
+@step
+def smc_step(p, variant, t, q, dq, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stop):
+    """Eq. 35 with the surface of eq. 10; variant 0 = consistent (with -c e'), 1 = printed."""
+    n = q.shape[0]
+    rbf_advance(st, n, t, p, _EF, _EFL, _ES, _ESL)
+    rbf_estimate(st, n, q, dq, p[_QS * n], p[_DQS * n], sig, 4)
+    ce = 1.0 if variant == 0 else 0.0
+    for i in range(n):
+        c, vs = p[_C * n + i], p[_VS * n + i]
+        s = de[i] + c * e[i]
+        sg = rbf_sigma(st, n, i)
+        u[i] = p[_MN * n + i] * (-sig[4, i] - p[_K * n + i] * s - ce * c * de[i] + ddqd[i] - sg * s / (abs(s) + vs))
+        rbf_remember(st, n, t, i, s, s * s / (abs(s) + vs))
+        sig[2, i], sig[3, i] = e[i], s
+    if want:
+        rbf_final(st, n, sig)
+    return 0  # STEP_TORQUE
 
 
 LAW = Law(
@@ -95,6 +121,13 @@ LAW = Law(
     build=lambda robot, params, variant, funnel: SMC(robot, params, variant),
     variant_key="form",
     variants=SMC.variants,
-    signals=SMC.signal_names,
+    signals=SIGNALS,
+    signal_units=("1", "rad/s^2", "rad", "rad/s", "rad/s^2"),
+    finals=("W_norm", "sigma_hat"),
     summary="conventional SMC with RBF compensation (eq. 35), forms consistent / printed",
+    step=smc_step,
+    state=rbf_state,
+    init=rbf_init,
+    final=rbf_final,
+    derive=nominal_M_n,
 )

@@ -1,0 +1,303 @@
+"""The run loop of both engines, written once: sample the reference and the funnel, call the law's
+compiled step, apply the controller's model where the law asks for it, hold u and F_d, advance the
+plant (LuGre's exact bristle step + RK4 with refinement, toolkit.plant), accumulate the metrics of
+toolkit.metric_defs, trace every ``every``-th sample.
+
+This file is a template: toolkit/batch/compile.py copies it for each (law, plant) pair, replacing
+the import lines marked ``# <law>``, ``# <init>`` and ``# <plant>`` with the law's step and
+working state and the plant's module
+(_plant_cf: the compiled closed form; _plant_pin: Pinocchio's ABA through object mode), into a
+module whose name carries the hash of every source it compiles; numba caches that module
+(``cache=True``), so a change of any source is a new module and is always seen. As imported here
+it is the zero law on the closed form (a valid module, for linting and reading).
+
+Columns of P (N, NCOL): :data:`FIELDS` (two joints); L (N, NL): the law's own columns
+(:func:`toolkit.controllers.base.Law.columns`); PM, CM (N, NPM): the plant's and the controller's
+model constants (the same plant module); st0: the law's initial state. Units: SI.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, objmode, prange
+
+from ..controllers.base import _zero_step as law_step  # <law>
+from ..controllers.base import no_final as law_final  # <final>
+from ..controllers.base import no_state as law_init  # <init>
+from ..metric_defs import METRICS, acc_finish, acc_new, acc_sample, acc_step
+from ..physics import (
+    STEP_ACCEL,
+    STEP_PLUS_GRAVITY,
+    STEP_STOP,
+    STOP_FUNNEL,
+    STOP_INITIAL,
+    STOP_INTERRUPTED,
+    STOP_NONE,
+    STOP_STATE,
+    STOP_TORQUE,
+    bristle,
+    funnel,
+    poll_interrupt,
+    sine,
+)
+from . import _plant_cf as plant  # <plant>
+
+NJ = 2  # joints of the plant interface (the closed form is a planar 2R)
+FIELDS = (
+    ("friction", 1), ("Fs", 2), ("Fc", 2), ("vs", 2), ("sigma0", 2), ("sigma1", 2), ("sigma2", 2),
+    ("substeps", 1), ("refine", 1), ("v_small", 1), ("dv_rel", 1), ("period", 1),
+    ("q0", 2), ("dq0", 2), ("z0", 2), ("ref_amplitude", 2), ("ref_omega", 2), ("ref_offset", 2),
+    ("dist_constant", 2), ("dist_amplitude", 2), ("dist_frequency", 2), ("rho_0", 2), ("rho_ss", 2),
+    ("alpha", 2), ("rms_window", 2), ("du_threshold", 1), ("hf_window", 1), ("gravity_compensation", 1),
+)  # fmt: skip
+
+
+def _offsets():
+    out, at = {}, 0
+    for name, width in FIELDS:
+        out[name] = at
+        at += width
+    return out, at
+
+
+COL, NCOL = _offsets()
+_FR, _FS, _FC, _VS, _S0, _S1, _SG2 = (COL[k] for k in ("friction", "Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2"))
+_SUB, _REF, _VSM, _DVR, _T = (COL[k] for k in ("substeps", "refine", "v_small", "dv_rel", "period"))
+_Q0, _DQ0, _Z0, _RA, _RW, _RO = (COL[k] for k in ("q0", "dq0", "z0", "ref_amplitude", "ref_omega", "ref_offset"))
+_DC, _DA, _DF = COL["dist_constant"], COL["dist_amplitude"], COL["dist_frequency"]
+_R0, _RSS, _AL = COL["rho_0"], COL["rho_ss"], COL["alpha"]
+_RMSW, _DUT, _HFW, _GCOMP = COL["rms_window"], COL["du_threshold"], COL["hf_window"], COL["gravity_compensation"]
+
+NMET = len(METRICS)  # per-joint metrics before the law's final signals
+OUT_INT = ("stop_step", "stop_code", "steps", "refined_steps", "stop_joint")
+TRACE_STATE = ("q", "dq", "z", "q_des", "dq_des", "ddq_des")
+TRACE_STEP = ("u", "tau_dist", "rho")  # then the law's signals
+
+
+@njit(cache=False)
+def _substep(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, h, vf0, vf1):
+    """One RK4 substep of length h [s] with the bristle rates frozen at vf; fp: (2, 6) LuGre rows."""
+    if fr:
+        F0, z0n = bristle(fp[0, 0], fp[0, 1], fp[0, 2], fp[0, 3], fp[0, 4], vf0, z0, h)
+        F1, z1n = bristle(fp[1, 0], fp[1, 1], fp[1, 2], fp[1, 3], fp[1, 4], vf1, z1, h)
+        c0, c1 = fp[0, 5], fp[1, 5]
+    else:
+        F0 = F1 = 0.0
+        z0n, z1n = z0, z1
+        c0 = c1 = 0.0
+    t0, t1 = ud0 - F0, ud1 - F1
+    hh = 0.5 * h
+    cs = plant.prepare(pm, q0, q1)
+    a0, a1 = plant.accel(pm, cs, v0, v1, t0 - c0 * v0, t1 - c1 * v1)
+    w0, w1 = v0 + hh * a0, v1 + hh * a1
+    b0, b1 = plant.accel(pm, plant.turned(cs, q0, q1, hh * v0, hh * v1), w0, w1, t0 - c0 * w0, t1 - c1 * w1)
+    x0, x1 = v0 + hh * b0, v1 + hh * b1
+    cc0, cc1 = plant.accel(pm, plant.turned(cs, q0, q1, hh * w0, hh * w1), x0, x1, t0 - c0 * x0, t1 - c1 * x1)
+    y0, y1 = v0 + h * cc0, v1 + h * cc1
+    d0, d1 = plant.accel(pm, plant.turned(cs, q0, q1, h * x0, h * x1), y0, y1, t0 - c0 * y0, t1 - c1 * y1)
+    h6 = h / 6.0
+    return (
+        q0 + h6 * (v0 + 2.0 * (w0 + x0) + y0),
+        q1 + h6 * (v1 + 2.0 * (w1 + x1) + y1),
+        v0 + h6 * (a0 + 2.0 * (b0 + cc0) + d0),
+        v1 + h6 * (a1 + 2.0 * (b1 + cc1) + d1),
+        z0n,
+        z1n,
+    )
+
+
+@njit(cache=False)
+def _needs_refine(a0, a1, b0, b1, v_small, dv_rel):
+    """True where a rate is small or reverses in the step, or changes by more than dv_rel of itself."""
+    if a0 * b0 <= 0.0 or min(abs(a0), abs(b0)) < v_small or abs(b0 - a0) > dv_rel * abs(a0):
+        return True
+    if a1 * b1 <= 0.0 or min(abs(a1), abs(b1)) < v_small or abs(b1 - a1) > dv_rel * abs(a1):
+        return True
+    return False
+
+
+@njit(cache=False)
+def plant_step(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, period, substeps, refine, v_small, dv_rel):
+    """Advance (q, dq, z) [rad, rad/s, rad] by ``period`` [s] with the torque u - F_d held (LuGre's
+    exact bristle step, RK4, refinement: toolkit.plant). Returns (q0, q1, v0, v1, z0, z1, number of
+    refined substeps)."""
+    h = period / substeps
+    nref = 0
+    for _ in range(substeps):
+        n = _substep(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, h, v0, v1)
+        if fr and refine > 1 and _needs_refine(v0, v1, n[2], n[3], v_small, dv_rel):
+            nref += 1
+            hr = h / refine
+            qr0, qr1, vr0, vr1, zr0, zr1 = q0, q1, v0, v1, z0, z1
+            for j in range(refine):
+                s = (j + 0.5) / refine  # predictor rate at the substep's midpoint
+                vm0 = v0 + s * (n[2] - v0)
+                vm1 = v1 + s * (n[3] - v1)
+                qr0, qr1, vr0, vr1, zr0, zr1 = _substep(
+                    pm, fp, fr, qr0, qr1, vr0, vr1, zr0, zr1, ud0, ud1, hr, vm0, vm1
+                )
+            n = (qr0, qr1, vr0, vr1, zr0, zr1)
+        q0, q1, v0, v1, z0, z1 = n
+    return q0, q1, v0, v1, z0, z1, nref
+
+
+@njit(cache=True)
+def run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_row, poll):
+    """Run row r for K[r] periods. Writes outf[r] (per-joint metrics NMET + finals, joint-major
+    blocks of NJ, then stop_time [s] and stop_value) and outi[r] (:data:`OUT_INT`); traces every
+    every-th sample into row tr_row (if >= 0) of trx (states) and trs (per-step values); polls for
+    Ctrl-C / SIGTERM every ``poll`` steps (0: never)."""
+    n = NJ
+    if tr_row < 0:
+        every = 0
+    T = P[r, _T]
+    Kr = K[r]
+    pm, cm, p = PM[r], CM[r], L[r]
+    fr = P[r, _FR] > 0.5
+    fp = np.empty((n, 6))
+    for i in range(n):
+        fp[i, 0], fp[i, 1], fp[i, 2] = P[r, _FS + i], P[r, _FC + i], P[r, _VS + i]
+        fp[i, 3], fp[i, 4], fp[i, 5] = P[r, _S0 + i], P[r, _S1 + i], P[r, _SG2 + i]
+    substeps, refine = int(P[r, _SUB]), int(P[r, _REF])
+    v_small, dv_rel = P[r, _VSM], P[r, _DVR]
+    gcomp = P[r, _GCOMP] > 0.5
+    q, v, z = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        q[i], v[i], z[i] = P[r, _Q0 + i], P[r, _DQ0 + i], P[r, _Z0 + i]
+    st = law_init(st0, n)
+    sig = np.full((nsig, n), np.nan)
+    nfin = fin_idx.shape[0]
+    hw = int(P[r, _HFW])
+    acc = acc_new(n, hw)
+    lo, hi, dut = P[r, _RMSW], P[r, _RMSW + 1], P[r, _DUT]
+    code, cut, nref, sj, sval = STOP_NONE, Kr, 0, -1, np.nan
+    e, de = np.empty(n), np.empty(n)
+    qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
+    rho, drho, ddrho = np.empty(n), np.empty(n), np.empty(n)
+    u, d, gv = np.zeros(n), np.zeros(n), np.zeros(n)
+    # no sin for a joint with no sinusoidal disturbance (0 sin = 0), unless its phase overflows within
+    # the run (0 sin(inf) is NaN: the run stops, as it would with the sine evaluated)
+    dist_sin = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        wd = 2.0 * math.pi * P[r, _DF + i]
+        dist_sin[i] = P[r, _DA + i] != 0.0 or not (math.isfinite(wd) and math.isfinite(wd * (T * Kr)))
+    same_alpha = True
+    for i in range(1, n):
+        if P[r, _AL + i] != P[r, _AL]:
+            same_alpha = False
+    stopinfo = np.zeros(2)
+    for k in range(Kr + 1):
+        tk = k * T
+        ex = 0.0
+        for i in range(n):
+            qd[i], dqd[i], ddqd[i] = sine(P[r, _RO + i], P[r, _RA + i], P[r, _RW + i], tk)
+            if i == 0 or not same_alpha:  # one exp for the joints' funnels when their rates are equal
+                ex = math.exp(-P[r, _AL + i] * tk)
+            rho[i], drho[i], ddrho[i] = funnel(P[r, _R0 + i], P[r, _RSS + i], P[r, _AL + i], ex)
+            e[i] = q[i] - qd[i]
+            de[i] = v[i] - dqd[i]
+        inwin = acc_sample(acc, n, hw, tk, lo, hi, e, rho)  # metrics at sample k (states 0..cut)
+        if k == Kr:
+            break
+        if k == 0 and check_start:  # a start outside the funnel is refused: |e(0)| < rho(0)
+            for i in range(n):
+                if abs(e[i]) >= rho[i] and sj < 0:
+                    sj, sval = i, abs(e[i]) / rho[i]
+            if sj >= 0:
+                code, cut = STOP_INITIAL, 0
+                break
+        if poll > 0 and k % poll == 0 and k > 0:
+            flag = 0
+            with objmode(flag="int64"):
+                flag = poll_interrupt()
+            if flag:
+                code, cut = STOP_INTERRUPTED, k
+                break
+        # ---- control at t_k --------------------------------------------------------------------------
+        want = every > 0 and k % every == 0
+        kind = law_step(p, variant, tk, q, v, e, de, qd, dqd, ddqd, rho, drho, ddrho, st, u, sig, want, stopinfo)
+        if kind == STEP_STOP:
+            code, cut, sj, sval = STOP_FUNNEL, k, int(stopinfo[0]), stopinfo[1]
+            break
+        if kind == STEP_ACCEL:
+            plant.inverse(cm, q, v, u, gv)
+            u[:] = gv
+        elif kind == STEP_PLUS_GRAVITY:
+            plant.gravity(cm, q, gv)
+            for i in range(n):
+                u[i] = gv[i] + u[i]
+        finite = True
+        for i in range(n):
+            if not math.isfinite(u[i]):
+                finite = False
+        if not finite:
+            code, cut = STOP_TORQUE, k
+            break
+        for i in range(n):
+            d[i] = P[r, _DC + i]
+            if dist_sin[i]:
+                d[i] = d[i] + P[r, _DA + i] * math.sin(2.0 * math.pi * P[r, _DF + i] * tk)
+        acc_step(acc, n, hw, k, inwin, u, dut)  # metrics of u
+        # ---- traces -----------------------------------------------------------------------------------
+        if every > 0 and k % every == 0:
+            j = k // every
+            for i in range(n):
+                trx[tr_row, j, i], trx[tr_row, j, n + i], trx[tr_row, j, 2 * n + i] = q[i], v[i], z[i]
+                trx[tr_row, j, 3 * n + i], trx[tr_row, j, 4 * n + i], trx[tr_row, j, 5 * n + i] = qd[i], dqd[i], ddqd[i]
+                trs[tr_row, j, i], trs[tr_row, j, n + i], trs[tr_row, j, 2 * n + i] = u[i], d[i], rho[i]
+                for m in range(nsig):
+                    trs[tr_row, j, (3 + m) * n + i] = sig[m, i]
+        # ---- plant ------------------------------------------------------------------------------------
+        ud0, ud1 = u[0] - d[0], u[1] - d[1]
+        if gcomp:  # G(q_k) of the plant's model held over the step, outside the controller
+            plant.gravity(pm, q, gv)
+            ud0, ud1 = ud0 + gv[0], ud1 + gv[1]
+        q0, q1, v0, v1, z0, z1, nr = plant_step(
+            pm, fp, fr, q[0], q[1], v[0], v[1], z[0], z[1], ud0, ud1, T, substeps, refine, v_small, dv_rel
+        )
+        nref += nr
+        q[0], q[1], v[0], v[1], z[0], z[1] = q0, q1, v0, v1, z0, z1
+        ok = True
+        for i in range(n):
+            if not (math.isfinite(q[i]) and math.isfinite(v[i]) and math.isfinite(z[i])):
+                ok = False
+        if not ok:
+            code, cut = STOP_STATE, k
+            break
+    if every > 0 and cut % every == 0 and code != STOP_STATE:  # the last sample (a failed step's is stored)
+        j = cut // every
+        for i in range(n):
+            trx[tr_row, j, i], trx[tr_row, j, n + i], trx[tr_row, j, 2 * n + i] = q[i], v[i], z[i]
+            trx[tr_row, j, 3 * n + i], trx[tr_row, j, 4 * n + i], trx[tr_row, j, 5 * n + i] = qd[i], dqd[i], ddqd[i]
+    if cut > 0:
+        law_final(st, n, sig)  # the signals of the last control step that need the law's state
+    met = np.empty(NMET * n)
+    acc_finish(acc, n, hw, cut, met)
+    for i in range(n):
+        for m in range(NMET):
+            outf[r, m * n + i] = met[m * n + i]
+        for m in range(nfin):  # the law's final signals
+            outf[r, (NMET + m) * n + i] = sig[fin_idx[m], i] if cut > 0 else np.nan
+    outf[r, outf.shape[1] - 2] = cut * T
+    outf[r, outf.shape[1] - 1] = sval
+    outi[r, 0], outi[r, 1], outi[r, 2], outi[r, 3], outi[r, 4] = cut, code, Kr, nref, sj
+
+
+@njit(cache=True)
+def run_serial(P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx, poll):
+    """Every run in turn, on the calling thread (no threading layer: safe inside Dask workers)."""
+    for r in range(P.shape[0]):
+        run_one(
+            r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx[r], poll
+        )
+
+
+@njit(cache=True, parallel=True)
+def run_parallel(P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx, order):
+    """Every run, one per iteration of a prange over a shuffled order (balances early stops across
+    the static chunks of the threading layer); NUMBA_NUM_THREADS / numba.set_num_threads apply."""
+    for j in prange(order.shape[0]):
+        r = order[j]
+        run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx[r], 0)

@@ -1,0 +1,136 @@
+"""The compiled plant of the batch kernels: the planar 2R closed form of
+:class:`toolkit.closed_form.Planar2R` (M, C, G read off the Pinocchio model and checked against it
+when a batch starts, toolkit.batch.structure), as the rigid-body solve of the run loop.
+
+The plant interface every run loop uses (toolkit/batch/_loop.py; the Pinocchio one is
+toolkit/batch/_plant_pin.py): ``prepare(pm, q0, q1)`` what the solve needs of q, a 4-tuple (here
+cos, sin); ``turned(cs0, q0, q1, d0, d1)`` the same at q + d (here by angle addition, cheaper than
+libm);
+``accel(pm, cs, v, tau, a)`` q'' = M^-1 (tau - C v - G) [rad/s^2]; ``gravity(pm, q, out)`` G(q)
+[N m]; ``inverse(pm, q, v, acc, out)`` M acc + C v + G [N m] (RNEA). pm: the plant's row of
+constants (:func:`cf_derive`): a, b [kg m^2], m2 [kg], A, B [m^2], s2, first moments [kg m],
+gravity in the plane [m/s^2]. Not cached on its own: compiled into each run loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+NPM = 12  # constants of a row (cf_derive)
+
+
+@njit(cache=False)
+def cf_derive(m1, m2, I1, I2, c1x, c1y, px, py, c2x, c2y, s2, gx, gy):
+    """Derived constants of a planar 2R arm (Planar2R's M, C, G): (a, b, m2, A, B, s2, w1x, w1y,
+    w2x, w2y, gx, gy); a, b [kg m^2], A, B [m^2], w = m c first moments [kg m], g [m/s^2]."""
+    out = np.empty(12)
+    b = I2 + m2 * (c2x * c2x + c2y * c2y)
+    out[0] = I1 + m1 * (c1x * c1x + c1y * c1y) + m2 * (px * px + py * py) + b
+    out[1] = b
+    out[2] = m2
+    out[3] = px * c2x + py * c2y
+    out[4] = px * c2y - py * c2x
+    out[5] = s2
+    out[6] = m1 * c1x + m2 * px
+    out[7] = m1 * c1y + m2 * py
+    out[8] = m2 * c2x
+    out[9] = m2 * c2y
+    out[10] = gx
+    out[11] = gy
+    return out
+
+
+@njit(cache=False)
+def _mass_sc(cf, c1, s1):
+    """(M11, M12, M22) [kg m^2] from cos q2, sin q2 (0-based: c1 = cos q[1])."""
+    k = cf[3] * c1 - cf[5] * cf[4] * s1
+    return cf[0] + 2.0 * cf[2] * k, cf[5] * (cf[1] + cf[2] * k), cf[1]
+
+
+@njit(cache=False)
+def _nle_sc(cf, c0, s0, c1, s1, v0, v1):
+    """C(q, v) v + G(q) [N m] (Christoffel C) from the cosines and sines of q; cos and sin of the
+    absolute angle q0 + s2 q1 by the angle-sum formulas (s2 = +-1)."""
+    h = cf[2] * (cf[3] * s1 + cf[5] * cf[4] * c1)
+    c, s = c0, s0
+    t1 = -(s * cf[6] + c * cf[7]) * cf[10] + (c * cf[6] - s * cf[7]) * cf[11]
+    c, s = c0 * c1 - cf[5] * s0 * s1, s0 * c1 + cf[5] * c0 * s1
+    t2 = -(s * cf[8] + c * cf[9]) * cf[10] + (c * cf[8] - s * cf[9]) * cf[11]
+    return -h * v1 * v0 - h * (v0 + cf[5] * v1) * v1 - (t1 + t2), h * v0 * v0 - cf[5] * t2
+
+
+# Taylor coefficients of sin (1/3!, ..., 1/9!) and cos (1/2!, ..., 1/10!) for turned()
+_TS3, _TS5, _TS7, _TS9 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0, 1.0 / 362880.0
+_TC2, _TC4, _TC6, _TC8, _TC10 = 0.5, 1.0 / 24.0, 1.0 / 720.0, 1.0 / 40320.0, 1.0 / 3628800.0
+
+
+@njit(cache=False)
+def _turn(c, s, d):
+    """(cos(q + d), sin(q + d)) from cos q, sin q (angle addition); cos d, sin d by their Taylor
+    series through d^10 for |d| <= 0.1 rad (remainder below 3e-18 relative), by libm beyond."""
+    if abs(d) <= 0.1:
+        d2 = d * d
+        sd = d * (1.0 - d2 * (_TS3 - d2 * (_TS5 - d2 * (_TS7 - d2 * _TS9))))
+        cd = 1.0 - d2 * (_TC2 - d2 * (_TC4 - d2 * (_TC6 - d2 * (_TC8 - d2 * _TC10))))
+    else:
+        cd, sd = math.cos(d), math.sin(d)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@njit(cache=False)
+def prepare(pm, q0, q1):
+    """What the solve keeps of q: (cos q0, sin q0, cos q1, sin q1)."""
+    return math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
+
+
+@njit(cache=False)
+def turned(cs0, q0, q1, d0, d1):
+    """prepare(q + d) from cs0 = prepare(q) by angle addition."""
+    c0, s0 = _turn(cs0[0], cs0[1], d0)
+    c1, s1 = _turn(cs0[2], cs0[3], d1)
+    return c0, s0, c1, s1
+
+
+@njit(cache=False)
+def accel(pm, cs, v0, v1, t0, t1):
+    """q'' = M^-1 (tau - C v - G) [rad/s^2] at the q that cs was prepared at."""
+    M11, M12, M22 = _mass_sc(pm, cs[2], cs[3])
+    n0, n1 = _nle_sc(pm, cs[0], cs[1], cs[2], cs[3], v0, v1)
+    r0, r1 = t0 - n0, t1 - n1
+    det = M11 * M22 - M12 * M12
+    return (M22 * r0 - M12 * r1) / det, (M11 * r1 - M12 * r0) / det
+
+
+@njit(cache=False)
+def gravity(pm, q, out):
+    """G(q) [N m] = dV/dq into out."""
+    out[0], out[1] = _nle_sc(pm, math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1]), 0.0, 0.0)
+
+
+@njit(cache=False)
+def inverse(pm, q, v, a, out):
+    """Inverse dynamics M a + C v + G [N m] (what RNEA computes) into out."""
+    c0, s0, c1, s1 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
+    M11, M12, M22 = _mass_sc(pm, c1, s1)
+    n0, n1 = _nle_sc(pm, c0, s0, c1, s1, v[0], v[1])
+    a0, a1 = a[0], a[1]
+    out[0], out[1] = M11 * a0 + M12 * a1 + n0, M12 * a0 + M22 * a1 + n1
+
+
+@njit(cache=True)
+def cf_eval(cf, q, v):
+    """For checks against Pinocchio: (M (N, 2, 2), C v + G (N, 2), G (N, 2)) at states q, v (N, 2)."""
+    n = q.shape[0]
+    M = np.empty((n, 2, 2))
+    nle = np.empty((n, 2))
+    G = np.empty((n, 2))
+    for i in range(n):
+        c0, s0, c1, s1 = math.cos(q[i, 0]), math.sin(q[i, 0]), math.cos(q[i, 1]), math.sin(q[i, 1])
+        M11, M12, M22 = _mass_sc(cf, c1, s1)
+        M[i, 0, 0], M[i, 0, 1], M[i, 1, 0], M[i, 1, 1] = M11, M12, M12, M22
+        nle[i, 0], nle[i, 1] = _nle_sc(cf, c0, s0, c1, s1, v[i, 0], v[i, 1])
+        G[i, 0], G[i, 1] = _nle_sc(cf, c0, s0, c1, s1, 0.0, 0.0)
+    return M, nle, G
