@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import stat
 import zipfile
 import zlib
@@ -136,28 +135,14 @@ def _schema_validator():
 _VALIDATOR = None
 
 
-def _json_depth(text: str) -> int:
-    """Deepest nesting of [ and { in a JSON text (strings skipped), without parsing it."""
-    stripped = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)
-    b = np.frombuffer(stripped.encode("utf-8", "surrogatepass"), dtype=np.uint8)
-    step = np.zeros(b.shape, dtype=np.int64)
-    step[(b == ord("[")) | (b == ord("{"))] = 1
-    step[(b == ord("]")) | (b == ord("}"))] = -1
-    return int(np.cumsum(step).max(initial=0))
-
-
-def _no_constants(name):
-    raise ValueError(f"non-finite number {name} in 'meta'")
-
-
 def _parse_meta(text: str, where: str) -> dict:
-    depth = _json_depth(text)
-    if depth > MAX_META_DEPTH:
-        raise RecordError(f"{where}: 'meta' is nested {depth} levels deep, more than the limit of {MAX_META_DEPTH}")
-    try:
-        meta = json.loads(text, parse_constant=_no_constants)
-    except (ValueError, RecursionError) as exc:
-        raise RecordError(f"{where}: 'meta' is not valid JSON ({_one_line(exc)})") from None
+    from .errors import InputError
+    from .inputs import load_json
+
+    try:  # the input layer: depth, integer range, finite numbers, duplicate keys (toolkit.inputs)
+        meta = load_json(text, "'meta'", max_depth=MAX_META_DEPTH, max_bytes=MAX_META_BYTES)
+    except InputError as exc:
+        raise RecordError(f"{where}: {_one_line(exc)}") from None
     if not isinstance(meta, dict):
         raise RecordError(f"{where}: 'meta' is not a JSON object")
     v = meta.get("schema_version")

@@ -31,6 +31,7 @@ from . import spec
 from .errors import InputError
 from .friction import PAPER_LUGRE
 from .funnel import Funnel
+from .inputs import expect_object, expect_str, load_json, parse_set_value
 from .params import Param
 from .spec import joint, leaf
 
@@ -222,18 +223,23 @@ class Scenario:
             )
         if not rest:
             raise InputError(f"'{key}' is a section; set one of its keys (scorbot scenario --keys)")
-        return dataclasses.replace(self, **{head: spec.set_key(getattr(self, head), rest, raw, source, head + ".")})
+        out = dataclasses.replace(self, **{head: spec.set_key(getattr(self, head), rest, raw, source, head + ".")})
+        if key == "robot.urdf" and out.robot.urdf.value != self.robot.urdf.value and self.robot.sha256 is not None:
+            # another file: the recorded SHA-256 was the old file's (a rerun of that file still checks it)
+            out = dataclasses.replace(out, robot=dataclasses.replace(out.robot, sha256=None))
+        return out
 
     def _set_controller(self, rest, raw, source, key) -> Scenario:
         from .controllers import LAWS
 
         law = self.law
         if rest == "name":
-            if raw not in LAWS:
-                raise InputError(f"controller.name must be one of {', '.join(sorted(LAWS))}, got {raw!r}")
-            return paper_scenario(raw, base=self, source=source)
+            expect_str(raw, "controller.name", tuple(sorted(LAWS)))
+            if raw == self.controller_name.value:
+                return self  # the law set to itself keeps its parameters and its variant
+            return _change_law(self, raw, source)
         if law.variant_key is not None and rest == law.variant_key:
-            if raw not in law.variants:
+            if not isinstance(raw, str) or raw not in law.variants:
                 raise InputError(
                     f"controller.{rest} of {law.name} must be one of {', '.join(law.variants)}, got {raw!r}"
                 )
@@ -259,7 +265,7 @@ class Scenario:
                 k, sep, v = c.partition("=")
                 if not sep:
                     raise InputError(f"--set needs KEY=VALUE, got {c!r}")
-                pairs.append((k.strip(), _parse_value(v.strip())))
+                pairs.append((k.strip(), _parse_value(v.strip(), k.strip())))
             else:
                 pairs.append(tuple(c))
         pairs.sort(key=lambda kv: kv[0] != "controller.name")
@@ -306,19 +312,20 @@ class Scenario:
         unknown = sorted(set(d) - allowed)
         if unknown:
             raise InputError(f"unknown key '{unknown[0]}' in scenario")
-        ctrl = dict(d.get("controller") or {})
-        name = ctrl.pop("name", {}).get("value") if isinstance(ctrl.get("name"), dict) else None
-        if name not in LAWS:
-            raise InputError(f"scenario controller.name must be one of {', '.join(sorted(LAWS))}, got {name!r}")
-        src = d["controller"]["name"].get("source", "")
+        ctrl = dict(expect_object(d.get("controller", {}), "scenario controller"))
+        if "name" in ctrl:
+            entry = expect_object(ctrl.pop("name"), "scenario controller.name")
+            name = expect_str(entry.get("value"), "scenario controller.name", tuple(sorted(LAWS)))
+            src = str(entry.get("source", ""))
+        else:  # as every other key: the default (the paper's BSMC)
+            name, src = Scenario.controller_name.value, Scenario.controller_name.source
         sc = paper_scenario(name, source=src)
         law = LAWS[name]
-        variant = None
-        if law.variant_key is not None:
-            v = ctrl.pop(law.variant_key, None)
-            if not isinstance(v, dict) or v.get("value") not in law.variants:
-                raise InputError(f"scenario controller.{law.variant_key} must be one of {', '.join(law.variants)}")
-            variant = Param(v["value"], "1", str(v.get("source", "")))
+        variant = sc.variant  # absent: the law's default variant, as every other key defaults
+        if law.variant_key is not None and law.variant_key in ctrl:
+            v = expect_object(ctrl.pop(law.variant_key), f"scenario controller.{law.variant_key}")
+            value = expect_str(v.get("value"), f"scenario controller.{law.variant_key} of {name}", law.variants)
+            variant = Param(value, "1", str(v.get("source", "")))
         kw = {
             "controller": spec.from_dict(law.params, ctrl, "controller."),
             "variant": variant,
@@ -330,7 +337,7 @@ class Scenario:
         for k in ("period", "duration"):
             if k in d:
                 v = d[k]
-                if not isinstance(v, dict) or "value" not in v:
+                if not isinstance(v, dict) or "value" not in v or isinstance(v["value"], (dict, list)):
                     raise InputError(f"scenario {k} must be {{'value', 'unit', 'source'}}")
                 if v.get("unit") != "s":
                     raise InputError(f"scenario {k}: unit {v.get('unit')!r} given, the key's unit is 's'")
@@ -341,11 +348,7 @@ class Scenario:
 
     @classmethod
     def from_json(cls, text: str) -> Scenario:
-        try:
-            d = json.loads(text)
-        except (ValueError, RecursionError) as exc:
-            raise InputError(f"scenario is not valid JSON: {exc}") from None
-        return cls.from_dict(d)
+        return cls.from_dict(load_json(text, "scenario"))
 
     # -- listing --------------------------------------------------------------------------------
     def keys(self):
@@ -370,12 +373,48 @@ def _param_keys(params) -> list[str]:
     return [k for k, _, _ in spec.keys(params)]
 
 
-def _parse_value(text: str):
-    """A --set value: JSON when it parses (numbers, lists, true/false, null), else the string."""
-    try:
-        return json.loads(text)
-    except ValueError:
-        return text
+def _parse_value(text: str, key: str = "--set"):
+    """A --set value: JSON when it parses (numbers, lists, true/false, null), checked by the
+    input layer (toolkit.inputs: depth, integer range, duplicate keys), else the string."""
+    return parse_set_value(text, key)
+
+
+def _change_law(sc: Scenario, name: str, source: str) -> Scenario:
+    """``sc`` run with another law: the new law's defaults, except the parameters (and the
+    variant) that ``sc`` set away from its own law's defaults, which are kept when the new law
+    has them with the same unit and range, and refused with one line when it has not."""
+    from .controllers import LAWS
+
+    old, new = sc.law, LAWS[name]
+    out = paper_scenario(name, base=sc, source=source)
+    defaults = old.params()
+    params = out.controller
+    new_keys = dict((k, info) for k, info, _ in spec.keys(params))
+    for key, info, value in spec.keys(sc.controller):
+        if value == spec.get_leaf(defaults, key):
+            continue  # the old law's default: the new law's own default applies
+        full = f"controller.{key}"
+        if key not in new_keys or new_keys[key].unit != info.unit or new_keys[key].kind != info.kind:
+            raise InputError(
+                f"controller.name={name}: the scenario sets {full} for {old.name}, which {name} does not take "
+                f"({name} takes: {', '.join(new_keys) or 'no parameters'}); remove it or start from {name}'s defaults"
+            )
+        try:
+            spec.set_key(params, key, spec.plain(value), "check", "controller.")  # the new law's range
+        except InputError as exc:
+            raise InputError(f"controller.name={name}: the scenario's {full} cannot be kept: {exc}") from None
+        params = spec.put_leaf(params, key, value)
+    variant = out.variant
+    default_variant = Param(old.default_variant, "1", f"choice: the default {old.variant_key} of {old.name}")
+    if old.variant_key is not None and sc.variant != default_variant:
+        if new.variant_key != old.variant_key or sc.variant.value not in new.variants:
+            has = f"its {new.variant_key} is one of {', '.join(new.variants)}" if new.variant_key else "one form"
+            raise InputError(
+                f"controller.name={name}: the scenario sets controller.{old.variant_key}={sc.variant.value} for "
+                f"{old.name}, which {name} does not take ({has}); remove it or start from {name}'s defaults"
+            )
+        variant = sc.variant
+    return dataclasses.replace(out, controller=params, variant=variant)
 
 
 def paper_scenario(controller: str = "bsmc", *, urdf=None, base: Scenario | None = None, source=None) -> Scenario:

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, fields, is_dataclass
 from .errors import InputError
 from .params import Param
 
-__all__ = ["leaf", "LeafInfo", "set_key", "to_dict", "from_dict", "keys", "joint", "plain"]
+__all__ = ["leaf", "LeafInfo", "set_key", "get_leaf", "put_leaf", "to_dict", "from_dict", "keys", "joint", "plain"]
 
 N_JOINTS = 2
 USER = "choice: user (--set {key})"
@@ -91,11 +91,17 @@ def _field_names(obj) -> list[str]:
 
 
 _UNIT_RE = re.compile(r"^\s*(\S+)\s+(.+?)\s*$")
+_LIST_UNIT_RE = re.compile(r"^\s*(\[[^\[\]]*\])\s*(.*?)\s*$")
 
 
 def _split_unit(raw):
-    """'3 1/s' -> (3, '1/s'); a number or list -> (it, None)."""
+    """'3 1/s' -> (3.0, '1/s'); '[3, 3] 1/s' -> ([3, 3], '1/s'); a number or list -> (it, None)."""
     if isinstance(raw, str):
+        m = _LIST_UNIT_RE.match(raw)
+        if m and m.group(2):
+            from .inputs import load_json
+
+            return load_json(m.group(1), "value"), m.group(2)
         m = _UNIT_RE.match(raw)
         if m:
             try:
@@ -110,15 +116,41 @@ def _number(key, x, info: LeafInfo) -> float:
         if isinstance(x, str):
             try:
                 x = float(x)
-            except ValueError:
-                raise InputError(f"{key}: expected a number [{info.unit}], got {x!r}") from None
+            except (ValueError, OverflowError):
+                raise InputError(f"{key}: expected a number [{info.unit}], got {_r(x)}") from None
         else:
-            raise InputError(f"{key}: expected a number [{info.unit}], got {x!r}")
-    x = float(x)
+            raise InputError(f"{key}: expected a number [{info.unit}], got {_r(x)}")
+    try:
+        x = float(x)
+    except OverflowError:  # an integer beyond the doubles (a 401-digit one)
+        raise InputError(f"{key}: the integer {str(x)[:20]}... is beyond the range of a number [{info.unit}]") from None
     test, what = _CHECKS[info.check]
     if not math.isfinite(x) or not test(x):
-        raise InputError(f"{key} must be {what} [{info.unit}], got {x!r}")
+        raise InputError(f"{key} must be {what} [{info.unit}], got {_r(x)}")
     return x
+
+
+def _r(x, limit: int = 60) -> str:
+    """repr of a value for a one-line message, elided past ``limit`` characters."""
+    s = repr(x)
+    return s if len(s) <= limit else s[:limit] + "..."
+
+
+def get_leaf(obj, key: str):
+    """The leaf value at a dotted ``key`` of a section (KeyError if there is none)."""
+    head, _, rest = key.partition(".")
+    if not is_dataclass(obj) or head not in _field_names(obj):
+        raise KeyError(key)
+    v = getattr(obj, head)
+    return get_leaf(v, rest) if rest else v
+
+
+def put_leaf(obj, key: str, value):
+    """A copy of the section with the leaf at ``key`` replaced by ``value`` as is (no checks: for
+    a value already checked, e.g. by :func:`set_key`, whose per-joint sources are to be kept)."""
+    head, _, rest = key.partition(".")
+    new = put_leaf(getattr(obj, head), rest, value) if rest else value
+    return dataclasses.replace(obj, **{head: new})
 
 
 def make_leaf(key: str, info: LeafInfo, raw, source: str):
@@ -133,12 +165,12 @@ def make_leaf(key: str, info: LeafInfo, raw, source: str):
         return None
     if info.kind == "joint":
         if isinstance(raw, str) and raw.strip().startswith("["):
-            import json
+            from .inputs import load_json
 
             try:
-                raw = json.loads(raw)
-            except ValueError:
-                raise InputError(f"{key}: expected a number or a list of {N_JOINTS} numbers, got {raw!r}") from None
+                raw = load_json(raw, key)
+            except InputError as exc:
+                raise InputError(f"{key}: expected a number or a list of {N_JOINTS} numbers ({exc})") from None
         vals = raw if isinstance(raw, (list, tuple)) else [raw] * N_JOINTS
         if len(vals) != N_JOINTS:
             raise InputError(f"{key}: expected {N_JOINTS} values (one per joint) [{info.unit}], got {len(vals)}")
@@ -151,18 +183,18 @@ def make_leaf(key: str, info: LeafInfo, raw, source: str):
         except (TypeError, ValueError, OverflowError):
             v = None
         if v is None or not (info.lo <= v <= info.hi):
-            raise InputError(f"{key} must be an integer in [{info.lo:g}, {info.hi:g}], got {raw!r}")
+            raise InputError(f"{key} must be an integer in [{info.lo:g}, {info.hi:g}], got {_r(raw)}")
         return Param(v, info.unit, source)
     if info.kind == "bool":
         if isinstance(raw, str) and raw.lower() in ("true", "false", "1", "0", "yes", "no"):
             raw = raw.lower() in ("true", "1", "yes")
         if not isinstance(raw, bool):
-            raise InputError(f"{key} must be true or false, got {raw!r}")
+            raise InputError(f"{key} must be true or false, got {_r(raw)}")
         return Param(raw, info.unit, source)
     if info.kind == "str":
         if not isinstance(raw, str) or (info.choices and raw not in info.choices):
             opts = ", ".join(info.choices)
-            raise InputError(f"{key} must be one of {opts}, got {raw!r}")
+            raise InputError(f"{key} must be one of {opts}, got {_r(raw)}")
         return Param(raw, info.unit, source)
     raise AssertionError(info.kind)
 
