@@ -318,7 +318,7 @@ class Scenario:
             name = expect_str(entry.get("value"), "scenario controller.name", tuple(sorted(LAWS)))
             src = str(entry.get("source", ""))
         else:  # as every other key: the default (the paper's BSMC)
-            name, src = Scenario.controller_name.value, Scenario.controller_name.source
+            name, src = "bsmc", None
         sc = paper_scenario(name, source=src)
         law = LAWS[name]
         variant = sc.variant  # absent: the law's default variant, as every other key defaults
@@ -329,7 +329,7 @@ class Scenario:
         kw = {
             "controller": spec.from_dict(law.params, ctrl, "controller."),
             "variant": variant,
-            "controller_name": Param(name, "1", str(src)),
+            "controller_name": sc.controller_name if src is None else Param(name, "1", src),
         }
         for sec in ("robot", "plant", "reference", "initial", "funnel"):
             if sec in d:
