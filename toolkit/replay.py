@@ -41,8 +41,9 @@ from pinocchio.visualize import MeshcatVisualizer
 from ._replay_page import render_page
 from .errors import InputError, ToolkitError
 from .model import TIP_FRAME, RobotModel, bundled_urdf, load_model
-from .plotting import colour_of, rho_of
+from .plotting import colour_of
 from .record import RecordError, RunRecord
+from .summary import usable_rho
 
 __all__ = ["SceneRecorder", "replay_html", "serve", "model_for_records", "run_colours"]
 
@@ -198,7 +199,9 @@ def _plot_data(records: dict[str, RunRecord], duration: float, fps: float, colou
     """What the page's plot draws: per run a min/max envelope over PLOT_BUCKETS time buckets of
     xi = e/rho (mode "xi", when every run's rho is known) or of e [rad] (mode "e"), the value at
     every animation frame (for the cursor), and in mode "e" the +-rho band of the runs that have one."""
-    rhos = {name: rho_of(rec) for name, rec in records.items()}
+    checked = {name: usable_rho(rec) for name, rec in records.items()}  # rho finite and > 0, or why not
+    rhos = {name: rho for name, (rho, _) in checked.items()}
+    unusable = {name: why for name, (_, why) in checked.items() if why is not None}
     mode = "xi" if all(r is not None for r in rhos.values()) else "e"
     edges = np.linspace(0.0, duration, PLOT_BUCKETS + 1)
     runs, peak = [], np.zeros(records[next(iter(records))].q.shape[1])
@@ -233,7 +236,15 @@ def _plot_data(records: dict[str, RunRecord], duration: float, fps: float, colou
         lim = [float(1.05 * max(p, 1e-6)) for p in peak]
         ylabel = [f"e{i + 1} = q{i + 1} − q_d{i + 1} [rad] (dashed: ±ρ{i + 1})" for i in range(len(peak))]
         head = [f"e{i + 1} [rad]" for i in range(len(peak))]
-    return {"mode": mode, "joints": joints, "ylim": lim, "ylabel": ylabel, "readout_head": head, "runs": runs}
+    return {
+        "mode": mode,
+        "joints": joints,
+        "ylim": lim,
+        "ylabel": ylabel,
+        "readout_head": head,
+        "runs": runs,
+        "unusable": unusable,
+    }
 
 
 def _r(a):
@@ -355,7 +366,10 @@ def replay_html(
         + "</span>"
         for r in info.runs
     )
-    unknown = [r["name"] for r in plot["runs"] if plot["mode"] == "e" and "rho_band" not in r]
+    unusable = plot.pop("unusable")
+    unknown = [
+        r["name"] for r in plot["runs"] if plot["mode"] == "e" and "rho_band" not in r and r["name"] not in unusable
+    ]
     notes = (
         "Arms left to right in the legend's order (front to back). Grey ghosts: the desired trajectory "
         "q<sub>d</sub>; black segment: from the tip to the desired tip (white ball), to scale; lines: tip paths. "
@@ -368,6 +382,9 @@ def replay_html(
         + f"Plot: min and max of each 1/{PLOT_BUCKETS} of the time; click it to jump there; drag the 3-D view "
         "to turn it, scroll to zoom."
         + (f" No funnel is known for {html.escape(', '.join(unknown))}: the plot shows e, not e/ρ." if unknown else "")
+        + "".join(
+            f" The funnel of {html.escape(n)} is unusable ({html.escape(w)}): e is shown." for n, w in unusable.items()
+        )
     )
     data = {"duration": info.duration, "fps": info.fps, "camera": info.camera, **plot}
     for run, r in zip(data["runs"], info.runs, strict=True):
@@ -375,6 +392,22 @@ def replay_html(
     commands = [base64.b64encode(c).decode("ascii") for c in scene.commands()]
     page = render_page(html.escape(title), legend, notes, mainjs, commands, data)
     return page, info
+
+
+_CLIENT_GONE = (BrokenPipeError, ConnectionResetError, ConnectionAbortedError, TimeoutError)
+
+
+class _Server(http.server.ThreadingHTTPServer):
+    """The replay's server: a client that disconnects is ignored; any other error in a request is
+    one line on stderr (socketserver would print a traceback per request)."""
+
+    def handle_error(self, request, client_address):
+        import sys
+
+        exc = sys.exc_info()[1]
+        if isinstance(exc, _CLIENT_GONE):
+            return
+        sys.stderr.write(f"scorbot replay: a request from {client_address[0]} failed: {' '.join(str(exc).split())}\n")
 
 
 def serve(page: str, port: int = 7000, tries: int = 20) -> http.server.ThreadingHTTPServer:
@@ -426,10 +459,16 @@ def serve(page: str, port: int = 7000, tries: int = 20) -> http.server.Threading
         def log_message(self, *args):
             pass
 
+        def handle(self):  # a client closing early (aborted load, closed tab) is not an error
+            try:
+                super().handle()
+            except _CLIENT_GONE:
+                self.close_connection = True
+
     candidates = [*range(port, min(port + tries, 65536)), 0] if port else [0]
     for p in candidates:
         try:
-            server = http.server.ThreadingHTTPServer(("127.0.0.1", p), Handler)
+            server = _Server(("127.0.0.1", p), Handler)
             break
         except OSError:
             continue
