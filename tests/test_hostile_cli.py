@@ -66,7 +66,7 @@ def run_record(tmp_path_factory) -> Path:
 @pytest.mark.parametrize(
     "args,needles",
     [
-        (["model", "--states", "1000000000000"], ["--states", "MAX_CHECK_STATES"]),
+        (["model", "--states", "1000000000000"], ["--states", "from 1 to 1000000 (the limit on random states"]),
         (["model", "--states", "0"], ["--states"]),
         (["model", "--seed", "-1"], ["--seed", ">= 0"]),
         (["dynamics", "--q", "0", "0", "--dq", "1e308", "1e308", "--json"], ["not finite", "refused"]),

@@ -190,8 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--port",
         type=int,
-        default=7000,
-        help="first port tried by --open/--serve, 1-65535, or 0 for any (default 7000)",
+        default=None,
+        help="first port tried by --open/--serve, 1-65535, or 0 for any (default 7000); only with --open/--serve",
     )
     r.add_argument(
         "--fps",

@@ -42,6 +42,7 @@ UNITS = {
 MAX_CHECK_STATES = 1_000_000  # choice: scorbot model --states; 10^6 states take ~30 s and ~0.7 GB
 MAX_FPS = 240.0  # choice: scorbot replay --fps [1/s] (a fast display's refresh rate)
 MAX_REPLAY_FRAMES = 20_000  # choice: frames x runs of one replay (~1.7 kB and ~1.3 ms each: <= ~35 MB, ~30 s)
+REPLAY_DEFAULT_PORT = 7000  # choice: the first port scorbot replay --serve tries
 REPLAY_DEFAULT_HTML = "replay.html"  # scorbot replay without --html: in the current folder, never replaced
 COUPLING_RATE = 1000.0  # Hz: the grid of scorbot coupling (toolkit.coupling's default rate)
 
@@ -187,7 +188,8 @@ def cmd_model(args) -> dict:
 
     if not 1 <= args.states <= MAX_CHECK_STATES:
         raise InputError(
-            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit MAX_CHECK_STATES), got {args.states}"
+            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit on random states: 10^6 take ~30 s "
+            f"and ~0.7 GB), got {args.states}"
         )
     if args.seed < 0:
         raise InputError(f"--seed must be an integer >= 0, got {args.seed}")
@@ -229,8 +231,10 @@ def format_report(report) -> str:
 
 
 def run_summary(rec, out) -> dict:
-    """The summary object of a run record (``scorbot simulate --json``)."""
-    err = np.abs(rec.q - rec.q_des).max(axis=0) if len(rec.t) else np.full(rec.q.shape[1], np.nan)
+    """The summary object of a run record (``scorbot simulate --json``): max |e|, RMS e, max |xi|
+    and the funnel verdict computed from the record's arrays (toolkit.summary.run_metrics)."""
+    from .summary import run_metrics
+
     return {
         "controller": rec.meta["controller"]["name"],
         "variant": rec.meta["controller"].get("reading") or rec.meta["controller"].get("form"),
@@ -239,10 +243,31 @@ def run_summary(rec, out) -> dict:
         "wall_time": rec.meta.get("wall_time"),
         "complete": rec.complete,
         "stop_reason": rec.meta.get("stop_reason"),
-        "max_abs_error": [float(x) for x in err],
+        **run_metrics(rec),
+        "warnings": list(rec.meta.get("warnings") or []),
         "out": str(out) if out is not None else None,
-        "units": {"duration": "s", "wall_time": "s", "max_abs_error": "rad"},
+        "units": {
+            "duration": "s",
+            "wall_time": "s",
+            "max_abs_error": "rad",
+            "rms_error": "rad",
+            "max_abs_xi": "1",
+            "left_at": "s",
+        },
     }
+
+
+def default_record_path(name: str, folder: Path = Path("results") / "runs") -> tuple[Path, Path | None]:
+    """(where ``scorbot simulate`` without --out writes, the existing file it did not replace):
+    ``results/runs/<law>.npz``, or when that exists ``<law>-2.npz``, ``<law>-3.npz``, ... (an
+    existing record is replaced only when named with --out, as replay.html)."""
+    first = folder / f"{name}.npz"
+    if not os.path.lexists(first):
+        return first, None
+    k = 2
+    while os.path.lexists(folder / f"{name}-{k}.npz"):
+        k += 1
+    return folder / f"{name}-{k}.npz", first
 
 
 def scenario_from_args(args):
@@ -274,7 +299,7 @@ def scenario_from_args(args):
         k, sep, v = c.partition("=")
         if not sep:
             raise InputError(f"--set needs KEY=VALUE, got {c!r}")
-        sets.append((k.strip(), _parse_value(v.strip())))
+        sets.append((k.strip(), _parse_value(v.strip(), k.strip())))
     for k, v in sets:  # the law first: the shorthands and the other keys then apply to it
         if k == "controller.name":
             sc = sc.set(k, v)
@@ -318,14 +343,7 @@ def cmd_scenario(args) -> dict:
     if args.keys:
         print(keys_markdown(), end="")
     elif not args.json:
-        print(f"scenario: {sc.name}")
-        for k, info, v in sc.keys():
-            from .spec import plain
-
-            val = plain(v)
-            first = v[0] if isinstance(v, tuple) and v else v
-            src = getattr(first, "source", "")
-            print(f"  {k} = {json.dumps(val)} [{info.unit}]  ({src})")
+        _print_scenario(sc)
     return out
 
 
@@ -337,19 +355,41 @@ def cmd_simulate(args) -> dict:
     name = sc.controller_name.value
     if args.out is not None and not args.out.strip():
         raise InputError("--out needs a file name")
-    out = Path(args.out) if args.out else Path("results") / "runs" / f"{name}.npz"
+    kept = None
+    out = Path(args.out) if args.out else None
+    if out is None:
+        out, kept = default_record_path(name)
     check_writable(out)  # a bad --out is refused before the run, not after it
     rec = run(sc, engine=getattr(args, "engine", "pinocchio"))
+    warning = _limit_warning(sc, rec)
+    if warning is not None:
+        rec.meta.setdefault("warnings", []).append(warning)
+        print(f"scorbot simulate: warning: {warning}", file=sys.stderr, flush=True)
     rec.save(out)  # saved also when incomplete: the record says where and why it stopped
     summary = run_summary(rec, out)
+    if kept is not None:
+        summary["not_replaced"] = str(kept)
     if not args.json:
+        from .summary import format_metrics
+
         state = "complete" if rec.complete else f"INCOMPLETE ({rec.meta['stop_reason']})"
         print(
             f"{sc.name}: {rec.steps} steps, {summary['duration']:.3f} s simulated in "
             f"{summary['wall_time']:.3f} s, {state}"
         )
-        print(f"max |q - q_des| = {summary['max_abs_error']} rad; record: {out}")
+        print(format_metrics(summary))
+        note = f" ({kept} exists and is not replaced; name it with --out to replace it)" if kept else ""
+        print(f"record: {out}{note}")
     return summary
+
+
+def _limit_warning(sc, rec) -> str | None:
+    """The joint-limit warning of a run (toolkit.summary.joint_limit_warning) on the scenario's robot."""
+    from .runner import load_robot
+    from .summary import joint_limit_warning
+
+    robot = load_robot(sc)
+    return joint_limit_warning(rec, list(robot.joint_names), robot.lower, robot.upper)
 
 
 def cmd_inspect(args) -> dict:
@@ -363,8 +403,11 @@ def cmd_inspect(args) -> dict:
             raise InputError(f"{args.record}: the record holds no scenario (made before scenarios, or by hand)")
         sc = Scenario.from_dict(rec.meta["scenario"])
         if not args.json:
-            print(sc.to_json())
+            print(f"{args.record}: the scenario of the run (--json: the file simulate --scenario reads)")
+            _print_scenario(sc)
         return sc.to_dict()
+    from .summary import format_metrics
+
     summary = run_summary(rec, args.record)
     summary["meta"] = rec.meta
     summary["signals"] = {k: list(v.shape) for k, v in rec.signals.items()}
@@ -373,8 +416,21 @@ def cmd_inspect(args) -> dict:
             f"{args.record}: controller {summary['controller']}, {rec.steps} steps, "
             f"{'complete' if rec.complete else 'INCOMPLETE: ' + str(rec.meta.get('stop_reason'))}"
         )
-        print(f"max |q - q_des| = {summary['max_abs_error']} rad; signals: {summary['signals']}")
+        print(format_metrics(summary))
+        for w in summary["warnings"]:
+            print(f"warning (recorded): {w}")
+        print(f"signals: {', '.join(f'{k} {v}' for k, v in summary['signals'].items()) or 'none'}")
     return summary
+
+
+def _print_scenario(sc) -> None:
+    """The scenario as text: one line per key, value [unit] (provenance)."""
+    from .spec import plain
+
+    print(f"scenario: {sc.name}")
+    for k, info, v in sc.keys():
+        first = v[0] if isinstance(v, tuple) and v else v
+        print(f"  {k} = {json.dumps(plain(v))} [{info.unit}]  ({getattr(first, 'source', '')})")
 
 
 def cmd_coupling(args) -> dict:
@@ -455,7 +511,11 @@ def cmd_replay(args) -> dict:
 
     serving = args.open or args.serve
     if not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
-        raise InputError(f"--fps must be a positive number of at most {MAX_FPS:g} (the limit MAX_FPS), got {args.fps}")
+        raise InputError(f"--fps must be a positive number of at most {MAX_FPS:g}, got {args.fps}")
+    if args.port is not None and not serving:
+        raise InputError(f"--port {args.port} applies to --serve or --open only (a file is written otherwise); drop it")
+    if args.port is None:
+        args.port = REPLAY_DEFAULT_PORT
     if not 0 <= args.port <= 65535:
         raise InputError(f"--port must be from 1 to 65535 (0: any free port), got {args.port}")
     html_path = Path(args.html) if args.html else None
@@ -479,7 +539,7 @@ def cmd_replay(args) -> dict:
     if frames > MAX_REPLAY_FRAMES:
         raise InputError(
             f"{len(records)} run(s) of up to {longest:.6g} s at {args.fps:g} fps need {frames} frames, more than the "
-            f"limit of {MAX_REPLAY_FRAMES} (MAX_REPLAY_FRAMES); lower --fps or replay fewer runs"
+            f"limit of {MAX_REPLAY_FRAMES} frames per replay; lower --fps or replay fewer runs"
         )
     page, info = replay_html(records, fps=args.fps)
     out = {
