@@ -58,6 +58,10 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBER  # argparse's own hook (see _NEGATIVE_NUMBER)
 
     def error(self, message):  # one line, exit 2 (argparse prints usage + message otherwise)
+        for action in self._actions:  # a missing subcommand: name them, not the internal dest
+            if isinstance(action, argparse._SubParsersAction) and message.endswith(f": {action.dest}"):
+                names = ", ".join(action.choices)
+                message = f"a subcommand is required: one of {names} ({self.prog} SUBCOMMAND --help for each)"
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         sys.exit(EXIT_BAD_INPUT)
 
@@ -128,7 +132,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="the law's reading or form: BSMC printed | consistent (eqs. 27-28, toolkit/PAPER.md §7), SMC and "
         "FTSMC consistent | printed (§8); shorthand for controller.reading / controller.form",
     )
-    s.add_argument("--form", help="the same as --reading")
+    s.add_argument(
+        "--form",
+        help="the law's form, the same as --reading (SMC and FTSMC name it form: consistent | printed, "
+        "toolkit/PAPER.md §8); shorthand for controller.form",
+    )
     s.add_argument("--varsigma", type=float, help="boundary layer of the sigma^ term (controller.varsigma)")
     s.add_argument("--rbf-grid", type=int, help="RBF lattice points per input axis (controller.rbf.grid; default 5)")
     s.add_argument("--no-friction", action="store_true", help="plant without friction (plant.friction.model=none)")
@@ -171,7 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument(
         "--sweep",
         action="store_true",
-        help="the 20 x 20 sweep of A in [0.01, 1] rad, f in [0.05, 2] Hz (not with --amplitude or --frequency)",
+        help="the sweep of 20 log-spaced A in [0.01, 1] rad, those keeping q_d inside the joint limits, by 20 f in "
+        "[0.05, 2] Hz (not with --amplitude or --frequency)",
     )
     c.add_argument("--json", action="store_true", help="print one JSON object")
     c.set_defaults(func=cmd_coupling)
@@ -200,7 +209,11 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"animation frames per second, > 0 and at most {MAX_FPS:g} (default 30); frames x runs at most "
         f"{MAX_REPLAY_FRAMES}",
     )
-    r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object: runs, duration [s], fps, size_bytes, html (the file written) or url (served)",
+    )
     r.set_defaults(func=cmd_replay)
 
     i = sub.add_parser("inspect", help="check and summarise a run record")
@@ -208,7 +221,12 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument(
         "--scenario", action="store_true", help="print the run's scenario (with --json: what --scenario reads)"
     )
-    i.add_argument("--json", action="store_true")
+    i.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object: the summary (max |e|, RMS e, max |xi|, the funnel verdict), the meta and the "
+        "signals' shapes; with --scenario, the scenario file simulate --scenario reads",
+    )
     i.set_defaults(func=cmd_inspect)
 
     from .commands_study import add_study_parser

@@ -467,27 +467,39 @@ def cmd_coupling(args) -> dict:
                 f"{COUPLING_RATE:g} Hz grid (the peak would be aliased)"
             )
     robot = _load(args)
-    if not args.sweep:
-        lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
-        ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # no range given (continuous, lower = upper): none
-        a_max = float(np.min(np.minimum(-lo, hi)[ranged])) if ranged.any() else math.inf
-        if args.amplitude > a_max:
-            raise InputError(
-                f"--amplitude {args.amplitude:g} rad takes q_d = A sin(2 pi f t) outside the joint limits "
-                f"[{lo.tolist()}, {hi.tolist()}] rad (at most {a_max:.6g} rad), as --nominal must stay inside them"
-            )
+    lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # no range given (continuous, lower = upper): none
+    a_max = float(np.min(np.minimum(-lo, hi)[ranged])) if ranged.any() else math.inf
+    limits = "; ".join(
+        f"{n} [{lo[i]:+.4g}, {hi[i]:+.4g}] rad" if ranged[i] else f"{n} unlimited"
+        for i, n in enumerate(robot.joint_names)
+    )
+    if not args.sweep and args.amplitude > a_max:
+        raise InputError(
+            f"--amplitude {args.amplitude:g} rad takes q_d = A sin(2 pi f t) outside the joint limits ({limits}): "
+            f"at most {a_max:.6g} rad, as --nominal must stay inside them"
+        )
     _, arm = closed_form_for(robot)  # equal to Pinocchio to ~1e-14 (tests, results/coupling/check.json)
     split = Split(args.split, check_nominal(robot, args.nominal), args.coriolis)
-    if args.sweep:
-        sw = coupling_sweep(arm, split, SWEEP_AMPLITUDES, SWEEP_FREQUENCIES, lower=robot.lower, upper=robot.upper)
+    if args.sweep:  # the amplitudes --amplitude accepts: those keeping q_d inside the joint limits
+        amps = SWEEP_AMPLITUDES[SWEEP_AMPLITUDES <= a_max]
+        if amps.size == 0:
+            raise InputError(f"no sweep amplitude (from {SWEEP_AMPLITUDES[0]:g} rad) keeps q_d inside {limits}")
+        sw = coupling_sweep(arm, split, amps, SWEEP_FREQUENCIES, lower=robot.lower, upper=robot.upper)
         out = sw.as_dict()
         out["joints"] = list(robot.joint_names)
+        out["amplitudes_dropped"] = SWEEP_AMPLITUDES[SWEEP_AMPLITUDES > a_max].tolist()
         if not args.json:
+            if out["amplitudes_dropped"]:
+                print(
+                    f"{len(amps)} of the {len(SWEEP_AMPLITUDES)} amplitudes: those above {a_max:.4g} rad take q_d "
+                    f"outside the joint limits ({limits})"
+                )
             for i, name in enumerate(robot.joint_names):
                 r = sw.ratio[..., i]
                 print(
                     f"{name}: peak|R|/peak|tau| from {r.min():.2e} to {r.max():.2e} over A in "
-                    f"[{sw.amplitudes[0]:g}, {sw.amplitudes[-1]:g}] rad, f in [{sw.frequencies[0]:g}, "
+                    f"[{sw.amplitudes[0]:g}, {sw.amplitudes[-1]:.4g}] rad, f in [{sw.frequencies[0]:g}, "
                     f"{sw.frequencies[-1]:g}] Hz"
                 )
         return out
@@ -499,8 +511,10 @@ def cmd_coupling(args) -> dict:
             f"split {args.split}, nominal {list(split.nominal)} rad, {args.coriolis} C"
         )
         for j in out["joints"]:
-            peaks = ", ".join(f"{k} {v:.4g}" for k, v in j["peak"].items())
-            print(f"{j['name']}: peak [N m]: {peaks}; peak |R|/|tau| = {j['peak_ratio_R_tau']:.4g}")
+            print(f"{j['name']}: peak |R|/|tau| = {j['peak_ratio_R_tau']:.4g}")
+            print(f"  {'':<12}" + "".join(f"{k:>12}" for k in j["peak"]))
+            for what in ("peak", "rms"):
+                print(f"  {what + ' [N m]':<12}" + "".join(f"{v:>12.4g}" for v in j[what].values()))
     return out
 
 
