@@ -21,7 +21,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	bash .ci/ensure_browser.sh
-	$(PY) -m pytest
+	$(PY) -m pytest -rs
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit analyses tests

@@ -137,14 +137,26 @@ def footer(command: str) -> str:
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     versions = (
         f"Python {platform.python_version()}, Pinocchio {pinocchio.__version__}, numpy {numpy.__version__}, "
-        f"meshcat {_version('meshcat')}, matplotlib {_version('matplotlib')}, toolkit {__version__}"
+        f"meshcat {_version('meshcat')}, matplotlib {_version('matplotlib')}, numba {_version('numba')}, "
+        f"Dask {_version('dask')}, distributed {_version('distributed')}, pyarrow {_version('pyarrow')}, "
+        f"scipy {_version('scipy')}, toolkit {__version__}"
     )
     return (
         f"<footer><p>Made {now} by <code>{_esc(command)}</code>; git commit {_esc(_git(root))}.</p>"
         f"<p>{_esc(versions)}; {_esc(platform.platform())}.</p>"
-        "<p>Rerun: <code>make run</code> (or <code>python analyses/main.py</code>); this page alone: "
-        "<code>python analyses/report.py --results results</code>.</p></footer>"
+        "<p>Rerun from the project's folder: <code>make run</code> "
+        "(or <code>.venv/bin/python analyses/main.py</code>); "
+        "this page alone: <code>.venv/bin/python analyses/report.py --results results</code>.</p></footer>"
     )
+
+
+def _python() -> str:
+    """The interpreter as the user would type it from the project's folder (``.venv/bin/python``)."""
+    import os
+
+    root = Path(__file__).resolve().parents[1]
+    rel = os.path.relpath(os.path.abspath(sys.executable), root)
+    return rel if not rel.startswith("..") else sys.executable
 
 
 def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
@@ -197,7 +209,7 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
             )
     sections[0] = ("summary", "Findings", findings_section(claims))
     nav = "<nav>" + "".join(f'<a href="#{a}">{_esc(t)}</a>' for a, t, body in sections if body) + "</nav>"
-    command = command or shlex.join(["python", *sys.argv])
+    command = command or shlex.join([_python(), *sys.argv])
     body = "\n".join(b for _, _, b in sections if b)
     doc = (
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Scorbot toolkit: what the paper's "

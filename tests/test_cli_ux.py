@@ -136,3 +136,18 @@ def test_every_option_has_help():
             if not a.help and not isinstance(a, argparse._HelpAction):
                 missing.append(f"{name} {a.option_strings or a.dest}")
     assert missing == [], f"options without help: {missing}"
+
+
+def test_report_footer_names_the_versions_and_commands_that_work():
+    from importlib import metadata
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "analyses"))
+    import report
+
+    text = report.footer("x")
+    for dist, shown in (("numba", "numba"), ("dask", "Dask"), ("distributed", "distributed"), ("pyarrow", "pyarrow")):
+        assert f"{shown} {metadata.version(dist)}" in text, f"{dist}'s version missing from the footer"
+    assert "<code>.venv/bin/python analyses/report.py --results results</code>" in text
+    assert "<code>python analyses" not in text, "a bare python lacks the project's packages"

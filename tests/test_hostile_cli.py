@@ -82,7 +82,7 @@ def run_record(tmp_path_factory) -> Path:
         (["coupling", "--amplitude", "-1e-3"], ["--amplitude must be a positive"]),
         (["replay", "x.npz", "--open", "--port", "70000"], ["--port", "65535"]),
         (["replay", "x.npz", "--serve", "--port", "-1"], ["--port"]),
-        (["replay", "x.npz", "--fps", "1e9"], ["--fps", "MAX_FPS"]),
+        (["replay", "x.npz", "--fps", "1e9"], ["--fps", "at most 240,"]),
         (["replay", "x.npz", "--fps", "-inf"], ["--fps"]),
         (["simulate", "--controller", "pd", "--out", "-7.npz"], ["--out", "expected one argument"]),
     ],

@@ -365,7 +365,7 @@ def test_record_spanning_1e7_s_replay_capped(base, tmp_path):
     path = record_file(tmp_path / "long.npz", a, m)
     assert scorbot("inspect", str(path)).returncode == 0
     res = scorbot("replay", str(path), "--html", str(tmp_path / "r.html"), limit_memory=MEMORY_LIMIT["replay"])
-    assert_refused(res, "MAX_REPLAY_FRAMES", "limit of")
+    assert_refused(res, "limit of 20000 frames per replay")
     assert res.wall < TIME_LIMIT
     assert not (tmp_path / "r.html").exists()
 

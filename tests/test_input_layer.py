@@ -115,6 +115,12 @@ def test_controller_name_of_the_wrong_type(bad):
         paper_scenario("bsmc").set("controller.name", bad)
 
 
+@pytest.mark.parametrize("bad", [["bsmc"], 3, None, {"value": "bsmc"}])
+def test_paper_scenario_of_a_name_of_the_wrong_type(bad):  # a study's [base] or [grid] law
+    with pytest.raises(InputError, match="controller.name must be one of"):
+        paper_scenario(bad)
+
+
 def test_missing_variant_takes_the_default_as_every_key_does():
     for name, key, default in (("bsmc", "reading", "printed"), ("smc", "form", "consistent")):
         d = paper_scenario(name).to_dict()

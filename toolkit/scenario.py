@@ -424,8 +424,7 @@ def paper_scenario(controller: str = "bsmc", *, urdf=None, base: Scenario | None
     ``base``: keep everything but the controller from this scenario."""
     from .controllers import LAWS
 
-    if controller not in LAWS:
-        raise InputError(f"controller must be one of {', '.join(sorted(LAWS))}, got {controller!r}")
+    expect_str(controller, "controller.name", tuple(sorted(LAWS)))
     law = LAWS[controller]
     src = source or ("paper: the proposed BSMC" if controller == "bsmc" else f"choice: the {controller} law")
     sc = base or Scenario()
