@@ -284,3 +284,32 @@ def test_cli_record_meta_with_duplicate_keys_and_big_integers(tmp_path):
         np.savez(path, meta=np.array(text), **arrays)
         one_line(scorbot("inspect", str(path)), 2, needle)
         one_line(scorbot("replay", str(path), "--html", str(tmp_path / f"{name}.html")), 2, needle)
+
+
+def _changed(path, value):
+    d = paper_scenario("bsmc").to_dict()
+    cur = d
+    for k in path[:-1]:
+        cur = cur[k]
+    cur[path[-1]] = value
+    return d
+
+
+@pytest.mark.parametrize(
+    "path, value, needle",
+    [
+        (["schema_version"], 1.0, "scenario schema version 1.0, expected 1"),
+        (["robot", "urdf"], {"value": 7}, "robot.urdf must be a string, got 7"),
+        (["controller", "c"], {"value": [1, 2], "source": {"a": 1}}, "'source' must be a string"),
+        (["controller", "c"], {"value": [1, 2], "source": ["a", 3]}, "'source' must be a string"),
+    ],
+)
+def test_scenario_file_types_found_by_a_hostile_trial(path, value, needle):
+    with pytest.raises(InputError) as exc:
+        Scenario.from_dict(_changed(path, value))
+    assert needle in str(exc.value), str(exc.value)
+
+
+def test_period_without_its_unit_takes_the_keys_unit():
+    sc = Scenario.from_dict(_changed(["period"], {"value": 0.002}))
+    assert sc.period.value == 0.002 and sc.period.unit == "s", "as every other key: the unit defaults"

@@ -303,7 +303,7 @@ class Scenario:
 
         if not isinstance(d, dict):
             raise InputError("a scenario must be a JSON object")
-        if d.get("schema_version") != SCENARIO_SCHEMA or isinstance(d.get("schema_version"), bool):
+        if type(d.get("schema_version")) is not int or d["schema_version"] != SCENARIO_SCHEMA:  # not 1.0, not True
             raise InputError(f"scenario schema version {d.get('schema_version')!r}, expected {SCENARIO_SCHEMA}")
         if d.get("schema", "scorbot-scenario") != "scorbot-scenario":
             raise InputError(f"not a scenario: schema {d.get('schema')!r}, expected 'scorbot-scenario'")
@@ -339,7 +339,7 @@ class Scenario:
                 v = d[k]
                 if not isinstance(v, dict) or "value" not in v or isinstance(v["value"], (dict, list)):
                     raise InputError(f"scenario {k} must be {{'value', 'unit', 'source'}}")
-                if v.get("unit") != "s":
+                if v.get("unit", "s") != "s":  # absent: the key's unit, as for every other key
                     raise InputError(f"scenario {k}: unit {v.get('unit')!r} given, the key's unit is 's'")
                 kw[k] = spec.make_leaf(
                     k, spec.LeafInfo("s", "scalar", "positive"), v["value"], str(v.get("source", ""))

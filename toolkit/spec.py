@@ -193,8 +193,8 @@ def make_leaf(key: str, info: LeafInfo, raw, source: str):
         return Param(raw, info.unit, source)
     if info.kind == "str":
         if not isinstance(raw, str) or (info.choices and raw not in info.choices):
-            opts = ", ".join(info.choices)
-            raise InputError(f"{key} must be one of {opts}, got {_r(raw)}")
+            what = f"one of {', '.join(info.choices)}" if info.choices else "a string"
+            raise InputError(f"{key} must be {what}, got {_r(raw)}")
         return Param(raw, info.unit, source)
     raise AssertionError(info.kind)
 
@@ -294,6 +294,8 @@ def from_dict(cls, d: dict, prefix: str = ""):
             if v.get("unit", info.unit) != info.unit:
                 raise InputError(f"{key}: unit '{v.get('unit')}' given, the key's unit is '{info.unit}'")
             src = v.get("source", USER.format(key=key))
+            if not (isinstance(src, str) or (isinstance(src, list) and all(isinstance(x, str) for x in src))):
+                raise InputError(f"{key}: 'source' must be a string or one string per joint, got {_r(src)}")
             if isinstance(src, list):
                 vals = v["value"] if isinstance(v["value"], list) else [v["value"]] * len(src)
                 if len(src) != len(vals):
