@@ -130,3 +130,27 @@ def test_server_swallows_client_disconnects(base, tmp_path):
         _, stderr = p.communicate(timeout=60)
     assert p.returncode == 0, stderr
     assert "Traceback" not in stderr and stderr.strip() == "", f"disconnects must be silent, stderr: {stderr!r}"
+
+
+def test_inspect_escapes_control_characters_of_the_record(base, tmp_path):
+    _, arrays, meta = base
+    m = json.loads(json.dumps(meta))
+    m["controller"]["name"] = "\x1b[31mred\nsecond line"
+    path = _write(tmp_path / "ansi.npz", arrays, m)
+    res = scorbot("inspect", str(path))
+    assert res.returncode == 0, res.stderr
+    first = res.stdout.splitlines()[0]
+    assert "\x1b" not in res.stdout, "no terminal escape reaches the terminal"
+    assert first.endswith("controller \\x1b[31mred\\nsecond line, 50 steps, complete"), first
+
+
+@pytest.mark.parametrize("rho", [np.full((50, 2), 5e-324), np.full((50, 2), np.inf), -np.ones((50, 2))])
+def test_rho_signal_that_cannot_divide(base, rho, tmp_path):
+    _, arrays, meta = base
+    m = json.loads(json.dumps(meta))
+    del m["scenario"], m["funnel"]
+    path = _write(tmp_path / "r.npz", arrays, m, sig__rho=rho)
+    out = run_metrics(load_record(path))
+    assert out["funnel"] == "unusable" and out["max_abs_xi"] is None, out
+    res = scorbot("replay", str(path), "--html", str(tmp_path / "r.html"))
+    assert res.returncode == 0 and res.stderr == "", res.stderr

@@ -24,10 +24,15 @@ def usable_rho(rec) -> tuple[np.ndarray | None, str | None]:
         rho = rho_of(rec)
     if rho is None:
         return None, None
+    with np.errstate(all="ignore"):
+        xi = np.abs(rec.q - rec.q_des) / rho
     bad = ~(np.isfinite(rho) & (rho > 0))
     if bad.any():
         k = int(np.argmax(bad.any(axis=1)))
         return None, f"its funnel gives rho = {rho[k].tolist()} rad at t = {rec.t[k]:.6g} s (not finite and positive)"
+    if not np.all(np.isfinite(xi)):  # rho so small (subnormal) that e / rho overflows
+        k = int(np.argmax(~np.isfinite(xi).all(axis=1)))
+        return None, f"e / rho overflows at t = {rec.t[k]:.6g} s (rho = {rho[k].tolist()} rad)"
     return rho, None
 
 
