@@ -154,3 +154,16 @@ def test_rho_signal_that_cannot_divide(base, rho, tmp_path):
     assert out["funnel"] == "unusable" and out["max_abs_xi"] is None, out
     res = scorbot("replay", str(path), "--html", str(tmp_path / "r.html"))
     assert res.returncode == 0 and res.stderr == "", res.stderr
+
+
+def test_joint_limit_warning_rule(base):
+    from toolkit.summary import joint_limit_warning
+
+    rec = load_record(base[0])
+    q1 = rec.q[:, 0]
+    inside = joint_limit_warning(rec, ["a", "b"], [q1.min() - 1e-9, -1], [q1.max() + 1e-9, 1])
+    assert inside is None, inside
+    w = joint_limit_warning(rec, ["a", "b"], [q1.min() + 1e-9, -1], [np.inf, 1])
+    assert w is not None and w.startswith("the run leaves the joint limits: a at t = 0 s"), w
+    assert joint_limit_warning(rec, ["a", "b"], [0, 0], [0, 0]) is None, "lower = upper: no range given"
+    assert joint_limit_warning(rec, ["a", "b"], [-np.inf] * 2, [np.inf] * 2) is None, "continuous joints"

@@ -90,10 +90,13 @@ def format_metrics(m: dict) -> str:
 
 def joint_limit_warning(rec, names, lower, upper) -> str | None:
     """One line when the run's q leaves [lower, upper] [rad] of some joint (the first sample it
-    does, and how far it went), else None. Joints without limits (not finite) are not checked."""
+    does, and how far it went), else None. Joints without limits (not finite, or lower = upper:
+    no range given) are not checked."""
     lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     parts = []
     for i, name in enumerate(names):
+        if not hi[i] > lo[i]:  # no range given (lower = upper, as URDF's default): not limited
+            continue
         q = rec.q[:, i]
         out = np.zeros(q.shape, bool)
         if np.isfinite(lo[i]):
