@@ -284,6 +284,11 @@ def test_cli_record_meta_with_duplicate_keys_and_big_integers(tmp_path):
         np.savez(path, meta=np.array(text), **arrays)
         one_line(scorbot("inspect", str(path)), 2, needle)
         one_line(scorbot("replay", str(path), "--html", str(tmp_path / f"{name}.html")), 2, needle)
+    m = json.loads(meta)
+    m["scenario"]["controller"]["name"]["value"] = ["pd"]
+    path = tmp_path / "listed.npz"
+    np.savez(path, meta=np.array(json.dumps(m)), **arrays)
+    one_line(scorbot("inspect", str(path), "--scenario", "--json"), 2, "scenario controller.name must be one of")
 
 
 def _changed(path, value):
