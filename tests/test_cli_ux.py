@@ -37,6 +37,11 @@ def test_study_alone_lists_its_subcommands():
     assert "study_command" not in line, line
 
 
+def test_scorbot_without_a_command_lists_them():
+    line = one_line(scorbot("--json"), 2, "a subcommand is required: one of dynamics, model, scenario, simulate")
+    assert line.startswith("scorbot: error: ") and "required: COMMAND" not in line, line
+
+
 def test_model_states_limit_in_words():
     line = one_line(scorbot("model", "--states", "2000000"), 2, "from 1 to 1000000", "random states")
     assert "MAX_" not in line, line

@@ -59,7 +59,8 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):  # one line, exit 2 (argparse prints usage + message otherwise)
         for action in self._actions:  # a missing subcommand: name them, not the internal dest
-            if isinstance(action, argparse._SubParsersAction) and message.endswith(f": {action.dest}"):
+            named = {action.dest, action.metavar} - {None}
+            if isinstance(action, argparse._SubParsersAction) and any(message.endswith(f": {n}") for n in named):
                 names = ", ".join(action.choices)
                 message = f"a subcommand is required: one of {names} ({self.prog} SUBCOMMAND --help for each)"
         sys.stderr.write(f"{self.prog}: error: {message}\n")
