@@ -66,7 +66,7 @@ def run_record(tmp_path_factory) -> Path:
 @pytest.mark.parametrize(
     "args,needles",
     [
-        (["model", "--states", "1000000000000"], ["--states", "MAX_CHECK_STATES"]),
+        (["model", "--states", "1000000000000"], ["--states", "from 1 to 1000000 (the limit on random states"]),
         (["model", "--states", "0"], ["--states"]),
         (["model", "--seed", "-1"], ["--seed", ">= 0"]),
         (["dynamics", "--q", "0", "0", "--dq", "1e308", "1e308", "--json"], ["not finite", "refused"]),
@@ -82,7 +82,7 @@ def run_record(tmp_path_factory) -> Path:
         (["coupling", "--amplitude", "-1e-3"], ["--amplitude must be a positive"]),
         (["replay", "x.npz", "--open", "--port", "70000"], ["--port", "65535"]),
         (["replay", "x.npz", "--serve", "--port", "-1"], ["--port"]),
-        (["replay", "x.npz", "--fps", "1e9"], ["--fps", "MAX_FPS"]),
+        (["replay", "x.npz", "--fps", "1e9"], ["--fps", "at most 240,"]),
         (["replay", "x.npz", "--fps", "-inf"], ["--fps"]),
         (["simulate", "--controller", "pd", "--out", "-7.npz"], ["--out", "expected one argument"]),
     ],

@@ -4,7 +4,6 @@ object it prints with ``--json``). Thin over the toolkit; :mod:`toolkit.cli` par
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -12,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .commands_run import cmd_inspect, cmd_scenario, cmd_simulate, run_summary, scenario_from_args
 from .errors import InputError
 
 __all__ = [
@@ -20,10 +20,12 @@ __all__ = [
     "cmd_inspect",
     "cmd_model",
     "cmd_replay",
+    "cmd_scenario",
     "cmd_simulate",
     "format_report",
     "model_summary",
     "run_summary",
+    "scenario_from_args",
 ]
 
 UNITS = {
@@ -42,6 +44,7 @@ UNITS = {
 MAX_CHECK_STATES = 1_000_000  # choice: scorbot model --states; 10^6 states take ~30 s and ~0.7 GB
 MAX_FPS = 240.0  # choice: scorbot replay --fps [1/s] (a fast display's refresh rate)
 MAX_REPLAY_FRAMES = 20_000  # choice: frames x runs of one replay (~1.7 kB and ~1.3 ms each: <= ~35 MB, ~30 s)
+REPLAY_DEFAULT_PORT = 7000  # choice: the first port scorbot replay --serve tries
 REPLAY_DEFAULT_HTML = "replay.html"  # scorbot replay without --html: in the current folder, never replaced
 COUPLING_RATE = 1000.0  # Hz: the grid of scorbot coupling (toolkit.coupling's default rate)
 
@@ -187,7 +190,8 @@ def cmd_model(args) -> dict:
 
     if not 1 <= args.states <= MAX_CHECK_STATES:
         raise InputError(
-            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit MAX_CHECK_STATES), got {args.states}"
+            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit on random states: 10^6 take ~30 s "
+            f"and ~0.7 GB), got {args.states}"
         )
     if args.seed < 0:
         raise InputError(f"--seed must be an integer >= 0, got {args.seed}")
@@ -228,155 +232,6 @@ def format_report(report) -> str:
     return "\n".join(lines)
 
 
-def run_summary(rec, out) -> dict:
-    """The summary object of a run record (``scorbot simulate --json``)."""
-    err = np.abs(rec.q - rec.q_des).max(axis=0) if len(rec.t) else np.full(rec.q.shape[1], np.nan)
-    return {
-        "controller": rec.meta["controller"]["name"],
-        "variant": rec.meta["controller"].get("reading") or rec.meta["controller"].get("form"),
-        "duration": float(rec.t[-1] - rec.t[0]),
-        "steps": rec.steps,
-        "wall_time": rec.meta.get("wall_time"),
-        "complete": rec.complete,
-        "stop_reason": rec.meta.get("stop_reason"),
-        "max_abs_error": [float(x) for x in err],
-        "out": str(out) if out is not None else None,
-        "units": {"duration": "s", "wall_time": "s", "max_abs_error": "rad"},
-    }
-
-
-def scenario_from_args(args):
-    """The scenario of ``scorbot scenario|simulate``: --scenario FILE (else the paper's, with
-    --controller and --urdf), then the shorthand options, then every --set KEY=VALUE in order."""
-    from .scenario import Scenario, paper_scenario
-
-    if args.scenario:
-        path = Path(args.scenario)
-        try:  # read at most the cap (a pipe such as <(scorbot inspect ...) has no size; /dev/zero never ends)
-            with open(path, "rb") as f:
-                raw = f.read(MAX_SCENARIO_BYTES + 1)
-            text = raw.decode("utf-8") if len(raw) <= MAX_SCENARIO_BYTES else None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"cannot read scenario {path}: {getattr(exc, 'strerror', None) or exc}") from None
-        if text is None:
-            raise InputError(f"scenario {path} is larger than {MAX_SCENARIO_BYTES} bytes")
-        sc = Scenario.from_json(text)
-        if args.controller and args.controller != sc.controller_name.value:
-            sc = sc.set("controller.name", args.controller, "choice: user (--controller)")
-        if args.urdf:
-            sc = sc.set("robot.urdf", args.urdf, "choice: user (--urdf)")
-    else:
-        sc = paper_scenario(args.controller or "bsmc", urdf=args.urdf)
-    from .scenario import _parse_value
-
-    sets = []
-    for c in args.set:
-        k, sep, v = c.partition("=")
-        if not sep:
-            raise InputError(f"--set needs KEY=VALUE, got {c!r}")
-        sets.append((k.strip(), _parse_value(v.strip())))
-    for k, v in sets:  # the law first: the shorthands and the other keys then apply to it
-        if k == "controller.name":
-            sc = sc.set(k, v)
-    shorthands = []
-    for opt, key in (
-        ("duration", "duration"),
-        ("period", "period"),
-        ("reading", None),
-        ("form", None),
-        ("varsigma", "controller.varsigma"),
-        ("rbf_grid", "controller.rbf.grid"),
-    ):
-        v = getattr(args, opt, None)
-        if v is not None:
-            if key is None:  # --reading / --form: the law's variant, whichever name it has
-                vk = sc.law.variant_key
-                if vk is None:
-                    raise InputError(f"--{opt} does not apply: {sc.controller_name.value} has a single form")
-                key = f"controller.{vk}"
-            shorthands.append((key, v, f"choice: user (--{opt.replace('_', '-')})"))
-    if getattr(args, "no_friction", False):
-        shorthands.append(("plant.friction.model", "none", "choice: user (--no-friction)"))
-    for key, v, src in shorthands:
-        sc = sc.set(key, v, src)
-    for k, v in sets:
-        if k != "controller.name":
-            sc = sc.set(k, v)
-    return sc
-
-
-MAX_SCENARIO_BYTES = 1_000_000  # choice: a scenario is a few kB
-
-
-def cmd_scenario(args) -> dict:
-    from .runner import load_robot
-    from .scenario import keys_markdown
-
-    sc = scenario_from_args(args)
-    load_robot(sc)  # refuses a missing URDF, a changed file or an unknown link before the scenario is shown
-    out = sc.to_dict()
-    if args.keys:
-        print(keys_markdown(), end="")
-    elif not args.json:
-        print(f"scenario: {sc.name}")
-        for k, info, v in sc.keys():
-            from .spec import plain
-
-            val = plain(v)
-            first = v[0] if isinstance(v, tuple) and v else v
-            src = getattr(first, "source", "")
-            print(f"  {k} = {json.dumps(val)} [{info.unit}]  ({src})")
-    return out
-
-
-def cmd_simulate(args) -> dict:
-    from .io import check_writable
-    from .runner import run
-
-    sc = scenario_from_args(args)
-    name = sc.controller_name.value
-    if args.out is not None and not args.out.strip():
-        raise InputError("--out needs a file name")
-    out = Path(args.out) if args.out else Path("results") / "runs" / f"{name}.npz"
-    check_writable(out)  # a bad --out is refused before the run, not after it
-    rec = run(sc, engine=getattr(args, "engine", "pinocchio"))
-    rec.save(out)  # saved also when incomplete: the record says where and why it stopped
-    summary = run_summary(rec, out)
-    if not args.json:
-        state = "complete" if rec.complete else f"INCOMPLETE ({rec.meta['stop_reason']})"
-        print(
-            f"{sc.name}: {rec.steps} steps, {summary['duration']:.3f} s simulated in "
-            f"{summary['wall_time']:.3f} s, {state}"
-        )
-        print(f"max |q - q_des| = {summary['max_abs_error']} rad; record: {out}")
-    return summary
-
-
-def cmd_inspect(args) -> dict:
-    from .record import load_record
-
-    rec = load_record(args.record)
-    if getattr(args, "scenario", False):
-        from .scenario import Scenario
-
-        if "scenario" not in rec.meta:
-            raise InputError(f"{args.record}: the record holds no scenario (made before scenarios, or by hand)")
-        sc = Scenario.from_dict(rec.meta["scenario"])
-        if not args.json:
-            print(sc.to_json())
-        return sc.to_dict()
-    summary = run_summary(rec, args.record)
-    summary["meta"] = rec.meta
-    summary["signals"] = {k: list(v.shape) for k, v in rec.signals.items()}
-    if not args.json:
-        print(
-            f"{args.record}: controller {summary['controller']}, {rec.steps} steps, "
-            f"{'complete' if rec.complete else 'INCOMPLETE: ' + str(rec.meta.get('stop_reason'))}"
-        )
-        print(f"max |q - q_des| = {summary['max_abs_error']} rad; signals: {summary['signals']}")
-    return summary
-
-
 def cmd_coupling(args) -> dict:
     from .consistency import closed_form_for
     from .coupling import (
@@ -411,27 +266,39 @@ def cmd_coupling(args) -> dict:
                 f"{COUPLING_RATE:g} Hz grid (the peak would be aliased)"
             )
     robot = _load(args)
-    if not args.sweep:
-        lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
-        ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # no range given (continuous, lower = upper): none
-        a_max = float(np.min(np.minimum(-lo, hi)[ranged])) if ranged.any() else math.inf
-        if args.amplitude > a_max:
-            raise InputError(
-                f"--amplitude {args.amplitude:g} rad takes q_d = A sin(2 pi f t) outside the joint limits "
-                f"[{lo.tolist()}, {hi.tolist()}] rad (at most {a_max:.6g} rad), as --nominal must stay inside them"
-            )
+    lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # no range given (continuous, lower = upper): none
+    a_max = float(np.min(np.minimum(-lo, hi)[ranged])) if ranged.any() else math.inf
+    limits = "; ".join(
+        f"{n} [{lo[i]:+.4g}, {hi[i]:+.4g}] rad" if ranged[i] else f"{n} unlimited"
+        for i, n in enumerate(robot.joint_names)
+    )
+    if not args.sweep and args.amplitude > a_max:
+        raise InputError(
+            f"--amplitude {args.amplitude:g} rad takes q_d = A sin(2 pi f t) outside the joint limits ({limits}): "
+            f"at most {a_max:.6g} rad, as --nominal must stay inside them"
+        )
     _, arm = closed_form_for(robot)  # equal to Pinocchio to ~1e-14 (tests, results/coupling/check.json)
     split = Split(args.split, check_nominal(robot, args.nominal), args.coriolis)
-    if args.sweep:
-        sw = coupling_sweep(arm, split, SWEEP_AMPLITUDES, SWEEP_FREQUENCIES, lower=robot.lower, upper=robot.upper)
+    if args.sweep:  # the amplitudes --amplitude accepts: those keeping q_d inside the joint limits
+        amps = SWEEP_AMPLITUDES[SWEEP_AMPLITUDES <= a_max]
+        if amps.size == 0:
+            raise InputError(f"no sweep amplitude (from {SWEEP_AMPLITUDES[0]:g} rad) keeps q_d inside {limits}")
+        sw = coupling_sweep(arm, split, amps, SWEEP_FREQUENCIES, lower=robot.lower, upper=robot.upper)
         out = sw.as_dict()
         out["joints"] = list(robot.joint_names)
+        out["amplitudes_dropped"] = SWEEP_AMPLITUDES[SWEEP_AMPLITUDES > a_max].tolist()
         if not args.json:
+            if out["amplitudes_dropped"]:
+                print(
+                    f"{len(amps)} of the {len(SWEEP_AMPLITUDES)} amplitudes: those above {a_max:.4g} rad take q_d "
+                    f"outside the joint limits ({limits})"
+                )
             for i, name in enumerate(robot.joint_names):
                 r = sw.ratio[..., i]
                 print(
                     f"{name}: peak|R|/peak|tau| from {r.min():.2e} to {r.max():.2e} over A in "
-                    f"[{sw.amplitudes[0]:g}, {sw.amplitudes[-1]:g}] rad, f in [{sw.frequencies[0]:g}, "
+                    f"[{sw.amplitudes[0]:g}, {sw.amplitudes[-1]:.4g}] rad, f in [{sw.frequencies[0]:g}, "
                     f"{sw.frequencies[-1]:g}] Hz"
                 )
         return out
@@ -443,8 +310,10 @@ def cmd_coupling(args) -> dict:
             f"split {args.split}, nominal {list(split.nominal)} rad, {args.coriolis} C"
         )
         for j in out["joints"]:
-            peaks = ", ".join(f"{k} {v:.4g}" for k, v in j["peak"].items())
-            print(f"{j['name']}: peak [N m]: {peaks}; peak |R|/|tau| = {j['peak_ratio_R_tau']:.4g}")
+            print(f"{j['name']}: peak |R|/|tau| = {j['peak_ratio_R_tau']:.4g}")
+            print(f"  {'':<12}" + "".join(f"{k:>12}" for k in j["peak"]))
+            for what in ("peak", "rms"):
+                print(f"  {what + ' [N m]':<12}" + "".join(f"{v:>12.4g}" for v in j[what].values()))
     return out
 
 
@@ -455,7 +324,11 @@ def cmd_replay(args) -> dict:
 
     serving = args.open or args.serve
     if not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
-        raise InputError(f"--fps must be a positive number of at most {MAX_FPS:g} (the limit MAX_FPS), got {args.fps}")
+        raise InputError(f"--fps must be a positive number of at most {MAX_FPS:g}, got {args.fps}")
+    if args.port is not None and not serving:
+        raise InputError(f"--port {args.port} applies to --serve or --open only (a file is written otherwise); drop it")
+    if args.port is None:
+        args.port = REPLAY_DEFAULT_PORT
     if not 0 <= args.port <= 65535:
         raise InputError(f"--port must be from 1 to 65535 (0: any free port), got {args.port}")
     html_path = Path(args.html) if args.html else None
@@ -479,7 +352,7 @@ def cmd_replay(args) -> dict:
     if frames > MAX_REPLAY_FRAMES:
         raise InputError(
             f"{len(records)} run(s) of up to {longest:.6g} s at {args.fps:g} fps need {frames} frames, more than the "
-            f"limit of {MAX_REPLAY_FRAMES} (MAX_REPLAY_FRAMES); lower --fps or replay fewer runs"
+            f"limit of {MAX_REPLAY_FRAMES} frames per replay; lower --fps or replay fewer runs"
         )
     page, info = replay_html(records, fps=args.fps)
     out = {
