@@ -12,7 +12,11 @@ numbers, physics. Then:
   model's package root only (:func:`package_root`), symlinks resolved, and rewritten to
   absolute paths;
 * the checked text is handed to Pinocchio with the C-level stderr (urdfdom, assimp,
-  console_bridge) captured, and the loaded masses compared with the XML's.
+  console_bridge) captured, and the loaded masses compared with the XML's;
+* joints named in ``lock`` are held at a stated position and folded into their parent body
+  by Pinocchio's ``buildReducedModel`` (:mod:`toolkit.chain`); with ``chain=True`` the joints
+  left moving must form one serial chain of 1 to 12 revolute or continuous joints, checked on
+  the XML before any number or mass (:func:`toolkit.chain.chain_joints`).
 
 Every problem is one :class:`~toolkit.errors.UrdfError` (or ``ModelStructureError``) line.
 """
@@ -33,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from .chain import MAX_CHAIN_DOF, chain_joints, lock_positions
 from .errors import ModelStructureError, UrdfError
 from .urdf_checks import check_numbers, check_physics, check_tree, one_line, read_urdf, require_dof
 
@@ -45,6 +50,7 @@ __all__ = [
     "parse_urdf_xml",
     "require_planar_2r",
     "require_revolute_2dof",
+    "require_serial_chain",
 ]
 
 BUNDLED_URDF_NAME = "scorbot_er2_2dof.urdf"
@@ -73,14 +79,32 @@ def parse_urdf_xml(path: str | Path, dof: int | None = None) -> tuple[etree._Ele
     :class:`ModelStructureError` unless the joints declare that many degrees of freedom
     (checked before masses and numbers). Raises :class:`UrdfError` on any problem.
     """
+    root, raw, _ = _parse_checked(Path(path), dof)
+    return root, raw
+
+
+def _parse_checked(
+    path: Path, dof: int | None = None, lock=None, chain: bool = False
+) -> tuple[etree._Element, bytes, dict[str, float]]:
+    """:func:`parse_urdf_xml` with locks and the chain rule.
+
+    Returns (root ``<robot>`` element, raw bytes, {locked joint: position [rad or m]}).
+    lock: joints to lock (:func:`toolkit.chain.parse_locks`). dof: if given, refuse with
+    :class:`ModelStructureError` unless the joints left moving declare that many degrees of
+    freedom; chain: refuse unless they form one serial chain of revolute joints (both checked
+    before masses and numbers). Raises :class:`UrdfError` on any problem.
+    """
     path = Path(path)
     root, raw = read_urdf(path)
     check_tree(root, path)
+    locks = lock_positions(root, path, lock)
+    if chain:
+        chain_joints(root, path, locks)
     if dof is not None:
-        require_dof(root, path, dof)
+        require_dof(root, path, dof, locks)
     check_numbers(root, path)
     check_physics(root, path)
-    return root, raw
+    return root, raw, locks
 
 
 def package_root(urdf: Path) -> Path:
@@ -189,7 +213,9 @@ class RobotModel:
     (-inf, +inf for a continuous joint).
     tip_frame: the frame taken as the tip (``--tip`` or derived: the deepest body frame
     carried by the last joint). continuous: names of joints the URDF declares continuous
-    (loaded as revolute joints with unbounded limits: q is the angle [rad]).
+    (loaded as revolute joints with unbounded limits: q is the angle [rad]). locked: (name,
+    position [rad or m]) of the joints held fixed (``lock``), in the URDF's order; ``model``
+    is then Pinocchio's reduced model and ``xml`` still the whole checked URDF.
     """
 
     model: pin.Model
@@ -203,10 +229,16 @@ class RobotModel:
     xml: str = field(repr=False, default="")
     tip_frame: str = TIP_FRAME
     continuous: tuple[str, ...] = ()
+    locked: tuple[tuple[str, float], ...] = ()
 
     @property
     def nq(self) -> int:
         return self.model.nq
+
+    @property
+    def n(self) -> int:
+        """Degrees of freedom (joints left moving)."""
+        return self.model.nv
 
     def has_finite_limits(self) -> bool:
         """True when every joint has finite limits with lower < upper."""
@@ -244,6 +276,8 @@ def load_model(
     mesh_root: str | Path | None = None,
     dof: int | None = None,
     tip: str | None = None,
+    lock=None,
+    chain: bool = False,
 ) -> RobotModel:
     """Load a URDF into Pinocchio.
 
@@ -252,10 +286,13 @@ def load_model(
     mesh_root: folder meshes must lie in; default: :func:`package_root` of the URDF.
     dof: refuse (ModelStructureError) unless the joints have this many DoF, checked before
     any number or mass. tip: name of the tip frame (default: derived, see RobotModel).
-    Raises :class:`UrdfError` on any problem with the file.
+    lock: joints held fixed, ``["NAME", "NAME=VALUE", ...]`` or {name: value or None}
+    (VALUE [rad] or [m], inside the joint's limits; default 0 clipped into them); chain:
+    require one serial chain of 1 to 12 revolute joints after locking (:mod:`toolkit.chain`).
+    Raises :class:`UrdfError` (or ModelStructureError, InputError) on any problem.
     """
     path = Path(path) if path is not None else bundled_urdf()
-    root, raw = parse_urdf_xml(path, dof=dof)
+    root, raw, locks = _parse_checked(path, dof=dof, lock=lock, chain=chain)
     continuous, unlimited = _continuous_to_revolute(root)
     if geometry and root.find(".//mesh") is not None:
         _resolve_meshes(root, Path(mesh_root) if mesh_root else package_root(path), path)
@@ -294,6 +331,8 @@ def load_model(
         if error is not None:
             said = _first_message(printed["text"])
             raise UrdfError(f"Pinocchio cannot build the geometry of {path}: {said or error}")
+    if locks:
+        model, visual, collision = _reduce(model, visual, collision, locks)
     if tip is not None:
         if not model.existFrame(tip):
             raise UrdfError(f"URDF {path}: no frame named '{tip}' (--tip)")
@@ -312,8 +351,25 @@ def load_model(
         upper=np.array(model.upperPositionLimit, dtype=float),
         xml=xml,
         tip_frame=tip_frame,
-        continuous=continuous,
+        continuous=tuple(c for c in continuous if c not in locks),
+        locked=tuple((n, locks[n]) for n in (j.get("name") for j in root.findall("joint")) if n in locks),
     )
+
+
+def _reduce(model: pin.Model, visual, collision, locks: dict[str, float]):
+    """Pinocchio's ``buildReducedModel``: the joints of ``locks`` held at their positions
+    [rad or m], their bodies (and geometry) welded to their parents; limits of the joints
+    left moving are kept."""
+    q_ref = pin.neutral(model)
+    ids = []
+    for name, value in locks.items():
+        jid = model.getJointId(name)
+        q_ref[model.joints[jid].idx_q] = value
+        ids.append(jid)
+    if visual is None:
+        return pin.buildReducedModel(model, sorted(ids), q_ref), None, None
+    reduced, (vis, col) = pin.buildReducedModel(model, [visual, collision], sorted(ids), q_ref)
+    return reduced, vis, col
 
 
 _REVOLUTE_SHORTNAMES = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
@@ -336,6 +392,24 @@ def require_revolute_2dof(robot: RobotModel) -> None:
         raise ModelStructureError(f"{where}: nq={m.nq}, expected 2 angles")
     if m.parents[2] != 1:
         raise ModelStructureError(f"{where}: joint '{m.names[2]}' is not a child of '{m.names[1]}'")
+
+
+def require_serial_chain(robot: RobotModel, max_dof: int = MAX_CHAIN_DOF) -> None:
+    """Raise :class:`ModelStructureError` unless the model is a serial chain of 1 to
+    ``max_dof`` revolute joints (continuous ones included), joint k a child of joint k-1: what
+    the model commands serve (angles [rad], torques [N m]). :func:`toolkit.chain.chain_joints`
+    says the same of the XML, with the reason, before loading."""
+    m = robot.model
+    where = robot.urdf_path.name if robot.urdf_path else "model"
+    if not 1 <= m.nv <= max_dof or m.nq != m.nv or m.njoints != m.nv + 1:
+        raise ModelStructureError(f"{where}: not a serial chain of 1 to {max_dof} revolute joints (nv={m.nv})")
+    for j in range(1, m.njoints):
+        kind = m.joints[j].shortname()
+        if kind not in _REVOLUTE_SHORTNAMES:
+            what = "prismatic (a length [m], not an angle [rad])" if "JointModelP" in kind else kind
+            raise ModelStructureError(f"{where}: joint '{m.names[j]}' is {what}, not revolute")
+        if m.parents[j] != j - 1:
+            raise ModelStructureError(f"{where}: joint '{m.names[j]}' is not a child of '{m.names[j - 1]}'")
 
 
 def require_planar_2r(robot: RobotModel) -> None:

@@ -198,15 +198,18 @@ def check_tree(root: etree._Element, path: Path) -> None:
         raise UrdfError(f"URDF {path}: links not connected to the root (a loop?): {', '.join(loose[:5])}")
 
 
-def actuated_dof(root: etree._Element) -> tuple[int, list[str]]:
-    """(degrees of freedom, names of the non-fixed joints) declared by the joints."""
-    joints = [j for j in root.findall("joint") if _JOINT_DOF.get(j.get("type"), 0) > 0]
+def actuated_dof(root: etree._Element, locked=()) -> tuple[int, list[str]]:
+    """(degrees of freedom, names of the non-fixed joints) declared by the joints, those named
+    in ``locked`` left out."""
+    locked = set(locked)
+    joints = [j for j in root.findall("joint") if _JOINT_DOF.get(j.get("type"), 0) > 0 and j.get("name") not in locked]
     return sum(_JOINT_DOF[j.get("type")] for j in joints), [j.get("name") for j in joints]
 
 
-def require_dof(root: etree._Element, path: Path, dof: int) -> None:
-    """Raise :class:`ModelStructureError` unless the joints declare exactly ``dof`` DoF."""
-    n, names = actuated_dof(root)
+def require_dof(root: etree._Element, path: Path, dof: int, locked=()) -> None:
+    """Raise :class:`ModelStructureError` unless the joints not in ``locked`` declare exactly
+    ``dof`` DoF."""
+    n, names = actuated_dof(root, locked)
     if n != dof:
         shown = ", ".join(names[:8]) + (", …" if len(names) > 8 else "")
         raise ModelStructureError(
