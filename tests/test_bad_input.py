@@ -127,7 +127,8 @@ def test_not_planar_2r(tmp_path, scorbot_xml):
         planar2r_from_model(load_model(p))
     one = scorbot_xml.replace('<joint name="elbow" type="revolute">', '<joint name="elbow" type="fixed">')
     p.write_text(one)
-    assert_one_line_exit2(scorbot_cli("dynamics", "--urdf", str(p), "--q", "0", "0", "--dq", "0", "0"), "not a 2-DoF")
+    # a 1-joint chain is served by the model commands: two angles for it are refused
+    assert_one_line_exit2(scorbot_cli("dynamics", "--urdf", str(p), "--q", "0", "0", "--dq", "0", "0"), "--q needs 1")
 
 
 @pytest.mark.parametrize(
@@ -136,8 +137,8 @@ def test_not_planar_2r(tmp_path, scorbot_xml):
         (["--q", "nan", "0", "--dq", "0", "0"], "finite"),
         (["--q", "0", "inf", "--dq", "0", "0"], "finite"),
         (["--q", "0", "0", "--dq", "0", "-inf"], "finite"),
-        (["--q", "0", "--dq", "0", "0"], "expected 2 arguments"),
-        (["--q", "0", "0", "0", "--dq", "0", "0"], "unrecognized"),
+        (["--q", "0", "--dq", "0", "0"], "--q needs 2 numbers (one per joint"),
+        (["--q", "0", "0", "0", "--dq", "0", "0"], "--q needs 2 numbers (one per joint"),
         (["--q", "a", "0", "--dq", "0", "0"], "invalid float"),
     ],
 )

@@ -144,7 +144,8 @@ def chain_joints(
         if j.get("type") == "prismatic":
             name = j.get("name")
             raise ModelStructureError(
-                f"{where}: joint '{name}' is prismatic (a length [m], not an angle [rad]); lock it (--lock {name})"
+                f"{where}: joint '{name}' is prismatic (a length [m], not an angle [rad]), not revolute; lock it "
+                f"(--lock {name})"
             )
     paths = _joint_path(root)
     names = sorted((j.get("name") for j in moving), key=lambda n: len(paths[n]))

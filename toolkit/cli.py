@@ -25,14 +25,12 @@ import sys
 
 from . import __version__
 from .commands import (
-    cmd_coupling,
-    cmd_dynamics,
     cmd_inspect,
-    cmd_model,
     cmd_replay,
     cmd_scenario,
     cmd_simulate,
 )
+from .commands_model import add_coupling_parser, add_model_parsers
 from .errors import ToolkitError
 
 __all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
@@ -63,7 +61,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .commands import MAX_CHECK_STATES, MAX_FPS, MAX_REPLAY_FRAMES, REPLAY_DEFAULT_HTML
+    from .commands import MAX_FPS, MAX_REPLAY_FRAMES, REPLAY_DEFAULT_HTML
 
     p = _Parser(
         prog="scorbot",
@@ -74,25 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"scorbot {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
 
-    d = sub.add_parser("dynamics", help="M, C, G from Pinocchio and from the closed form at one state")
-    d.add_argument("--q", nargs=2, type=float, required=True, metavar=("Q1", "Q2"), help="joint angles [rad]")
-    d.add_argument("--dq", nargs=2, type=float, required=True, metavar=("V1", "V2"), help="joint rates [rad/s]")
-    d.add_argument("--urdf", help="URDF of a planar 2R arm (default: the bundled Scorbot)")
-    d.add_argument("--json", action="store_true", help="print one JSON object")
-    d.set_defaults(func=cmd_dynamics)
-
-    m = sub.add_parser("model", help="links, joints, masses, limits and the consistency table")
-    m.add_argument("--urdf", help="URDF (default: the bundled Scorbot)")
-    m.add_argument(
-        "--states",
-        type=int,
-        default=10_000,
-        help=f"random states of the check, 1 to {MAX_CHECK_STATES} (default 10000; 10^6 take ~30 s and 0.7 GB)",
-    )
-    m.add_argument("--seed", type=int, default=0, help="seed of the random states, an integer >= 0 (default 0)")
-    m.add_argument("--tip", metavar="FRAME", help="tip frame (default: the deepest body frame of the last joint)")
-    m.add_argument("--json", action="store_true", help="print one JSON object")
-    m.set_defaults(func=cmd_model)
+    add_model_parsers(sub)  # dynamics, model (toolkit.commands_model)
 
     from .controllers import LAWS
 
@@ -143,38 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print a summary object")
     s.set_defaults(func=cmd_simulate)
 
-    c = sub.add_parser("coupling", help="the coupling term R_i of the decentralized split (eq. 3)")
-    c.add_argument(
-        "--amplitude",
-        type=float,
-        help="A of q_d = A sin(2 pi f t) [rad], > 0 and keeping q_d inside both joints' limits (default 0.1, paper)",
-    )
-    c.add_argument(
-        "--frequency",
-        type=float,
-        help="f [Hz], > 0 and below 500 Hz, the Nyquist frequency of the 1 kHz grid (default 2.5132/(2 pi) = 0.4, "
-        "paper)",
-    )
-    c.add_argument(
-        "--nominal",
-        nargs=2,
-        type=float,
-        default=[0.0, 0.0],
-        metavar=("Q1", "Q2"),
-        help="nominal configuration of the frozen split [rad], inside the joint limits (default 0 0)",
-    )
-    c.add_argument(
-        "--coriolis", choices=["christoffel", "printed"], default="christoffel", help="C matrix (default christoffel)"
-    )
-    c.add_argument("--split", choices=["frozen", "constant"], default="frozen", help="local parts (default frozen)")
-    c.add_argument("--urdf", help="URDF of a planar 2R arm (default: the bundled Scorbot)")
-    c.add_argument(
-        "--sweep",
-        action="store_true",
-        help="the 20 x 20 sweep of A in [0.01, 1] rad, f in [0.05, 2] Hz (not with --amplitude or --frequency)",
-    )
-    c.add_argument("--json", action="store_true", help="print one JSON object")
-    c.set_defaults(func=cmd_coupling)
+    add_coupling_parser(sub)  # toolkit.commands_model
 
     r = sub.add_parser("replay", help="3-D replay of run records in the browser (Meshcat)")
     r.add_argument("records", nargs="+", help="run records (.npz) of the same model")

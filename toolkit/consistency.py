@@ -16,7 +16,7 @@ import numpy as np
 from . import closed_form as cf
 from .dynamics import Dynamics
 from .errors import ModelStructureError
-from .model import RobotModel, bundled_urdf, require_planar_2r, require_revolute_2dof
+from .model import RobotModel, bundled_urdf, require_planar_2r, require_revolute_2dof, require_serial_chain
 from .sampling import random_states
 
 __all__ = [
@@ -54,7 +54,9 @@ class CheckRow:
 class ConsistencyReport:
     """rows: the comparisons; n_states, seed: the sample; closed_form: "eq40", "general" or
     "not applicable: <reason>" (then only Pinocchio-against-itself rows);
-    urdf: file checked; skew: {"pinocchio": residual, "printed": residual or None} [kg m^2/s]."""
+    urdf: file checked; skew: {"pinocchio": residual, "printed": residual or None} [kg m^2/s];
+    spd: {"min_eigenvalue": smallest eigenvalue of M over the states [kg m^2] (> 0: positive
+    definite), "max_asymmetry": max |M - M^T| [kg m^2]}; n_joints: degrees of freedom."""
 
     rows: tuple[CheckRow, ...]
     n_states: int
@@ -62,6 +64,8 @@ class ConsistencyReport:
     closed_form: str
     urdf: str
     skew: dict
+    spd: dict = field(default_factory=dict)
+    n_joints: int = 2
 
     def row(self, quantity: str, reference: str | None = None) -> CheckRow:
         for r in self.rows:
@@ -78,6 +82,8 @@ class ConsistencyReport:
             "error_definition": "max_abs = max |X - X_ref| over all states and entries; "
             "max_rel = max_abs / max |X_ref|",
             "skew_residual": self.skew,
+            "mass_matrix": self.spd,
+            "n_joints": self.n_joints,
             "rows": [r.as_dict() for r in self.rows],
         }
 
@@ -102,9 +108,16 @@ NOT_APPLICABLE = "not applicable"
 def closed_form_for(robot: RobotModel, required: bool = True) -> tuple[str, cf.Planar2R | None]:
     """("eq40", point-mass arm of Table 1) for the bundled Scorbot; ("general", params read
     off the model) for another planar 2R arm. For a 2-DoF revolute chain whose axes are not
-    parallel (the closed form is planar): :class:`ModelStructureError` if ``required``, else
-    ("not applicable: <reason>", None). Raises :class:`ModelStructureError` unless the model
-    is a 2-DoF revolute chain."""
+    parallel (the closed form is planar), or for a chain of n != 2 joints:
+    :class:`ModelStructureError` if ``required``, else ("not applicable: <reason>", None).
+    Raises :class:`ModelStructureError` unless the model is a serial revolute chain."""
+    if robot.model.nv != 2:
+        require_serial_chain(robot)
+        reason = f"a chain of {robot.model.nv} joints; the closed form (eq. 40, planar 2R) has 2"
+        if required:
+            where = robot.urdf_path.name if robot.urdf_path else "model"
+            raise ModelStructureError(f"{where}: {reason}")
+        return f"{NOT_APPLICABLE}: {reason}", None
     require_revolute_2dof(robot)
     if robot.urdf_path == bundled_urdf().resolve():
         return "eq40", cf.planar2r_point_masses()
@@ -158,8 +171,9 @@ def consistency_check(
     M, C, tip = dyn.loop_quantities(q, dq, workers=workers)
     G = dyn.gravity(q)
     Cdq = dyn.rnea(q, dq, np.zeros_like(q)) - G
+    spd = _spd(M)
     if arm is None:
-        return _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq)
+        return _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq, spd)
     if kind == "eq40":
         M_ref, G_ref, ref_name = cf.eq40_mass_matrix(q), cf.eq40_gravity(q), "eq. 40 (Table 1)"
     else:
@@ -201,11 +215,25 @@ def consistency_check(
     plane, normal_offset = _plane_basis(dyn)
     tip_cf = base + normal_offset + arm.tip_position(q) @ plane
     rows.append(_row("tip position (Pinocchio)", "closed form", "m", tip, tip_cf))
-    return ConsistencyReport(tuple(rows), n, seed, kind, str(robot.urdf_path), skew)
+    return ConsistencyReport(tuple(rows), n, seed, kind, str(robot.urdf_path), skew, spd, robot.model.nv)
 
 
-def _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq) -> ConsistencyReport:
-    """The rows that need no closed form: Pinocchio against itself (non-planar 2R arms)."""
+def _spd(M: np.ndarray) -> dict:
+    """Symmetry and positive definiteness of M (N, n, n) [kg m^2] (the CRBA's upper triangle
+    is symmetrised by :meth:`Dynamics.mass_matrix`; the RNEA-columns row checks the lower one)."""
+    return {
+        "min_eigenvalue": float(np.linalg.eigvalsh(M).min()),
+        "max_asymmetry": float(np.abs(M - np.swapaxes(M, -1, -2)).max()),
+        "units": "kg m^2",
+    }
+
+
+def _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq, spd) -> ConsistencyReport:
+    """The rows that need no closed form: Pinocchio against its own identities (a 2R arm
+    whose axes are not parallel, any chain of n != 2 joints): C dq from the C matrix against
+    RNEA; M by CRBA against RNEA columns; dM/dt (RNEA derivatives) against C + C^T (with the
+    skew residual of dM/dt - 2C); RNEA at a random ddq against M ddq + C dq + G; ABA against
+    M^-1 (tau - C dq - G); RNEA of ABA's ddq against tau."""
     Md = dyn.mass_matrix_dot(q, dq)
     rows = [
         _row("C dq (RNEA)", "C dq from Pinocchio's C matrix", "N m", Cdq, np.einsum("nij,nj->ni", C, dq)),
@@ -217,8 +245,12 @@ def _pinocchio_only(robot, dyn, kind, n, seed, q, dq, tau, M, C, G, Cdq) -> Cons
         _row("ABA", "M^-1 (tau - C dq - G)", "rad/s^2", ddq, np.linalg.solve(M, (tau - Cdq - G)[..., None])[..., 0])
     )
     rows.append(_row("RNEA", "M ddq + C dq + G", "N m", dyn.rnea(q, dq, ddq), tau))
+    if robot.model.nv != 2:  # RNEA at an acceleration ABA did not produce (the 2R table is kept as it was)
+        acc = np.random.default_rng(seed + 2).uniform(-10, 10, size=q.shape)
+        lin = np.einsum("nij,nj->ni", M, acc) + np.einsum("nij,nj->ni", C, dq) + G
+        rows.append(_row("RNEA (random ddq)", "M ddq + C dq + G (CRBA, C matrix)", "N m", dyn.rnea(q, dq, acc), lin))
     skew = {"pinocchio": skew_residual(Md, C), "printed": None}
-    return ConsistencyReport(tuple(rows), n, seed, kind, str(robot.urdf_path), skew)
+    return ConsistencyReport(tuple(rows), n, seed, kind, str(robot.urdf_path), skew, spd, robot.model.nv)
 
 
 def _plane_basis(dyn: Dynamics) -> tuple[np.ndarray, np.ndarray]:

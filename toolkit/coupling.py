@@ -1,7 +1,11 @@
 """How large the coupling term R_i is (eq. 3), where it comes from, and the bounds of eqs. 4-5.
 
 All functions take a dynamics *source* (see :mod:`toolkit.decentralized`) and return result
-objects; SI units throughout. References are q_d = A sin(2 pi f t) on both joints.
+objects; SI units throughout. References are q_d,i = c_i + A_i sin(2 pi f_i t) per joint
+(c = 0, the same A and f on both joints for the paper's 2-DoF arm); n joints, n the length of
+the split's nominal configuration. For n joints the bounds of eqs. 4-5 are maxima over seeded
+samples (:func:`inertia_bounds_sampled`, :func:`fu_bound_sampled`): estimates from below of
+the suprema, stated as such.
 """
 
 from __future__ import annotations
@@ -25,7 +29,11 @@ __all__ = [
     "coupling_sweep",
     "nominal_sweep",
     "inertia_bounds",
+    "inertia_bounds_sampled",
     "fu_bound",
+    "fu_bound_sampled",
+    "reference_center",
+    "reference_envelope",
 ]
 
 PAPER_AMPLITUDE = Param(0.1, "rad", "paper: Section 4, q_d = 0.1 sin(2.5132 t)")
@@ -38,28 +46,58 @@ def _check_positive(name, x):
         raise InputError(f"{name} must be a positive finite number, got {x}")
 
 
-def sine_trajectory(amplitude: float, frequency: float, duration: float = 10.0, rate: float = 1000.0):
-    """(t (K,), q, dq, ddq (K, 2)): q_d = A sin(2 pi f t) on both joints, sampled at ``rate`` [Hz]
-    over [0, duration] [s]; A [rad], f [Hz]."""
-    for name, x in (("amplitude", amplitude), ("frequency", frequency), ("duration", duration), ("rate", rate)):
-        _check_positive(name, x)
+def _per_joint(name, x, n) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        raise InputError(f"{name} needs 1 value (for every joint) or {n} (one per joint), got {a.size}")
+    return a
+
+
+def sine_trajectory(
+    amplitude, frequency, duration: float = 10.0, rate: float = 1000.0, n: int = 2, center=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t (K,), q, dq, ddq (K, n)): q_d,i = c_i + A_i sin(2 pi f_i t) per joint, sampled at
+    ``rate`` [Hz] over [0, duration] [s]; A [rad], f [Hz] scalars (every joint) or (n,);
+    center c [rad] (n,), default 0."""
+    A, f = _per_joint("amplitude", amplitude, n), _per_joint("frequency", frequency, n)
+    for name, x in (("amplitude", A), ("frequency", f), ("duration", [duration]), ("rate", [rate])):
+        for v in x:
+            _check_positive(name, v)
     t = np.arange(int(round(duration * rate)) + 1) / rate
-    w = 2 * np.pi * frequency
-    s, c = np.sin(w * t), np.cos(w * t)
-    q = np.repeat((amplitude * s)[:, None], 2, axis=1)
-    dq = np.repeat((amplitude * w * c)[:, None], 2, axis=1)
-    ddq = np.repeat((-amplitude * w * w * s)[:, None], 2, axis=1)
+    w = 2 * np.pi * f
+    wt = t[:, None] * w[None, :]
+    s, c = np.sin(wt), np.cos(wt)
+    q = A * s
+    dq = (A * w) * c
+    ddq = (-A * w * w) * s
+    if center is not None:
+        q = q + _per_joint("center", center, n)
     return t, q, dq, ddq
+
+
+def reference_center(lower, upper, amplitude=0.0) -> np.ndarray:
+    """The default center c_i of joint i's sine [rad] (choice): 0 where 0 +- A_i lies inside
+    the joint's limits (the paper's reference), else the middle of its range (e.g. the Panda's
+    elbow, limited to [-3.0718, -0.0698] rad, or its joint 6, [-0.0175, 3.7525] rad).
+    amplitude: A [rad], scalar or (n,)."""
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    A = np.broadcast_to(np.asarray(amplitude, dtype=float), lo.shape)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    inside = ~ranged | ((lo <= -A) & (A <= hi))
+    return np.where(inside, 0.0, 0.5 * (np.where(ranged, lo, 0) + np.where(ranged, hi, 0)))
 
 
 @dataclass(frozen=True)
 class CouplingReport:
-    """One reference. peak, rms: {key: (2,)} for key in tau, R, inertial, mismatch, velocity,
-    gravity [N m]; peak_ratio: peak |R_i| / peak |tau_i| (2,); t (K,) [s] and split: the split
-    result along the reference (for figures)."""
+    """One reference. peak, rms: {key: (n,)} for key in tau, R, inertial, mismatch, velocity,
+    gravity [N m]; peak_ratio: peak |R_i| / peak |tau_i| (n,); t (K,) [s] and split: the split
+    result along the reference (for figures). amplitude [rad], frequency [Hz]: floats (the same
+    on every joint) or (n,); center: (n,) [rad] or None (0)."""
 
-    amplitude: float
-    frequency: float
+    amplitude: float | np.ndarray
+    frequency: float | np.ndarray
     duration: float
     rate: float
     split: Split
@@ -68,28 +106,39 @@ class CouplingReport:
     peak_ratio: np.ndarray
     t: np.ndarray
     result: object
+    center: np.ndarray | None = None
 
-    def as_dict(self, joint_names=("joint 1", "joint 2")) -> dict:
+    def as_dict(self, joint_names=None) -> dict:
+        n = len(self.peak_ratio)
+        joint_names = joint_names or tuple(f"joint {i + 1}" for i in range(n))
+
+        def plain(x):
+            return np.asarray(x, dtype=float).tolist() if np.ndim(x) else float(x)
+
+        ref = {
+            "amplitude": plain(self.amplitude),
+            "frequency": plain(self.frequency),
+            "duration": self.duration,
+            "rate": self.rate,
+            "units": {"amplitude": "rad", "frequency": "Hz", "duration": "s", "rate": "Hz", "center": "rad"},
+        }
+        if self.center is not None:
+            ref["center"] = plain(self.center)
         return {
-            "reference": {
-                "amplitude": self.amplitude,
-                "frequency": self.frequency,
-                "duration": self.duration,
-                "rate": self.rate,
-                "units": {"amplitude": "rad", "frequency": "Hz", "duration": "s", "rate": "Hz"},
-            },
+            "reference": ref,
             "nominal": list(self.split.nominal),
             "coriolis": self.split.coriolis,
             "split": self.split.kind,
-            "units": {"peak": "N m", "rms": "N m", "peak_ratio_R_tau": "1"},
+            "units": {"peak": "N m", "rms": "N m", "peak_ratio_R_tau": "1", "rms_ratio_R_tau": "1"},
             "joints": [
                 {
                     "name": joint_names[i],
                     "peak": {k: float(self.peak[k][i]) for k in KEYS},
                     "rms": {k: float(self.rms[k][i]) for k in KEYS},
                     "peak_ratio_R_tau": float(self.peak_ratio[i]),
+                    "rms_ratio_R_tau": float(self.rms["R"][i] / self.rms["tau"][i]),
                 }
-                for i in range(2)
+                for i in range(n)
             ],
         }
 
@@ -105,15 +154,17 @@ def coupling_on_reference(
     frequency: float = float(PAPER_FREQUENCY),
     duration: float = 10.0,
     rate: float = 1000.0,
+    center=None,
 ) -> CouplingReport:
-    """R_i and its parts along q_d = A sin(2 pi f t), torques by inverse dynamics (rigid body,
-    no friction)."""
-    t, q, dq, ddq = sine_trajectory(amplitude, frequency, duration, rate)
+    """R_i and its parts along q_d,i = c_i + A_i sin(2 pi f_i t) (:func:`sine_trajectory`, n =
+    ``split.n`` joints), torques by inverse dynamics (rigid body, no friction)."""
+    t, q, dq, ddq = sine_trajectory(amplitude, frequency, duration, rate, n=split.n, center=center)
     res = decentralize(source, split, q, dq, ddq)
     s = _series(res)
     peak = {k: np.abs(v).max(axis=0) for k, v in s.items()}
     rms = {k: np.sqrt(np.mean(v**2, axis=0)) for k, v in s.items()}
-    return CouplingReport(amplitude, frequency, duration, rate, split, peak, rms, peak["R"] / peak["tau"], t, res)
+    c = None if center is None else np.asarray(center, dtype=float)
+    return CouplingReport(amplitude, frequency, duration, rate, split, peak, rms, peak["R"] / peak["tau"], t, res, c)
 
 
 @dataclass(frozen=True)
@@ -266,11 +317,13 @@ def fu_bound(source, split: Split, envelope: dict, friction: LuGre | None = None
     }
 
 
-def check_nominal(robot, nominal) -> tuple[float, float]:
-    """The nominal configuration q̄ [rad] as a tuple, refused unless finite and inside the joint limits."""
+def check_nominal(robot, nominal) -> tuple[float, ...]:
+    """The nominal configuration q̄ [rad] as a tuple, refused unless one finite angle per
+    joint inside the joint limits."""
     nom = np.asarray(nominal, dtype=float)
-    if nom.shape != (2,) or not np.all(np.isfinite(nom)):
-        raise InputError(f"nominal configuration must be 2 finite angles [rad], got {list(np.atleast_1d(nom))}")
+    n = len(robot.lower)
+    if nom.shape != (n,) or not np.all(np.isfinite(nom)):
+        raise InputError(f"nominal configuration must be {n} finite angles [rad], got {list(np.atleast_1d(nom))}")
     lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
     ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)  # a joint with no range given is not limited
     if np.any(ranged & ((nom < lo) | (nom > hi))):
@@ -278,8 +331,78 @@ def check_nominal(robot, nominal) -> tuple[float, float]:
             f"nominal configuration {nom.tolist()} rad is outside the joint limits "
             f"[{robot.lower.tolist()}, {robot.upper.tolist()}] rad"
         )
-    return float(nom[0]), float(nom[1])
+    return tuple(float(x) for x in nom)
 
 
 SWEEP_AMPLITUDES = np.geomspace(0.01, 1.0, 20)  # choice: 20 log-spaced amplitudes [rad] (issue 3)
 SWEEP_FREQUENCIES = np.geomspace(0.05, 2.0, 20)  # choice: 20 log-spaced frequencies [Hz] (issue 3)
+
+
+def _sample_box(lo, hi, n_samples: int, rng) -> np.ndarray:
+    """(n_samples, n) configurations uniform in the box [lo, hi] [rad] (a joint without a range
+    given: [-pi, pi])."""
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    lo, hi = np.where(ranged, lo, -np.pi), np.where(ranged, hi, np.pi)
+    return rng.uniform(lo, hi, size=(n_samples, len(lo)))
+
+
+def inertia_bounds_sampled(source, split: Split, lower, upper, n_samples: int = 20_000, seed: int = 0) -> dict:
+    """lambda_l, lambda_h of eq. 4 [kg m^2] for n joints: min and max of M_ii(q) over
+    ``n_samples`` seeded configurations uniform inside the joint limits (what bounds M_i for
+    any split; a sampled estimate, the true extremes lie outside it or on it), and of the
+    split's M_i(q_i) over the same samples."""
+    Q = _sample_box(lower, upper, n_samples, np.random.default_rng(seed))
+    Mdiag = np.diagonal(source.mass_matrix(Q), axis1=1, axis2=2)
+    res = decentralize(source, split, Q, np.zeros_like(Q), np.zeros_like(Q))
+    return {
+        "M_ii_over_joint_range": {"lambda_l": Mdiag.min(axis=0).tolist(), "lambda_h": Mdiag.max(axis=0).tolist()},
+        "M_i_of_split": {"lambda_l": res.M_local.min(axis=0).tolist(), "lambda_h": res.M_local.max(axis=0).tolist()},
+        "joint_range": {"lower": list(map(float, lower)), "upper": list(map(float, upper))},
+        "samples": n_samples,
+        "seed": seed,
+        "estimate": "min/max over seeded uniform samples inside the joint limits",
+        "units": "kg m^2",
+    }
+
+
+def reference_envelope(amplitude, frequency, center, lower, upper) -> dict:
+    """The operating envelope of eq. 5's bound around a sine reference (choice: the margins the
+    Scorbot's "paper reference" envelope of analyses/coupling.py puts on the paper's reference,
+    0.25 rad, 0.5 rad/s, 2 rad/s^2 for A = 0.1 rad, omega = 2.5132 rad/s): q within
+    c_i +- 2.5 A_i (clipped to the limits), |q'| <= 2 max_i A_i omega_i, |q''| <= 3.2 max_i
+    A_i omega_i^2. Returns {"q_lo", "q_hi" (n,) [rad], "V" [rad/s], "A" [rad/s^2]}."""
+    A, c = np.asarray(amplitude, dtype=float), np.asarray(center, dtype=float)
+    w = 2 * np.pi * np.asarray(frequency, dtype=float)
+    A, w = np.broadcast_to(A, c.shape), np.broadcast_to(w, c.shape)
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    ranged = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    q_lo = np.where(ranged, np.maximum(c - 2.5 * A, lo), c - 2.5 * A)
+    q_hi = np.where(ranged, np.minimum(c + 2.5 * A, hi), c + 2.5 * A)
+    return {"q_lo": q_lo, "q_hi": q_hi, "V": float(2 * np.max(A * w)), "A": float(3.2 * np.max(A * w * w))}
+
+
+def fu_bound_sampled(source, split: Split, envelope: dict, n_samples: int = 20_000, seed: int = 0) -> dict:
+    """rho_ui of eq. 5 for n joints, |F_ui| <= rho_ui with F_ui = -M_i^-1 [C_i q_i' + G_i + R_i]
+    (rigid body: F_f = F_d = 0), as the max over ``n_samples`` seeded states of the envelope:
+    q uniform in [q_lo, q_hi], every joint rate in {-V, 0, V} and acceleration in {-A, 0, A}
+    (corners and centre of the box, drawn at random: the terms are at most quadratic in the
+    rates). A sampled estimate from below of the supremum. envelope: as
+    :func:`reference_envelope`."""
+    rng = np.random.default_rng(seed)
+    Q = _sample_box(envelope["q_lo"], envelope["q_hi"], n_samples, rng)
+    V, Acc = float(envelope["V"]), float(envelope["A"])
+    dq = rng.integers(-1, 2, size=Q.shape) * V
+    ddq = rng.integers(-1, 2, size=Q.shape) * Acc
+    res = decentralize(source, split, Q, dq, ddq)
+    unmodelled = res.C_local * dq + res.G_local + res.R
+    rho = np.abs(unmodelled / res.M_local).max(axis=0)
+    return {
+        "rho_u": rho.tolist(),
+        "envelope": {k: (np.asarray(v, dtype=float).tolist() if np.ndim(v) else float(v)) for k, v in envelope.items()},
+        "samples": n_samples,
+        "seed": seed,
+        "estimate": "max over seeded samples of the envelope",
+        "disturbance": "F_d = 0, F_f = 0",
+        "units": {"rho_u": "rad/s^2", "q_lo": "rad", "q_hi": "rad", "V": "rad/s", "A": "rad/s^2"},
+    }

@@ -18,7 +18,8 @@ The paper does not say how the local parts are chosen; :class:`Split` makes it a
 * ``"constant"``: a constant nominal inertia M_ni (default M_ii(q̄)), C_i = 0, G_i = 0;
   everything else is coupling.
 
-Either with Pinocchio's (Christoffel) C or with the printed C of eq. 40 (``coriolis``).
+Either with Pinocchio's (Christoffel) C or, for two joints, with the printed C of eq. 40
+(``coriolis``). Any number n of joints (the length of the nominal configuration).
 Dynamics come from a *source* with ``mass_matrix(q)``, ``coriolis(q, dq)``, ``gravity(q)``
 (vectorised, SI units): :class:`toolkit.dynamics.Dynamics` (Pinocchio) or a closed form.
 """
@@ -38,13 +39,14 @@ PARTS = ("inertial", "mismatch", "velocity", "gravity")
 
 @dataclass(frozen=True)
 class Split:
-    """kind: "frozen" or "constant"; nominal: q̄ [rad] (2,); coriolis: "christoffel" or
-    "printed"; M_nominal: the constant M_ni [kg m^2] of kind "constant" (default M_ii(q̄))."""
+    """kind: "frozen" or "constant"; nominal: q̄ [rad] (n,), its length the number of joints;
+    coriolis: "christoffel" or "printed" (two joints only); M_nominal: the constant M_ni
+    [kg m^2] (n,) of kind "constant" (default M_ii(q̄))."""
 
     kind: str = "frozen"
-    nominal: tuple[float, float] = (0.0, 0.0)
+    nominal: tuple[float, ...] = (0.0, 0.0)
     coriolis: str = "christoffel"
-    M_nominal: tuple[float, float] | None = None
+    M_nominal: tuple[float, ...] | None = None
 
     def __post_init__(self):
         if self.kind not in ("frozen", "constant"):
@@ -52,12 +54,21 @@ class Split:
         if self.coriolis not in ("christoffel", "printed"):
             raise InputError(f"coriolis must be 'christoffel' or 'printed', got {self.coriolis!r}")
         nom = np.asarray(self.nominal, dtype=float)
-        if nom.shape != (2,) or not np.all(np.isfinite(nom)):
-            raise InputError(f"nominal configuration must be 2 finite angles [rad], got {self.nominal!r}")
+        if nom.ndim != 1 or nom.size == 0 or not np.all(np.isfinite(nom)):
+            raise InputError(f"nominal configuration must be finite angles [rad], one per joint, got {self.nominal!r}")
+        if self.coriolis == "printed" and nom.size != 2:
+            raise InputError(f"the printed C of eq. 40 is a 2-joint matrix; this split has {nom.size} joints")
         if self.M_nominal is not None:
             m = np.asarray(self.M_nominal, dtype=float)
-            if m.shape != (2,) or not np.all(np.isfinite(m)) or np.any(m <= 0):
-                raise InputError(f"M_nominal must be 2 positive inertias [kg m^2], got {self.M_nominal!r}")
+            if m.shape != nom.shape or not np.all(np.isfinite(m)) or np.any(m <= 0):
+                raise InputError(
+                    f"M_nominal must be {nom.size} positive inertias [kg m^2], one per joint, got {self.M_nominal!r}"
+                )
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.nominal)
 
     def as_dict(self) -> dict:
         return {
@@ -98,11 +109,11 @@ class PrintedCoriolis:
 
 @dataclass(frozen=True)
 class SplitResult:
-    """Arrays (N, 2) per joint unless noted, SI units.
+    """Arrays (N, n) per joint unless noted, SI units.
 
     tau: u of eq. 1 [N m] (M q'' + C q' + G + F_f + F_d); M_local: M_i(q_i) [kg m^2];
     C_local: C_i(q_i, q_i') [kg m^2/s]; G_local: G_i(q_i) [N m]; parts: {"inertial",
-    "mismatch", "velocity", "gravity"} -> (N, 2) [N m]; R: their sum [N m]; friction,
+    "mismatch", "velocity", "gravity"} -> (N, n) [N m]; R: their sum [N m]; friction,
     disturbance: F_f, F_d [N m] (zeros if not given)."""
 
     tau: np.ndarray
@@ -119,12 +130,12 @@ class SplitResult:
         return self.M_local * ddq + self.C_local * dq + self.G_local + self.R + self.friction + self.disturbance
 
 
-def _check_traj(q, dq, ddq):
+def _check_traj(q, dq, ddq, n: int = 2):
     arrays = []
     for name, x in (("q", q), ("dq", dq), ("ddq", ddq)):
         a = np.asarray(x, dtype=float)
-        if a.ndim != 2 or a.shape[1] != 2:
-            raise InputError(f"trajectory {name} must have shape (N, 2), got {a.shape}")
+        if a.ndim != 2 or a.shape[1] != n:
+            raise InputError(f"trajectory {name} must have shape (N, {n}), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise InputError(f"trajectory {name} contains non-finite values")
         arrays.append(a)
@@ -134,23 +145,25 @@ def _check_traj(q, dq, ddq):
 
 
 def decentralize(source, split: Split, q, dq, ddq, friction=None, disturbance=None) -> SplitResult:
-    """Split the dynamics of ``source`` along a trajectory q, dq, ddq (N, 2) [rad, rad/s,
-    rad/s^2]; friction, disturbance: optional (N, 2) [N m] torques F_f, F_d of eq. 1."""
-    q, dq, ddq = _check_traj(q, dq, ddq)
+    """Split the dynamics of ``source`` along a trajectory q, dq, ddq (N, n) [rad, rad/s,
+    rad/s^2], n = ``split.n``; friction, disturbance: optional (N, n) [N m] torques F_f, F_d
+    of eq. 1."""
+    n = split.n
+    q, dq, ddq = _check_traj(q, dq, ddq, n)
     N = len(q)
     if split.coriolis == "printed":
         source = PrintedCoriolis(source)
-    F = np.zeros((N, 2)) if friction is None else np.broadcast_to(np.asarray(friction, dtype=float), (N, 2))
-    D = np.zeros((N, 2)) if disturbance is None else np.broadcast_to(np.asarray(disturbance, dtype=float), (N, 2))
+    F = np.zeros((N, n)) if friction is None else np.broadcast_to(np.asarray(friction, dtype=float), (N, n))
+    D = np.zeros((N, n)) if disturbance is None else np.broadcast_to(np.asarray(disturbance, dtype=float), (N, n))
     M, C, G = source.mass_matrix(q), source.coriolis(q, dq), source.gravity(q)
     tau = np.einsum("nij,nj->ni", M, ddq) + np.einsum("nij,nj->ni", C, dq) + G + F + D
     nom = np.asarray(split.nominal, dtype=float)
-    Ml, Cl, Gl = np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2))
+    Ml, Cl, Gl = np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, n))
     if split.kind == "frozen":
-        for i in range(2):
+        for i in range(n):
             qi = np.tile(nom, (N, 1))
             qi[:, i] = q[:, i]
-            dqi = np.zeros((N, 2))
+            dqi = np.zeros((N, n))
             dqi[:, i] = dq[:, i]
             Ml[:, i] = source.mass_matrix(qi)[:, i, i]
             Cl[:, i] = source.coriolis(qi, dqi)[:, i, i]
