@@ -1,0 +1,130 @@
+"""Models the model commands must refuse, and bad options for n joints: each one line on stderr,
+exit status 2, no traceback (as subprocesses). Reference: the reason the model has (a branched
+tree, a floating base, 13 joints, ...), named in the line; and the cases next to each boundary
+that must load (12 joints, a lock position on the limit)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from toolkit.model import load_model
+from toolkit.robots import example_robot_data_urdf
+
+AXES = ("0 0 1", "0 1 0", "1 0 0")
+
+
+def chain_urdf(n, *, branch=False, floating=False, first_limits=(-3.0, 3.0)):
+    """A serial chain of n revolute joints j1..jn (axes z, y, x in turn, 0.1 m apart, 1 kg
+    links with 0.01 kg m^2 inertia); branch: a revolute joint jb off link l1; floating: a
+    floating joint between a world link and the base."""
+    links = ['<link name="l0"/>']
+    joints = []
+    for k in range(1, n + 1):
+        links.append(
+            f'<link name="l{k}"><inertial><origin xyz="0.05 0 0.02"/><mass value="1"/>'
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
+        )
+        lo, hi = first_limits if k == 1 else (-3.0, 3.0)
+        joints.append(
+            f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
+            f'<origin xyz="0 0 0.1"/><axis xyz="{AXES[k % 3]}"/>'
+            f'<limit lower="{lo}" upper="{hi}" effort="10" velocity="3"/></joint>'
+        )
+    if branch:
+        links.append(
+            '<link name="lb"><inertial><mass value="1"/>'
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
+        )
+        joints.append(
+            '<joint name="jb" type="revolute"><parent link="l1"/><child link="lb"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        )
+    if floating:
+        links.append('<link name="world"/>')
+        joints.append('<joint name="free" type="floating"><parent link="world"/><child link="l0"/></joint>')
+    return '<robot name="chain">' + "".join(links) + "".join(joints) + "</robot>"
+
+
+def run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, timeout=300, cwd=cwd
+    )
+
+
+def one_line_exit2(res, needle):
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2, f"exit {res.returncode}, stderr: {res.stderr}"
+    assert len(lines) == 1, f"expected one error line, got: {res.stderr}"
+    assert "Traceback" not in res.stderr and res.stdout == ""
+    assert needle in lines[0], f"{needle!r} not in: {lines[0]}"
+
+
+@pytest.fixture()
+def files(tmp_path):
+    out = {}
+    for name, xml in (
+        ("branched", chain_urdf(3, branch=True)),
+        ("floating", chain_urdf(3, floating=True)),
+        ("chain13", chain_urdf(13)),
+        ("chain12", chain_urdf(12)),
+        ("limited", chain_urdf(3, first_limits=(0.5, 1.0))),
+    ):
+        (tmp_path / f"{name}.urdf").write_text(xml)
+        out[name] = str(tmp_path / f"{name}.urdf")
+    return out
+
+
+ERD = {"panda": "panda_description/urdf/panda.urdf", "ur5": "ur_description/urdf/ur5_robot.urdf"}
+FINGERS = ["--lock", "panda_finger_joint1", "--lock", "panda_finger_joint2"]
+
+CASES = [  # (file, command and options, needle of the one line)
+    ("branched", ["model"], "a tree with branches, not a serial chain: moving joints 'j2' and 'jb'"),
+    ("floating", ["model"], "joint 'free' is a floating base"),
+    ("chain13", ["model"], "a serial chain of 13 joints, above the cap of 12"),
+    ("chain13", ["dynamics", "--q", "0", "--dq", "0"], "above the cap of 12"),
+    ("chain13", ["coupling"], "above the cap of 12"),
+    ("panda", ["model", "--lock", "nope"], "no joint named 'nope' to lock"),
+    ("panda", ["model", "--lock", "panda_finger_joint1=0.05", "--lock", "panda_finger_joint2"],
+     "lock position panda_finger_joint1=0.05 m is outside the joint's limits [0, 0.04] m"),
+    ("limited", ["model", "--lock", "j1=0.4"], "lock position j1=0.4 rad is outside the joint's limits [0.5, 1] rad"),
+    ("panda", ["model"], "joint 'panda_finger_joint1' is prismatic"),
+    ("panda", ["model", "--lock", "panda_finger_joint1"], "joint 'panda_finger_joint2' is prismatic"),
+    ("panda", ["model", "--lock", "panda_hand_joint"], "joint 'panda_hand_joint' is fixed; there is nothing to lock"),
+    ("panda", ["model", *FINGERS, "--lock", "panda_finger_joint1"], "joint 'panda_finger_joint1' is locked twice"),
+    ("panda", ["model", "--lock", "panda_finger_joint1=abc"], "the position is not a number"),
+    ("panda", ["model", "--lock", "panda_finger_joint1=nan"], "the position must be finite"),
+    ("panda", ["model", "--lock", "=1"], "--lock needs a joint name"),
+    ("ur5", ["dynamics", "--q", "0", "0", "--dq", "0", "0"], "--q needs 6 numbers (one per joint of ur5_robot.urdf)"),
+    ("ur5", ["coupling", "--amplitude", "0.1", "0.2"], "--amplitude needs 1 value (for every joint) or 6"),
+    ("ur5", ["coupling", "--sweep"], "--sweep runs on the planar 2R closed form"),
+    ("ur5", ["coupling", "--coriolis", "printed"], "the printed C of eq. 40 is a 2-joint matrix"),
+    ("ur5", ["coupling", "--nominal", "0", "0"], "nominal configuration must be 6 finite angles"),
+    ("ur5", ["coupling", "--amplitude", "7"], "--amplitude 7 rad takes q_d"),
+    ("panda", ["coupling", *FINGERS, "--center", "0", "0", "0", "0", "0", "0", "0"],
+     "outside the joint limits of panda_joint4"),
+    ("ur5", ["coupling", "--bound-samples", "-1"], "--bound-samples must be from 0"),
+    ("ur5", ["coupling", "--frequency", "600"], "Nyquist"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("which,args,needle", CASES, ids=[f"{c[0]}-{'-'.join(c[1])[:40]}" for c in CASES])
+def test_refused_with_one_line(files, which, args, needle):
+    path = files[which] if which in files else str(example_robot_data_urdf(ERD[which]))
+    one_line_exit2(run(args[0], "--urdf", path, *args[1:]), needle)
+
+
+def test_boundaries_load(files):
+    """Next to each refusal: 12 joints load; a lock on the limit and the default clip load."""
+    r12 = load_model(files["chain12"], geometry=False, chain=True)
+    assert r12.n == 12 and r12.joint_names == tuple(f"j{k}" for k in range(1, 13))
+    r = load_model(files["limited"], geometry=False, lock=["j1"], chain=True)
+    assert r.locked == (("j1", 0.5),) and r.n == 2, "0 clipped into [0.5, 1] rad"
+    r = load_model(files["limited"], geometry=False, lock={"j1": 1.0}, chain=True)
+    assert r.locked == (("j1", 1.0),)
+    r = load_model(files["branched"], geometry=False, lock=["jb"], chain=True)
+    assert r.joint_names == ("j1", "j2", "j3"), "the branch locked: a chain"
+    res = run("model", "--urdf", files["chain12"], "--states", "5", "--json")
+    assert res.returncode == 0 and res.stderr == "", res.stderr
