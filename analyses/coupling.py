@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit import ToolkitError, load_model
-from toolkit.commands_model import BOUND_SAMPLES
+from toolkit.commands_coupling import BOUND_SAMPLES
 from toolkit.consistency import closed_form_for
 from toolkit.coupling import (
     KEYS,

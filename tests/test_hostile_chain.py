@@ -128,3 +128,13 @@ def test_boundaries_load(files):
     assert r.joint_names == ("j1", "j2", "j3"), "the branch locked: a chain"
     res = run("model", "--urdf", files["chain12"], "--states", "5", "--json")
     assert res.returncode == 0 and res.stderr == "", res.stderr
+
+
+@pytest.mark.parametrize("which", ["ur5", "panda"])
+def test_simulation_commands_still_refuse_n_joints(which, tmp_path):
+    """Until the engines generalise, simulate and scenario refuse any arm but a 2-DoF one."""
+    path = str(example_robot_data_urdf(ERD[which]))
+    n = {"ur5": 6, "panda": 9}[which]
+    for args in (["simulate", "--duration", "0.01", "--out", str(tmp_path / "r.npz")], ["scenario"]):
+        one_line_exit2(run(*args, "--urdf", path), f"not a 2-DoF chain ({n} degrees of freedom")
+    assert not (tmp_path / "r.npz").exists()

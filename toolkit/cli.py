@@ -30,7 +30,8 @@ from .commands import (
     cmd_scenario,
     cmd_simulate,
 )
-from .commands_model import add_coupling_parser, add_model_parsers
+from .commands_coupling import add_coupling_parser
+from .commands_model import add_model_parsers
 from .errors import ToolkitError
 
 __all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_BROKEN_PIPE"]
@@ -123,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print a summary object")
     s.set_defaults(func=cmd_simulate)
 
-    add_coupling_parser(sub)  # toolkit.commands_model
+    add_coupling_parser(sub)  # toolkit.commands_coupling
 
     r = sub.add_parser("replay", help="3-D replay of run records in the browser (Meshcat)")
     r.add_argument("records", nargs="+", help="run records (.npz) of the same model")

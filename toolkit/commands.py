@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .commands_coupling import cmd_coupling  # noqa: F401  (moved; the name is kept for importers)
 from .commands_model import (  # noqa: F401  (the model commands live there; names kept for importers)
     COUPLING_RATE,
     MAX_CHECK_STATES,
-    cmd_coupling,
     cmd_dynamics,
     cmd_model,
     format_report,

@@ -214,7 +214,8 @@ def require_dof(root: etree._Element, path: Path, dof: int, locked=()) -> None:
         shown = ", ".join(names[:8]) + (", …" if len(names) > 8 else "")
         raise ModelStructureError(
             f"{path.name}: not a {dof}-DoF chain ({n} degrees of freedom in {len(names)} moving joints"
-            f"{': ' + shown if names else ''}); this toolkit serves {dof}-DoF arms only"
+            f"{': ' + shown if names else ''}); this command serves {dof}-DoF arms only (dynamics, model and "
+            "coupling take serial chains of 1 to 12 joints)"
         )
 
 
