@@ -187,8 +187,16 @@ def _chain(n_moving: int, n_fixed: int = 0, bad_mass: str | None = None) -> str:
 
 
 @pytest.mark.parametrize("cmd", [DYN, ("model", "--states", "10")])
-def test_six_dof_arm_with_bad_mass_is_told_not_2dof(tmp_path, cmd):
-    refused(tmp_path, _chain(6, bad_mass="-1"), ["not a 2-DoF chain", "6 degrees of freedom"], args=cmd)
+def test_six_dof_arm_with_bad_mass_is_told_its_mass(tmp_path, cmd):
+    """The model commands serve a 6-joint chain: its negative mass is what they refuse."""
+    refused(tmp_path, _chain(6, bad_mass="-1"), ["negative mass"], args=cmd)
+
+
+@pytest.mark.parametrize("cmd", [DYN, ("model", "--states", "10"), ("simulate", "--duration", "0.01")])
+def test_structure_is_said_before_a_bad_mass(tmp_path, cmd):
+    """13 joints (the model commands) or 6 (the 2-DoF simulation): the structure, not the mass."""
+    n, needles = (6, ["not a 2-DoF chain", "6 degrees of freedom"]) if cmd[0] == "simulate" else (13, ["cap of 12"])
+    refused(tmp_path, _chain(n, bad_mass="-1"), needles, args=cmd)
 
 
 def test_prismatic_refused_for_units(tmp_path):
@@ -487,7 +495,10 @@ def test_urdfdom_messages_silent_in_process(tmp_path, capfd):
     assert captured.err == "" and captured.out == "", f"printed: {captured.err!r} {captured.out!r}"
 
 
-def test_coupling_on_non_planar_2r_refused(tmp_path):
-    """coupling needs the planar closed form: a non-planar 2R arm gets one line, not a traceback."""
+def test_coupling_on_non_planar_2r(tmp_path):
+    """A non-planar 2R arm: coupling runs on Pinocchio (no closed form), its sweep (which needs the
+    planar closed form) is refused with one line."""
     xml = sub('<axis xyz="0 -1 0"/>\n    <limit lower="-2.2689', '<axis xyz="0 0 1"/>\n    <limit lower="-2.2689')
-    refused(tmp_path, xml, ["not parallel"], args=("coupling",))
+    refused(tmp_path, xml, ["--sweep runs on the planar 2R closed form", "not parallel"], args=("coupling", "--sweep"))
+    out = loads(tmp_path, xml, args=("coupling", "--bound-samples", "50"))
+    assert out["dynamics"] == "Pinocchio" and len(out["joints"]) == 2
