@@ -23,12 +23,7 @@ Every problem is one :class:`~toolkit.errors.UrdfError` (or ``ModelStructureErro
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import hashlib
-import os
-import sys
-import tempfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -37,6 +32,8 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from ._cstderr import captured_stderr as _captured_stderr
+from ._cstderr import first_message as _first_message
 from .chain import MAX_CHAIN_DOF, chain_joints, lock_positions
 from .errors import ModelStructureError, UrdfError
 from .urdf_checks import check_numbers, check_physics, check_tree, one_line, read_urdf, require_dof
@@ -165,41 +162,6 @@ def _continuous_to_revolute(root: etree._Element) -> tuple[tuple[str, ...], tupl
         limit.set("lower", "0")
         limit.set("upper", "0")
     return tuple(names), tuple(unlimited)
-
-
-@contextlib.contextmanager
-def _captured_stderr():
-    """Send fd 2 (and fd 1) to temporary files while C++ code prints on them; yields a dict
-    whose "text" holds what was printed to fd 2, once the block ends. Process-wide while it
-    lasts (any thread's output to fd 1/2 goes to the files); a closed fd is left alone."""
-    out: dict = {"text": ""}
-    for s in (sys.stdout, sys.stderr):
-        with contextlib.suppress(Exception):
-            s.flush()
-    saved = {}
-    for fd in (1, 2):
-        with contextlib.suppress(OSError):
-            saved[fd] = fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 3)  # never 1 or 2 (one may be closed)
-    with tempfile.TemporaryFile() as err, tempfile.TemporaryFile() as sink:
-        try:
-            for fd in saved:
-                os.dup2((sink if fd == 1 else err).fileno(), fd)
-            yield out
-        finally:
-            for fd, copy in saved.items():
-                os.dup2(copy, fd)
-                os.close(copy)
-            err.seek(0)
-            out["text"] = err.read(4000).decode("utf-8", "replace")
-
-
-def _first_message(text: str) -> str:
-    """The first 'Error:' line urdfdom/console_bridge printed, if any, on one line."""
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    for ln in lines:
-        if ln.lower().startswith("error"):
-            return one_line(ln.split(":", 1)[1] if ":" in ln else ln, 200)
-    return one_line(lines[0], 200) if lines else ""
 
 
 @dataclass(frozen=True)
