@@ -133,6 +133,21 @@ def test_split_is_row_i_of_eq1_for_n_joints(panda):
         assert np.abs(R).max() < 1e-12 * np.abs(tau).max(), f"joint {i + 1}: R_i = {np.abs(R).max():.3e} N m"
 
 
+def test_two_joint_grids_refuse_n_joints(panda):
+    """The sweep and grid bounds are 2-joint grids: a 7-joint split is refused, not mis-shaped."""
+    from toolkit.coupling import coupling_sweep, fu_bound, inertia_bounds
+    from toolkit.errors import InputError
+
+    dyn, split = Dynamics(panda, threads=1), Split(nominal=(0.0,) * 7)
+    for call in (
+        lambda: coupling_sweep(dyn, split, [0.1], [0.4]),
+        lambda: inertia_bounds(dyn, split, panda.lower, panda.upper),
+        lambda: fu_bound(dyn, split, {"q_lo": panda.lower, "q_hi": panda.upper, "V": 1.0, "A": 1.0}),
+    ):
+        with pytest.raises(InputError, match="grids 2 joints; this split has 7"):
+            call()
+
+
 def test_lock_position_is_pinocchios_reduced_model(panda):
     """A finger locked at 0.03 m: frames and dynamics equal buildReducedModel's at that position."""
     robot = load_model(example_robot_data_urdf(PANDA), geometry=False, lock=[f"{FINGERS[0]}=0.03", FINGERS[1]])

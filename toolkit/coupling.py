@@ -41,6 +41,11 @@ PAPER_FREQUENCY = Param(2.5132 / (2 * np.pi), "Hz", "paper: Section 4, omega = 2
 KEYS = ("tau", "R", *PARTS)
 
 
+def _two_joints(split: Split, what: str) -> None:
+    if split.n != 2:
+        raise InputError(f"{what} grids 2 joints; this split has {split.n} (inertia_bounds_sampled, fu_bound_sampled)")
+
+
 def _check_positive(name, x):
     if not (np.isfinite(x) and x > 0):
         raise InputError(f"{name} must be a positive finite number, got {x}")
@@ -212,6 +217,7 @@ def coupling_sweep(
 ) -> SweepResult:
     """Peak |R_i| / peak |tau_i| and the dominant part over a grid of references (both joints
     q_d = A sin(2 pi f t)); computed one amplitude row at a time (nf trajectories batched)."""
+    _two_joints(split, "coupling_sweep")
     A = np.asarray(amplitudes, dtype=float)
     f = np.asarray(frequencies, dtype=float)
     for name, x in (("amplitudes", A), ("frequencies", f)):
@@ -255,6 +261,7 @@ def nominal_sweep(
     """Peak |R_i| [N m] and peak |R_i| / peak |tau_i| on one reference for each nominal
     configuration q̄ = (g1, g2) of a grid; returns {"grid1", "grid2", "peak_R" (n1, n2, 2),
     "ratio" (n1, n2, 2)}."""
+    _two_joints(base, "nominal_sweep")
     t, q, dq, ddq = sine_trajectory(amplitude, frequency, duration, rate)
     peak_R = np.empty((len(grid1), len(grid2), 2))
     ratio = np.empty_like(peak_R)
@@ -270,6 +277,7 @@ def nominal_sweep(
 def inertia_bounds(source, split: Split, lower, upper, n: int = 201) -> dict:
     """lambda_l, lambda_h of eq. 4 [kg m^2]: min and max over the joint range of M_ii(q) (what
     bounds M_i for any split) and of the split's M_i(q_i)."""
+    _two_joints(split, "inertia_bounds")
     g1, g2 = np.linspace(lower[0], upper[0], n), np.linspace(lower[1], upper[1], n)
     Q = np.stack(np.meshgrid(g1, g2, indexing="ij"), axis=-1).reshape(-1, 2)
     Mdiag = np.diagonal(source.mass_matrix(Q), axis1=1, axis2=2)
@@ -289,6 +297,7 @@ def fu_bound(source, split: Split, envelope: dict, friction: LuGre | None = None
     in the rates, so the extremes over the rate box lie at these points or the grid resolves them).
     Friction bound (if given): |F_f| <= Fs + sigma1 |v| (1 + Fs/Fc) + sigma2 |v|, F_d = 0.
     envelope: {"q_lo": (2,), "q_hi": (2,), "V": rad/s, "A": rad/s^2}."""
+    _two_joints(split, "fu_bound")
     g1 = np.linspace(envelope["q_lo"][0], envelope["q_hi"][0], n_q)
     g2 = np.linspace(envelope["q_lo"][1], envelope["q_hi"][1], n_q)
     Q = np.stack(np.meshgrid(g1, g2, indexing="ij"), axis=-1).reshape(-1, 2)
