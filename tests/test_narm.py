@@ -209,3 +209,17 @@ def test_scorbot_numbers_unchanged():
                     rtol=1e-14, err_msg="M [kg m^2]")  # fmt: skip
     assert_allclose(d["G"], [58.480504909684, 14.367202448861438], rtol=1e-14, err_msg="G [N m]")
     assert d["closed_form"]["kind"] == "eq40"
+
+
+def test_reference_center_rule():
+    """c_i = 0 where 0 +- A fits joint i's limits, else the middle of its range (the Scorbot's
+    shoulder, [-0.6109, 2.2689] rad, at A = 1.2 rad); q_d then stays inside the limits."""
+    lo, hi = np.array([-0.6108652381980153, -2.2689280275926285]), np.array([2.2689280275926285] * 2)
+    assert_allclose(reference_center(lo, hi, 0.1), [0.0, 0.0], atol=0, err_msg="the paper's reference")
+    c = reference_center(lo, hi, 1.2)
+    assert_allclose(c, [(lo[0] + hi[0]) / 2, 0.0], rtol=1e-15, err_msg="shoulder shifted, elbow at 0")
+    _, q, _, _ = sine_trajectory(1.2, 0.4, duration=2.5, n=2, center=c)
+    assert np.all(q >= lo) and np.all(q <= hi), "q_d inside the limits [rad]"
+    out = scorbot("coupling", "--amplitude", "1.2", "--bound-samples", "0", "--json")
+    assert_allclose(out["reference"]["center"], c, rtol=1e-15, err_msg="the command's center [rad]")
+    assert out["nominal"] == out["reference"]["center"], "the frozen split's nominal is the center"
