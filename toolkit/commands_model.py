@@ -35,6 +35,12 @@ LOCK_HELP = (
 )
 
 
+def max_check_states(n: int) -> int:
+    """The most states ``model`` checks on n joints: the memory of MAX_CHECK_STATES states of 2
+    (the arrays are (states, n, n))."""
+    return MAX_CHECK_STATES * 4 // (n * n)
+
+
 def _vector(values, name: str, n: int, where: str) -> np.ndarray:
     a = np.asarray(values, dtype=float)
     if a.shape != (n,):
@@ -202,6 +208,12 @@ def cmd_model(args) -> dict:
     if args.seed < 0:
         raise InputError(f"--seed must be an integer >= 0, got {args.seed}")
     robot = _load(args)
+    cap = max_check_states(robot.n)
+    if args.states > cap:
+        raise InputError(
+            f"--states must be at most {cap} for a chain of {robot.n} joints (MAX_CHECK_STATES x 4 / n^2: the "
+            f"memory of {MAX_CHECK_STATES} states of 2 joints), got {args.states}"
+        )
     out = model_summary(robot)
     report = consistency_check(robot, n=args.states, seed=args.seed)
     out["consistency"] = report.as_dict()
