@@ -107,6 +107,7 @@ CASES = [  # (file, command and options, needle of the one line)
      "outside the joint limits of panda_joint4"),
     ("ur5", ["coupling", "--bound-samples", "-1"], "--bound-samples must be from 0"),
     ("ur5", ["model", "--states", "200000"], "--states must be at most 111111 for a chain of 6 joints"),
+    ("ur5", ["coupling", "--bound-samples", "200000"], "--bound-samples must be at most 111111 for a chain of 6"),
     ("ur5", ["coupling", "--frequency", "600"], "Nyquist"),
 ]  # fmt: skip
 

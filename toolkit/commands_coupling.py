@@ -86,6 +86,12 @@ def cmd_coupling(args) -> dict:
     if not 0 <= args.bound_samples <= MAX_BOUND_SAMPLES:
         raise InputError(f"--bound-samples must be from 0 to {MAX_BOUND_SAMPLES}, got {args.bound_samples}")
     robot = _load(args)
+    cap = MAX_BOUND_SAMPLES * 4 // robot.n**2  # the memory of MAX_BOUND_SAMPLES samples of 2 joints
+    if args.bound_samples > cap:
+        raise InputError(
+            f"--bound-samples must be at most {cap} for a chain of {robot.n} joints (MAX_BOUND_SAMPLES x 4 / n^2), "
+            f"got {args.bound_samples}"
+        )
     kind, arm = closed_form_for(robot, required=False)  # closed form: Pinocchio to ~1e-14 (results/coupling/check.json)
     if args.sweep and arm is None:
         raise InputError(f"--sweep runs on the planar 2R closed form; {_where(robot)} is {kind.split(': ', 1)[-1]}")
