@@ -48,11 +48,15 @@ def test_model_states_limit_in_words():
 
 
 def test_coupling_limits_per_joint():
+    # 0.7 rad fits the shoulder around the middle of its range (the centre is stated); 1.5 rad fits no centre
+    ok = scorbot("coupling", "--amplitude", "0.7", "--json")
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads(ok.stdout)["reference"]["center"][0] == pytest.approx(0.829031, abs=1e-6), "the shoulder's middle"
     one_line(
-        scorbot("coupling", "--amplitude", "0.7"),
+        scorbot("coupling", "--amplitude", "1.5"),
         2,
-        "shoulder [-0.6109, +2.269] rad; elbow [-2.269, +2.269] rad",
-        "at most 0.610865 rad",
+        "outside the joint limits of shoulder, [-0.610865, 2.26893] rad",
+        "at most 1.4399 rad",
     )
 
 
@@ -71,14 +75,14 @@ def test_coupling_prints_peak_and_rms():
     res = scorbot("coupling")
     js = scorbot("coupling", "--json")
     assert res.returncode == 0 and js.returncode == 0, res.stderr + js.stderr
-    rows = [ln.split() for ln in res.stdout.splitlines() if ln.strip().startswith(("peak [N m]", "rms [N m]"))]
-    assert len(rows) == 4, res.stdout
     j = json.loads(js.stdout)["joints"]
-    for i, joint in enumerate(j):
-        for r, what in zip(rows[2 * i : 2 * i + 2], ("peak", "rms"), strict=True):
-            printed = [float(x) for x in r[3:]]
-            want = list(joint[what].values())
-            np.testing.assert_allclose(printed, want, rtol=5e-4, err_msg=f"{joint['name']} {what}")
+    rows = {ln.split()[0]: ln.split()[1:] for ln in res.stdout.splitlines() if ln.split()[:1] in ([x["name"]] for x in j)}
+    assert len(rows) == len(j) == 2, res.stdout
+    for joint in j:
+        r = [float(x) for x in rows[joint["name"]]]
+        printed = [r[0], r[1], r[3], r[4]]  # peak tau, peak R, (ratio), rms tau, rms R
+        want = [joint["peak"]["tau"], joint["peak"]["R"], joint["rms"]["tau"], joint["rms"]["R"]]
+        np.testing.assert_allclose(printed, want, rtol=5e-4, err_msg=f"{joint['name']} peak and RMS of tau and R [N m]")
 
 
 def test_simulate_never_replaces_the_default_record(tmp_path):

@@ -203,7 +203,8 @@ def cmd_model(args) -> dict:
 
     if not 1 <= args.states <= MAX_CHECK_STATES:
         raise InputError(
-            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit MAX_CHECK_STATES), got {args.states}"
+            f"--states must be from 1 to {MAX_CHECK_STATES} (the limit on random states: 10^6 take ~30 s "
+            f"and ~0.7 GB), got {args.states}"
         )
     if args.seed < 0:
         raise InputError(f"--seed must be an integer >= 0, got {args.seed}")
