@@ -11,7 +11,6 @@ exactly for a frozen v (exponential update), which is stable at any step.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,17 +110,10 @@ def bristle_step(p: tuple, v: float, z0: float, h: float) -> tuple[float, float]
     (z' = v - a z, a = sigma0 |v| / g(v)). p = (Fs, Fc, vs, sigma0, sigma1, sigma2).
 
     Returns (mean of sigma0 z + sigma1 z' over the step [N m], z at the end [rad]); the mean
-    uses z_mean = z_ss + (z0 - z_ss) (1 - e^(-a h)) / (a h) and (z(h) - z0) / h.
+    uses z_mean = z_ss + (z0 - z_ss) (1 - e^(-a h)) / (a h) and (z(h) - z0) / h. The one
+    implementation is the compiled :func:`toolkit.physics.bristle` that both engines run.
     """
+    from .physics import bristle
+
     Fs, Fc, vs, s0, s1, _ = p
-    a = s0 * abs(v) / (Fc + (Fs - Fc) * math.exp(-((v / vs) ** 2)))
-    ah = a * h
-    if ah < 1e-9:  # series limit (a -> 0): z' = v
-        z1 = z0 + v * h
-        zm = z0 + 0.5 * v * h
-    else:
-        zss = v / a
-        e = math.exp(-ah)
-        z1 = zss + (z0 - zss) * e
-        zm = zss + (z0 - zss) * (1.0 - e) / ah
-    return s0 * zm + s1 * (z1 - z0) / h, z1
+    return bristle(float(Fs), float(Fc), float(vs), float(s0), float(s1), float(v), float(z0), float(h))

@@ -1,28 +1,27 @@
-"""Metrics of a run record against the funnel the run used (the reproduction's metrics.json).
+"""Metrics of a run record, as toolkit.metric_defs declares them (names, units, window,
+thresholds). A record made by :func:`toolkit.runner.run` carries them in ``meta["metrics"]``,
+computed by the run loop itself; any other record (a hand-wired :func:`toolkit.simulate.simulate`,
+or a metric against another funnel) is replayed through the same compiled accumulation
+(:func:`toolkit.metric_defs.metrics_of_arrays`), so the record's metrics and a study's columns are
+one computation under the same names.
 
-The funnel is read from the record (``meta["funnel"]``, written by :func:`toolkit.runner.run`);
-a record made without one (a hand-wired :func:`toolkit.simulate.simulate`) is measured against
+The funnel is read from the record (``meta["funnel"]``); a record without one is measured against
 the funnel given, by default eq. 41's. The window is [0.2 T, T] of the run's planned duration T
 (2-10 s for the paper's 10 s runs); it is reported with the metrics (``rms_window``) and every
 label that uses it names it (:func:`window_label`).
-
-Chattering, three measures of the held input u [N m] over the window (the paper's "less
-chattering" claim of Fig. 6 is checked against each, ``analyses/audit_chatter.py``):
-
-* ``chatter_tv_u``: total variation sum_k |u_k+1 - u_k| [N m] over the window;
-* ``chatter_hf_rms_u``: RMS of u about its centred moving average of ``HF_WINDOW`` = 51 samples
-  (51 ms at 1 kHz) [N m]: the part of u faster than about 20 Hz;
-* ``chatter_jump_fraction``: fraction of steps with |u_k+1 - u_k| > ``JUMP_THRESHOLD`` = 1 N m
-  (a rate of 1000 N m/s at 1 kHz) [1].
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from . import spec
 from .errors import InputError
 from .funnel import PAPER_FUNNEL, Funnel
+from .metric_defs import HF_WINDOW as HF_WINDOW_S
+from .metric_defs import JUMP_THRESHOLD, METRICS, WINDOW_START, hf_samples, metrics_of_arrays
 from .record import RunRecord
 
 __all__ = [
@@ -30,34 +29,42 @@ __all__ = [
     "record_funnel",
     "rms_window",
     "window_label",
-    "chatter",
-    "moving_average",
     "METRIC_UNITS",
     "HF_WINDOW",
     "JUMP_THRESHOLD",
 ]
 
-HF_WINDOW = 51
-"""choice: samples of the centred moving average of chatter_hf_rms_u (51 ms at 1 kHz, odd so
-that it is centred; a 0.4 Hz reference and its first harmonics pass it almost unchanged)."""
+HF_WINDOW = hf_samples(1e-3, HF_WINDOW_S)
+"""Samples of the moving average of chatter_hf_rms_u at the paper's 1 kHz (toolkit.metric_defs)."""
 
-JUMP_THRESHOLD = 1.0
-"""choice: |u_k+1 - u_k| [N m] above which a step counts as a jump in chatter_jump_fraction
-(1000 N m/s at 1 kHz: the smooth part of any paper run changes u by < 0.1 N m per step)."""
 
+def _finals() -> dict[str, str]:
+    """{signal: unit} of the final signals the registered laws declare."""
+    from .controllers import LAWS
+
+    out = {}
+    for law in LAWS.values():
+        for f in law.finals:
+            u = law.signal_units[law.signals.index(f)] if law.signal_units else "?"
+            out.setdefault(f, u)
+    return dict(sorted(out.items()))
+
+
+_FINALS = _finals()
 METRIC_UNITS = {
     "max_abs_xi": "1",
     "violation_fraction": "1 (fraction of samples with |e| >= rho)",
     "first_violation_time": "s",
     "rms_error": "rad (RMS of e over the window rms_window)",
+    "max_abs_xi_window": "1 (max |xi| over the window rms_window)",
     "max_abs_u": "N m",
-    "total_variation_u": "N m (sum of |u_k+1 - u_k| over the whole run)",
-    "chatter_tv_u": "N m (sum of |u_k+1 - u_k| over the window rms_window)",
+    "total_variation_u": "N m (sum of |u_k - u_k-1| over the whole run)",
+    "chatter_tv_u": "N m (sum of |u_k - u_k-1| over the window rms_window)",
     "chatter_hf_rms_u": f"N m (RMS of u about its {HF_WINDOW}-sample centred moving average, over rms_window)",
-    "chatter_jump_fraction": f"1 (fraction of steps with |u_k+1 - u_k| > {JUMP_THRESHOLD:g} N m, over rms_window)",
-    "final_W_norm": "1 (||W^_i|| at the last sample; None for a law without W^)",
-    "final_sigma_hat": "rad/s^2 (sigma^ at the last sample; None for a law without sigma^)",
+    "chatter_jump_fraction": f"1 (fraction of steps with |u_k - u_k-1| > {JUMP_THRESHOLD:g} N m, over rms_window)",
+    **{f"final_{s}": f"{u} ({s} at the last control step; None for a law without it)" for s, u in _FINALS.items()},
 }
+assert tuple(METRIC_UNITS)[: len(METRICS)] == tuple(m for m, _ in METRICS), "METRIC_UNITS follows metric_defs"
 
 
 def record_funnel(rec: RunRecord, default: Funnel = PAPER_FUNNEL) -> Funnel:
@@ -72,9 +79,12 @@ def record_funnel(rec: RunRecord, default: Funnel = PAPER_FUNNEL) -> Funnel:
 
 
 def rms_window(rec: RunRecord) -> tuple[float, float]:
-    """[0.2 T, T] [s] of the run's planned duration T."""
+    """The metrics' window [s]: the record's own, else [0.2 T, T] of the run's planned duration T."""
+    m = rec.meta.get("metrics")
+    if isinstance(m, dict) and isinstance(m.get("window"), list) and len(m["window"]) == 2:
+        return float(m["window"][0]), float(m["window"][1])
     T = float(rec.meta.get("duration", rec.t[-1]))
-    return 0.2 * T, T
+    return WINDOW_START * T, T
 
 
 def window_label(window) -> str:
@@ -83,65 +93,41 @@ def window_label(window) -> str:
     return f"{lo:g}-{hi:g} s"
 
 
-def moving_average(x: np.ndarray, width: int = HF_WINDOW) -> np.ndarray:
-    """Centred moving average of x (K,) over ``width`` samples (odd), the ends averaged over the
-    samples that exist (no padding)."""
-    x = np.asarray(x, dtype=float)
-    if width < 1 or width % 2 == 0:
-        raise InputError(f"moving-average width must be a positive odd number of samples, got {width}")
-    h = width // 2
-    c = np.concatenate([[0.0], np.cumsum(x)])
-    k = np.arange(len(x))
-    lo, hi = np.maximum(k - h, 0), np.minimum(k + h + 1, len(x))
-    return (c[hi] - c[lo]) / (hi - lo)
-
-
-def chatter(u: np.ndarray, width: int = HF_WINDOW, threshold: float = JUMP_THRESHOLD) -> dict:
-    """The three chattering measures of one input series u (K,) [N m]: total variation [N m],
-    RMS about the centred moving average of ``width`` samples [N m], fraction of steps with
-    |du| > ``threshold`` [1]. An empty or one-sample series has zero chattering."""
-    u = np.asarray(u, dtype=float)
-    if len(u) < 2:
-        return {"chatter_tv_u": 0.0, "chatter_hf_rms_u": 0.0, "chatter_jump_fraction": 0.0}
-    du = np.abs(np.diff(u))
-    hf = u - moving_average(u, width)
-    return {
-        "chatter_tv_u": float(du.sum()),
-        "chatter_hf_rms_u": float(np.sqrt(np.mean(hf * hf))),
-        "chatter_jump_fraction": float(np.mean(du > threshold)),
-    }
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def run_metrics(rec: RunRecord, funnel: Funnel | None = None) -> list[dict]:
-    """Per joint: max |xi|, fraction of samples outside the funnel, first violation time (None if
-    none), RMS error over :func:`rms_window`, max |u|, total variation of u over the run, the three
-    chattering measures of :func:`chatter` over the window, final ||W^|| and sigma^ (None when the
-    controller has none). xi = e / rho at the record's samples; the funnel is the record's
-    (:func:`record_funnel`) unless one is given."""
-    funnel = funnel or record_funnel(rec)
-    rho = funnel(rec.t)[0]
-    e = rec.q - rec.q_des
-    xi = np.abs(e) / rho
+    """Per joint, the metrics of :data:`METRIC_UNITS` (None where undefined: no violation, no
+    window, a law without that signal) and ``rms_window``. The record's own (``meta["metrics"]``,
+    from the run loop) unless a funnel is given or the record has none; then the record's arrays
+    through the same compiled accumulation."""
     lo, hi = rms_window(rec)
-    window = (rec.t >= lo - 1e-12) & (rec.t <= hi + 1e-12)
-    uwin = window[: len(rec.u)]
+    n = rec.q.shape[1]
+    own = rec.meta.get("metrics")
+    if funnel is None and isinstance(own, dict) and isinstance(own.get("values"), dict):
+        vals = own["values"]
+        out = []
+        for i in range(n):
+            row = {k: (vals[k][i] if k in vals else None) for k in METRIC_UNITS}
+            row["rms_window"] = [lo, hi]
+            out.append(row)
+        return out
+    funnel = funnel or record_funnel(rec)
+    rho = np.ascontiguousarray(funnel(rec.t)[0], dtype=float)
+    e = np.ascontiguousarray(rec.q - rec.q_des, dtype=float)
+    period = float(rec.meta.get("sample_period", rec.t[1] - rec.t[0] if len(rec.t) > 1 else 1e-3))
+    M = metrics_of_arrays(
+        np.ascontiguousarray(rec.t, dtype=float), e, rho, np.ascontiguousarray(rec.u, dtype=float), lo, hi,
+        hf_samples(period), float(JUMP_THRESHOLD),
+    )  # fmt: skip
     out = []
-    for i in range(e.shape[1]):
-        viol = xi[:, i] >= 1.0
-        W = rec.signals.get("W_norm")
-        sg = rec.signals.get("sigma_hat")
-        out.append(
-            {
-                "max_abs_xi": float(xi[:, i].max()),
-                "violation_fraction": float(viol.mean()),
-                "first_violation_time": float(rec.t[np.argmax(viol)]) if viol.any() else None,
-                "rms_error": float(np.sqrt(np.mean(e[window, i] ** 2))) if window.any() else None,
-                "rms_window": [lo, hi],
-                "max_abs_u": float(np.abs(rec.u[:, i]).max()) if len(rec.u) else None,
-                "total_variation_u": float(np.abs(np.diff(rec.u[:, i])).sum()) if len(rec.u) > 1 else 0.0,
-                **chatter(rec.u[uwin, i]),
-                "final_W_norm": float(W[-1, i]) if W is not None and len(W) else None,
-                "final_sigma_hat": float(sg[-1, i]) if sg is not None and len(sg) else None,
-            }
-        )
+    for i in range(n):
+        row = {name: _num(M[m, i]) for m, (name, _) in enumerate(METRICS)}
+        for s in _FINALS:
+            sig = rec.signals.get(s)
+            row[f"final_{s}"] = _num(sig[-1, i]) if sig is not None and len(sig) else None
+        row["rms_window"] = [lo, hi]
+        out.append(row)
     return out

@@ -263,8 +263,9 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
         gravity_compensation=bool(scenario.plant.gravity_compensation.value),
     )
     law = scenario.law
-    controller = law.build(
-        robot, scenario.controller, None if scenario.variant is None else scenario.variant.value, scenario.funnel
+    nominal = load_robot(dataclasses.replace(scenario, robot=dataclasses.replace(scenario.robot, link_mass=())))
+    controller = law.build(  # the controller's model is the nominal robot, never the perturbed plant
+        nominal, scenario.controller, None if scenario.variant is None else scenario.variant.value, scenario.funnel
     )
     ref = scenario.reference
     reference = SineReference(
@@ -282,42 +283,89 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
 ENGINES = ("pinocchio", "kernels")
 
 
-def run(scenario: Scenario, *, progress=None, robot: RobotModel | None = None, engine: str = "pinocchio"):
+def run(scenario: Scenario, *, robot: RobotModel | None = None, engine: str = "pinocchio"):
     """Run the scenario; the record's meta holds it (URDF SHA-256 filled in). A run that stops
     (the error leaves the funnel, a numerical failure, Ctrl-C or SIGTERM) keeps what it computed.
 
-    engine: "pinocchio" (the reference path: Pinocchio's ABA and the per-step laws of
-    toolkit.controllers) or "kernels" (the compiled batch kernels on the planar closed form, one
-    run, every sample traced: the same numbers to 1e-12 rad, FTSMC to 1e-5, tests/test_study_engine.py;
-    not interruptible mid-run)."""
+    engine: "pinocchio" (the reference path: Pinocchio's ABA as the plant's rigid-body solve) or
+    "kernels" (the planar closed form read off the model, checked against Pinocchio). Both run the
+    same compiled loop, law and physics (toolkit.batch); they agree to 1e-12 rad (FTSMC to 1e-9,
+    its non-Lipschitz |e'|^(gamma - 1) term), tests/test_engines.py."""
     if engine not in ENGINES:
         raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    b = build(scenario, robot)
-    if engine == "kernels":
-        return _run_kernels(scenario, b)
-    return run_built(b, progress=progress)
+    return run_built(build(scenario, robot), engine=engine)
 
 
-def run_built(b: Built, *, progress=None):
-    """Run what :func:`build` made (the reference path), its scenario in the record's meta; the
-    controller ``b.controller`` keeps its final state (adaptive estimates) for inspection."""
-    from .simulate import simulate
+POLL_STEPS = 200
+"""choice: a single run checks for Ctrl-C / SIGTERM every 200 control steps (0.2 s at 1 kHz)."""
 
-    rec = simulate(
-        b.plant,
-        b.controller,
-        duration=b.duration,
-        sample_period=b.period,
-        reference=b.reference,
-        q0=b.q0,
-        dq0=b.dq0,
-        z0=b.z0,
-        disturbance=b.disturbance,
-        progress=progress,
+
+def run_built(b: Built, *, engine: str = "pinocchio"):
+    """Run what :func:`build` made, its scenario in the record's meta (toolkit.batch's compiled loop,
+    one run, every sample traced)."""
+    import time
+
+    from .batch import simulate_batch
+    from .physics import STOP_INITIAL
+    from .record import RunRecord
+    from .simulate import run_meta, steps_for
+    from .study_engine import batch_inputs
+
+    steps_for(b.duration, b.period)  # a bad duration or period in the words of every run
+    structure, law, variant, params = batch_inputs([b.scenario])
+    if engine == "kernels" and structure.planar is None:
+        raise InputError(f"engine 'kernels' needs a planar 2R model ({structure.reason}); use engine 'pinocchio'")
+    t0 = time.perf_counter()
+    res = simulate_batch(
+        structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0,
+        engine="numba" if engine == "kernels" else "pinocchio", poll=POLL_STEPS,
+    )  # fmt: skip
+    wall = time.perf_counter() - t0
+    code = int(res.stop_code[0])
+    words = res.stop_words(0)
+    if code == STOP_INITIAL:  # refused, not a stopped run
+        raise InputError(words + " (a law on the funnel needs |e(0)| < rho(0), eq. 8)")
+    arrays = res.record_arrays(0, b.controller.signal_names)
+    K = int(res.stop_step[0])
+    stop_time = None if words is None else float(res.stop_time[0])
+    meta = run_meta(
+        b.plant, b.controller, b.reference, b.disturbance, b.q0, b.dq0, b.z0, b.duration, b.period, K, wall, words,
+        stop_time,
+    )  # fmt: skip
+    meta["integrator"]["engine"] = (
+        "kernels: the compiled loop on the planar closed form (checked against Pinocchio)"
+        if engine == "kernels"
+        else "pinocchio: the compiled loop with Pinocchio's ABA as the rigid-body solve (the reference path)"
     )
-    rec.meta["integrator"]["engine"] = "pinocchio: Pinocchio's ABA and the per-step laws (the reference path)"
-    _attach_scenario(rec.meta, b)
-    return rec
+    meta["integrator"]["refined_steps"] = int(res.refined_steps[0])
+    meta["stop"] = {
+        "code": code,
+        "reason": res.stop_reason(0),
+        "joint": None if res.stop_joint[0] < 0 else int(res.stop_joint[0]) + 1,
+        "value": None if not np.isfinite(res.stop_value[0]) else float(res.stop_value[0]),
+        "words": words,
+    }
+    meta["metrics"] = _metrics_meta(res)
+    _attach_scenario(meta, b)
+    return RunRecord(**arrays, meta=meta)
+
+
+def _metrics_meta(res) -> dict:
+    """The run's metrics (toolkit.metric_defs), per joint, with their definitions' settings."""
+    from .metric_defs import HF_WINDOW, JUMP_THRESHOLD, WINDOW_START
+
+    def num(x):
+        x = float(x)
+        return x if np.isfinite(x) else None
+
+    p = res.params
+    return {
+        "values": {k: [num(x) for x in v[0]] for k, v in res.metrics.items()},
+        "window": [float(x) for x in p["rms_window"][0]],
+        "hf_window": float(p.get("hf_window", [HF_WINDOW])[0]),
+        "jump_threshold": float(p.get("du_threshold", [JUMP_THRESHOLD])[0]),
+        "definitions": f"toolkit.metric_defs (window [{WINDOW_START:g} T, T] unless given)",
+    }
 
 
 def _attach_scenario(meta: dict, b: Built) -> None:
@@ -329,33 +377,3 @@ def _attach_scenario(meta: dict, b: Built) -> None:
         sc = sc.set("robot.sha256", b.robot.urdf_sha256, "the SHA-256 of the URDF the run loaded")
     meta["scenario"] = sc.to_dict()
     meta["funnel"] = sc.funnel.as_dict()
-
-
-def _run_kernels(scenario: Scenario, b: Built):
-    """One run on the batch kernels, as a full run record."""
-    import time
-
-    from .batch import simulate_batch
-    from .record import RunRecord
-    from .simulate import run_meta, steps_for
-    from .study_engine import batch_inputs
-
-    steps_for(b.duration, b.period)  # refused with the reference path's words
-    structure, law, variant, params = batch_inputs([scenario])
-    if structure.planar is None:
-        raise InputError(f"engine 'kernels' needs a planar 2R model ({structure.reason}); use engine 'pinocchio'")
-    if hasattr(b.controller, "check_initial"):  # refused as the reference path refuses it (not a stopped run)
-        b.controller.check_initial(0.0, b.q0, b.reference(np.zeros(1))[0][0])
-    t0 = time.perf_counter()
-    res = simulate_batch(structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0)
-    wall = time.perf_counter() - t0
-    arrays = res.record_arrays(0)
-    K = int(res.stop_step[0])
-    reason = None if res.completed[0] else f"{res.stop_reason(0)} at t = {float(res.stop_time[0]):.6g} s"
-    meta = run_meta(
-        b.plant, b.controller, b.reference, b.disturbance, b.q0, b.dq0, b.z0, b.duration, b.period, K, wall, reason,
-        None if reason is None else float(res.stop_time[0]),
-    )  # fmt: skip
-    meta["integrator"]["engine"] = "kernels: toolkit.batch (numba, planar closed form checked against Pinocchio)"
-    _attach_scenario(meta, b)
-    return RunRecord(**arrays, meta=meta)

@@ -1,7 +1,11 @@
-"""Sampled-data simulation: a controller sampled every T seconds, its torque held (zero-order
-hold), the plant integrated between samples. Produces a :class:`~toolkit.record.RunRecord`.
+"""Sampled-data simulation of a Python controller (any object with ``control()``: a test's own law,
+a baseline being tried): the controller sampled every T seconds, its torque held (zero-order hold),
+the plant advanced between samples by the compiled plant step that both engines run
+(:func:`step_plant`, Pinocchio's ABA as the rigid-body solve). Produces a
+:class:`~toolkit.record.RunRecord` with the metrics of toolkit.metric_defs.
 
-A non-finite torque or state, or an interruption, stops the run at that step; the record up
+The registered laws run through :func:`toolkit.runner.run` (their compiled steps, in the compiled
+loop). A non-finite torque or state, or an interruption, stops the run at that step; the record up
 to there is returned, marked incomplete in ``meta`` with the time and the reason.
 """
 
@@ -21,7 +25,7 @@ from .plant import Plant
 from .record import SCHEMA_VERSION, RunRecord
 from .reference import PAPER_INITIAL_Q, PAPER_REFERENCE, SineReference
 
-__all__ = ["simulate", "run_meta", "DEFAULT_PERIOD", "DEFAULT_DURATION"]
+__all__ = ["simulate", "step_plant", "run_meta", "DEFAULT_PERIOD", "DEFAULT_DURATION"]
 
 DEFAULT_PERIOD = Param(1e-3, "s", "paper: Section 4 (1 kHz sampling)")
 DEFAULT_DURATION = Param(10.0, "s", "paper: Figs. 3-6 (10 s runs)")
@@ -57,6 +61,41 @@ def steps_for(duration: float, sample_period: float) -> int:
     return K
 
 
+class _CompiledPlant:
+    """The compiled plant step of ``plant`` (its model registered for the Pinocchio solve)."""
+
+    def __init__(self, plant: Plant):
+        from .batch import _plant_pin
+        from .batch.compile import loop_module
+
+        self.mod = loop_module(None, "pin")
+        self.key = _plant_pin.register(plant.model)
+        self.pm = np.array([float(self.key)])
+        fr = plant.friction
+        self.fp = np.array(fr.joint_params, dtype=float) if fr is not None else np.zeros((plant.n, 6))
+        st = plant.settings
+        self.args = (int(st.substeps), int(st.refine), float(st.v_small), float(st.dv_rel), plant.gravity_compensation)
+
+
+_COMPILED: dict = {}
+
+
+def step_plant(plant: Plant, q, dq, z, u, d, period: float):
+    """Advance (q, dq, z) (2,) [rad, rad/s, rad] by ``period`` [s] with u, d [N m] held: the compiled
+    step of both engines (LuGre's exact bristle step, RK4, refinement; toolkit/batch/_loop.py).
+    Returns arrays (q, dq, z); counts refined substeps in ``plant.refined_steps``."""
+    c = _COMPILED.get(id(plant))
+    if c is None or c[0] is not plant:
+        c = _COMPILED[id(plant)] = (plant, _CompiledPlant(plant))
+    cp = c[1]
+    q, dq, z = (np.array(x, dtype=float) for x in (q, dq, z))
+    u, d = np.asarray(u, dtype=float), np.asarray(d, dtype=float)
+    plant.refined_steps += cp.mod.step_once(
+        cp.pm, cp.fp, plant.friction is not None, q, dq, z, u, d, float(period), *cp.args
+    )
+    return q, dq, z
+
+
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -76,6 +115,10 @@ def simulate(
     dq(0) = 0, z(0) = 0). disturbance: t [s] -> F_d (n,) [N m], sampled and held like u.
     Integration settings are the plant's (:class:`~toolkit.plant.IntegratorSettings`).
     """
+    if not callable(getattr(controller, "control", None)):
+        raise InputError(
+            f"{type(controller).__name__} has no control(): a registered law runs through toolkit.runner.run(scenario)"
+        )
     K = steps_for(duration, sample_period)
     n = plant.n
     q = np.array([float(p) for p in PAPER_INITIAL_Q] if q0 is None else q0, dtype=float).reshape(-1)
@@ -97,8 +140,8 @@ def simulate(
     zero = [0.0] * n
     stop_reason, done = None, K
     isfinite = math.isfinite
-    step, control = plant.step, controller.control
-    ql, dql, zl = q.tolist(), dq.tolist(), z.tolist()
+    control = controller.control
+    ql, dql, zl = q.copy(), dq.copy(), z.copy()
     wall0 = time.perf_counter()
     k = 0
     numpy_errors = np.seterr(all="ignore")  # a non-finite torque is caught below, not warned about per step
@@ -126,11 +169,11 @@ def simulate(
             U[k] = ul
             D[k] = d
             try:
-                ql, dql, zl = step(ql, dql, zl, ul, d, sample_period)
+                ql, dql, zl = step_plant(plant, ql, dql, zl, ul, d, sample_period)
             except (OverflowError, ZeroDivisionError, FloatingPointError, ValueError) as exc:
                 stop_reason, done = f"numerical failure of the plant at t = {tk:.6g} s ({exc})", k
                 break
-            if not isfinite(ql[0] + ql[1] + dql[0] + dql[1] + zl[0] + zl[1]):
+            if not isfinite(float(ql.sum() + dql.sum() + zl.sum())):
                 stop_reason, done = f"non-finite plant state at t = {t[k + 1]:.6g} s", k
                 break
             Q[k + 1] = ql

@@ -24,25 +24,28 @@ from .spec import plain
 
 __all__ = ["group_key", "batch_inputs", "run_scenarios", "METRIC_NAMES"]
 
-METRIC_NAMES = (
-    "max_abs_xi",
-    "violation_fraction",
-    "first_violation_time",
-    "rms_error",
-    "max_abs_xi_window",
-    "max_abs_u",
-    "total_variation_u",
-    "hf_rms_u",
-    "du_fraction",
-    "final_W_norm",
-    "final_sigma_hat",
-)
+
+def _metric_names() -> tuple[str, ...]:
+    """The per-joint metric columns of every study: toolkit.metric_defs' metrics and the final signals
+    any registered law declares (NaN where a run's law has none), so that every chunk of every
+    study has the same columns."""
+    from .controllers import LAWS
+    from .metric_defs import metric_columns
+
+    finals = sorted({f for law in LAWS.values() for f in law.finals})
+    return metric_columns(tuple(finals))
+
+
+METRIC_NAMES = _metric_names()
 _FRICTION = ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")
 
 
 def group_key(sc: Scenario) -> tuple:
     """Scenarios with the same key run in one batch: the URDF, the law, its variant, the RBF lattice."""
-    grid = sc.controller.rbf.grid.value if hasattr(sc.controller, "rbf") else 5
+    from .rbf import RBFDesign
+
+    rbf = getattr(sc.controller, "rbf", None)  # a law without a network: the design's default (unused)
+    grid = (rbf if isinstance(rbf, RBFDesign) else RBFDesign()).grid.value
     return (sc.robot.urdf.value, sc.controller_name.value, None if sc.variant is None else sc.variant.value, grid)
 
 
@@ -234,20 +237,17 @@ def _without_masses(sc: Scenario) -> Scenario:
 
 
 def _law_params(sc: Scenario) -> dict:
-    """The law's parameters as the batch names them (None: derived by the batch, as by the law)."""
+    """The law's parameters by their dotted leaf names, as the batch takes them (None: derived by the
+    batch from the controller's model, by the law's own rule; the lattice is one per batch)."""
     from .spec import keys
 
     out = {}
-    for key, _info, v in keys(sc.controller):
-        name = key.split(".")[-1]
-        if name == "grid":
+    for key, info, v in keys(sc.controller):
+        if key == "rbf.grid" or info.kind not in ("joint", "scalar", "int", "bool"):
             continue
         val = plain(v)
-        if val is None:
-            continue
-        if name == "beta" and not isinstance(val, list):
-            val = [val, val]
-        out[name] = val
+        if val is not None:
+            out[key] = val
     return out
 
 
@@ -265,7 +265,10 @@ def run_scenarios(scenarios: list[Scenario], *, threads: int | None = None, engi
         structure, law, variant, params = batch_inputs([scenarios[i] for i in idx])
         res = simulate_batch(structure, params, law, variant, threads=threads, engine=engine, check_runs=2)
         for j, i in enumerate(idx):
-            m = {name: [_f(x) for x in res.metrics[name][j]] for name in METRIC_NAMES if name in res.metrics}
+            m = {
+                name: [_f(x) for x in res.metrics[name][j]] if name in res.metrics else [None, None]
+                for name in METRIC_NAMES
+            }
             t_end = float(res.stop_time[j])
             reason = "" if res.completed[j] else res.stop_reason(j)
             out[i] = (bool(res.completed[j]), t_end, reason, t_end, m, res.engine)

@@ -301,3 +301,20 @@ def run_parallel(P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf
     for j in prange(order.shape[0]):
         r = order[j]
         run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx[r], 0)
+
+
+@njit(cache=True)
+def step_once(pm, fp, fr, q, v, z, u, d, period, substeps, refine, v_small, dv_rel, gcomp):
+    """One period of the plant for a Python caller (toolkit.plant.Plant.step): (q, v, z) (2,) [rad,
+    rad/s, rad] advanced in place with u, d [N m] held (and G(q_k) of the plant's model added if
+    gcomp); returns the number of refined substeps."""
+    ud0, ud1 = u[0] - d[0], u[1] - d[1]
+    if gcomp:
+        gv = np.zeros(2)
+        plant.gravity(pm, q, gv)
+        ud0, ud1 = ud0 + gv[0], ud1 + gv[1]
+    q0, q1, v0, v1, z0, z1, nr = plant_step(
+        pm, fp, fr, q[0], q[1], v[0], v[1], z[0], z[1], ud0, ud1, period, substeps, refine, v_small, dv_rel
+    )
+    q[0], q[1], v[0], v[1], z[0], z[1] = q0, q1, v0, v1, z0, z1
+    return nr

@@ -90,9 +90,13 @@ def _text(law, plant: str) -> str:
 
 
 def loop_module(law, plant: str = "cf"):
-    """The compiled run loop of ``law`` (a :class:`toolkit.controllers.base.Law`) on ``plant``
-    ("cf": the closed form; "pin": Pinocchio's ABA), generated and imported on first use. Says so
-    on stderr when its cache is empty (the first use compiles it: seconds)."""
+    """The compiled run loop of ``law`` (a :class:`toolkit.controllers.base.Law`; None: the
+    template's placeholder law, for the plant alone) on ``plant`` ("cf": the closed form; "pin":
+    Pinocchio's ABA), generated and imported on first use. Says so on stderr when its cache is
+    empty (the first use compiles it: seconds)."""
+    what = "the plant" if law is None else f"the kernels of {law.name}"
+    if law is None:
+        from ..controllers.base import LAW as law
     if law.step is None:
         from ..errors import InputError
 
@@ -118,7 +122,7 @@ def loop_module(law, plant: str = "cf"):
         spec.loader.exec_module(mod)
         if not _is_cached(mod.run_one):
             where = "the closed form" if plant == "cf" else "Pinocchio's ABA"
-            print(f"compiling the kernels of {law.name} on {where} (first use)...", file=sys.stderr, flush=True)
+            print(f"compiling {what} on {where} (first use)...", file=sys.stderr, flush=True)
         _LOADED[key] = mod
         return mod
 

@@ -61,8 +61,9 @@ def step(fn):
     its signals sig (len(Law.signals), n) (those costly to form, such as ||W^||, only where ``want``:
     at a traced sample; ``Law.final(st, n, sig)`` forms them at the end of a run); kind
     (toolkit/physics.py): STEP_TORQUE (u is the torque [N m]), STEP_ACCEL (u is an acceleration
-    [rad/s^2] for the controller's inverse model), STEP_PLUS_GRAVITY (the controller's model's G(q) is added to u) or STEP_STOP (the law stops the
-    run: stop[0] = the joint, stop[1] = the number that decided it)."""
+    [rad/s^2] for the controller's inverse model), STEP_PLUS_GRAVITY (the controller's model's G(q)
+    is added to u) or STEP_STOP (the law stops the run: stop[0] = the joint, stop[1] = the number
+    that decided it)."""
     return njit(cache=False, inline="always")(fn)
 
 
