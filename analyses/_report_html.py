@@ -17,7 +17,7 @@ table{border-collapse:collapse;font-size:13px;margin:.5em 0}td,th{border:1px sol
 vertical-align:top}th{background:#f3f3f3;text-align:left}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .verdict{display:inline-block;padding:1px 8px;border-radius:10px;font-weight:600;font-size:12px;white-space:nowrap}
 .verdict.holds{background:#d9f2dd;color:#135c1f}.verdict.fails{background:#fbdcdc;color:#8a1414}
-.verdict.depends{background:#fff0c8;color:#7a5400}.verdict.stated{background:#e6e6e6;color:#333}
+.verdict.depends{background:#fff0c8;color:#7a5400}.verdict.undecided{background:#e6e6e6;color:#333}
 .pass{color:#135c1f;font-weight:600}.fail{color:#8a1414;font-weight:600}
 .src{font-size:12px;color:#555}.src a{color:#2456a6}
 .figrow{display:grid;grid-template-columns:minmax(0,2.1fr) minmax(0,1fr);gap:14px;align-items:start;margin:1em 0}

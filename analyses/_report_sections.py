@@ -233,12 +233,8 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
         rows.append(
             [
                 f'<span id="{sid}"><b>{_esc(it["item"])}</b></span>',
-                "".join(f"{_esc(c['claim'])}<br>" for c in cs if c["claim"] != it.get("claim"))
-                + f"<span class='src'>audit: {_esc(it.get('claim', ''))}</span>",
-                "<br>".join(
-                    _badge(c["verdict"]) + ("" if c["verdict"] == claims_mod.STATED else f" {_esc(c['number'])}")
-                    for c in cs
-                ),
+                f"<span class='src'>audit: {_esc(it.get('claim', ''))}</span>",
+                "<br>".join(_badge(c["verdict"]) + f" {_esc(c['claim'])}: {_esc(c['number'])}" for c in cs),
                 _esc(it.get("verdict", "")),
                 (f"<span class='src'>{files}</span>" if files else "")
                 + "<details><summary>numbers</summary><pre style='font-size:11px;white-space:pre-wrap'>"
@@ -253,12 +249,11 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
     )
     parts = [
         '<section id="audit"><h2>Audit of the paper</h2>',
-        "<p>Each item: the claim checked (in the audit's words below it), the verdict the report computes from "
-        "the item's numbers with the number that decides it (a claim the item evaluates under several readings "
-        "holds under all, none, or depends on the reading), the audit's own sentence, and its tables and "
-        "numbers (PAPER.md §10).</p>",
+        "<p>Each item: what it checks, the claims it decides (each verdict computed by the claim's rule in "
+        "toolkit/claims_registry.py from the numbers the item stored), the sentences and further numbers the audit "
+        "wrote, and its tables and numbers (PAPER.md §10).</p>",
         '<div class="wide">'
-        + _table(["item", "claim checked", "verdict and deciding number", "the audit says", "data"], rows)
+        + _table(["item", "checks", "claims decided, with their numbers", "the audit's sentences", "data"], rows)
         + "</div>",
         page.sources(*others),
     ]

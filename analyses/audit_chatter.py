@@ -31,31 +31,19 @@ def item_chattering(ctx: Context) -> dict:
         + [f"jump_fraction_du_gt_{JUMP_THRESHOLD:g}_N_m_2_10s"],
         rows,
     )
-    verdicts = {}
-    for h, t in table.items():
-        verdicts[h] = {
-            k: {
-                "bsmc_below_ftsmc": [t["bsmc"][k][j] < t["ftsmc"][k][j] for j in range(2)],
-                "bsmc_below_smc": [t["bsmc"][k][j] < t["smc"][k][j] for j in range(2)],
-            }
-            for k in MEASURES
-        }
-    lines = []
-    for h, v in verdicts.items():
-        per = []
-        for k in MEASURES:
-            ok = all(v[k]["bsmc_below_ftsmc"])
-            b, f = table[h]["bsmc"][k], table[h]["ftsmc"][k]
-            per.append(
-                f"{k.removeprefix('chatter_')} {'holds' if ok else 'fails'} (BSMC {fmt(b, 3)} vs FTSMC {fmt(f, 3)})"
-            )
-        lines.append(f"{h[0]}: " + ", ".join(per))
+    cases = {
+        f"{k.removeprefix('chatter_')} [{UNITS[k]}], ({h[0]})": {"bsmc": t["bsmc"][k], "ftsmc": t["ftsmc"][k]}
+        for h, t in table.items()
+        for k in MEASURES
+    }
     return item(
         "chattering, three measures (Fig. 6)",
         "BSMC's inputs chatter less than FTSMC's (Fig. 6); measured over 2-10 s: TV(u) [N m], RMS of u about its "
         f"{HF_WINDOW}-sample moving average [N m], fraction of steps with |du| > {JUMP_THRESHOLD:g} N m [1]",
-        {"measures": table, "verdicts": verdicts},
-        "BSMC below FTSMC on both joints, per measure and hypothesis: " + "; ".join(lines),
+        {"measures": table},
+        "SMC's measures: "
+        + "; ".join(f"({h[0]}) " + ", ".join(f"{k} {fmt(t['smc'][k], 3)}" for k in MEASURES) for h, t in table.items()),
+        claims=[("bsmc-smoother", {"cases": cases})],
         table="chattering.csv",
     )
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit.claims_registry import decide_key
 from toolkit.metrics import record_funnel
 from toolkit.record import load_record
 from toolkit.runner import build, load_robot, run_built
@@ -124,10 +125,22 @@ class Context:
             print(f"  audit run: {label[:70]} ({seconds:.1f} s)", file=sys.stderr, flush=True)
 
 
-def item(key: str, claim: str, measured: dict, verdict: str, **extra) -> dict:
-    """One audit item: what is checked (claim), the numbers (measured) and the verdict computed
-    from them."""
-    return {"item": key, "claim": claim, "measured": clean(measured), "verdict": verdict, **extra}
+def item(key: str, claim: str, measured: dict, note: str = "", claims=(), **extra) -> dict:
+    """One audit item: what is checked (claim), the numbers (measured), the registry's claims it
+    decides [(claim key, evidence numbers)] (toolkit.claims_registry) and a note of further numbers
+    (no verdict in it). ``verdict``: the decided claims' sentences, computed; ``claims``: the
+    evidence, so that the report decides them again from the file."""
+    found = [decide_key(k, clean(n)) for k, n in claims]
+    text = " ".join(f.sentence for f in found)
+    return {
+        "item": key,
+        "claim": claim,
+        "measured": clean(measured),
+        "claims": [{"key": k, "numbers": clean(n)} for k, n in claims],
+        "verdict": (text + (f" Numbers: {note}" if note else "")).strip(),
+        "findings": [f.as_dict() for f in found],
+        **extra,
+    }
 
 
 def clean(x):

@@ -24,6 +24,7 @@ from toolkit.io import write_csv, write_json
 from toolkit.metrics import run_metrics
 from toolkit.plotting import save_figure, varsigma_figure
 from toolkit.spec import plain
+from toolkit.stats import fraction
 
 READINGS = {
     "toolkit": ((70.0, 50.0), (2.0, 2.0)),
@@ -90,12 +91,11 @@ def item_gain_readings(ctx: Context) -> dict:
     claims = {
         n: {
             "bsmc_inside": r["bsmc"]["complete"] and max(r["bsmc"]["max_abs_xi"]) < 1,
-            "smc_leaves_on_both_joints": min(r["smc"]["violation_fraction"]) > 0,
-            "ftsmc_leaves_on_both_joints": min(r["ftsmc"]["violation_fraction"]) > 0,
+            "smc_leaves": min(r["smc"]["violation_fraction"]) > 0,
+            "ftsmc_leaves": min(r["ftsmc"]["violation_fraction"]) > 0,
         }
         for n, r in res.items()
     }
-    match = [n for n, c in claims.items() if all(c.values())]
     parts = [
         f"{n}: BSMC max|xi| {fmt(r['bsmc']['max_abs_xi'], 3)}{'' if r['bsmc']['complete'] else ' (stopped)'}, "
         f"SMC outside {fmt(r['smc']['violation_fraction'], 3)}, "
@@ -107,10 +107,8 @@ def item_gain_readings(ctx: Context) -> dict:
         "Figs. 4(c, d), 5(a): with Section 4's gains BSMC stays inside the funnel, SMC and FTSMC leave it on "
         "both links",
         {"readings": {n: {"c_1_s": c, "k_1_s": k} for n, (c, k) in READINGS.items()}, "results": res, "claims": claims},
-        "the paper's three funnel claims hold under "
-        + (", ".join(match) if match else "no reading")
-        + "; "
-        + "; ".join(parts),
+        "; ".join(parts),
+        claims=[("gain-readings", {"cases": claims})],
         table="gain_readings.csv",
     )
 
@@ -122,20 +120,15 @@ def item_gain_rules(ctx: Context) -> dict:
     ft = ctx.runs["ftsmc"].meta["controller"]["parameters"]
     c, k = np.array(smc["c"]["value"]), np.array(smc["k"]["value"])
     K1 = np.array(ft["K1"]["value"])
-    same = bool(np.allclose(K1, k * c))
+    rel = float(np.max(np.abs(K1 - k * c) / (k * c)))
     return item(
         "SMC and FTSMC gain rules",
         "the paper gives no SMC or FTSMC gains; the toolkit's rules make the comparison fair",
         {"smc_c_1_s": c, "smc_k_1_s": k, "smc_stiffness_kc_1_s2": k * c, "ftsmc_K1_1_s2": K1},
-        (
-            "justified as an equal-stiffness comparison: SMC's -k s - c e' (s = e' + c e) gives "
-            "e'' = -(k + c) e' - k c e, "
-            f"stiffness k c = {fmt(k * c, 1)} 1/s^2, and FTSMC's K1 = {fmt(K1, 1)} 1/s^2 is the same"
-            if same
-            else f"not equal stiffness: SMC k c = {fmt(k * c, 1)}, FTSMC K1 = {fmt(K1, 1)} 1/s^2"
-        )
-        + "; kept, with its consequence reported (FTSMC droop item): at this stiffness a law without sigma^ "
-        "cannot hold the gravity load",
+        "SMC's -k s - c e' (s = e' + c e) gives e'' = -(k + c) e' - k c e: stiffness k c = "
+        f"{fmt(k * c, 1)} 1/s^2; FTSMC's K1 = {fmt(K1, 1)} 1/s^2; what this stiffness does to FTSMC under gravity "
+        "is the FTSMC droop item's claims",
+        claims=[("gain-rules-stiffness", {"rel": rel})],
     )
 
 
@@ -196,15 +189,18 @@ def varsigma_robustness(varsigmas=VARSIGMAS, draws: int = ROBUST_DRAWS, duration
     for vs in varsigmas:
         scs = [base.with_changes([("controller.varsigma", vs), ("initial.q", q.tolist())]) for q in q0]
         res = run_scenarios(scs)
-        leave = np.array([(not r[0]) or max(r[4]["max_abs_xi"]) >= 1.0 for r in res])
+        leave = np.array(
+            [(not r[0]) or max(x if x is not None else np.inf for x in r[4]["max_abs_xi"]) >= 1.0 for r in res]
+        )
         xi0 = np.max(np.abs(q0) / rho0, axis=1)
+        small, large = xi0 < 0.5, xi0 >= 0.8
         out.append(
             {
                 "varsigma_1_s": vs,
                 "draws": draws,
-                "p_leave": float(leave.mean()),
-                "p_leave_xi0_below_0.5": float(leave[xi0 < 0.5].mean()) if np.any(xi0 < 0.5) else None,
-                "p_leave_xi0_0.8_to_0.95": float(leave[xi0 >= 0.8].mean()) if np.any(xi0 >= 0.8) else None,
+                "leave": fraction(int(leave.sum()), draws).as_dict(),
+                "leave_xi0_below_0.5": fraction(int(leave[small].sum()), int(small.sum())).as_dict(),
+                "leave_xi0_0.8_to_0.95": fraction(int(leave[large].sum()), int(large.sum())).as_dict(),
             }
         )
     return out
@@ -215,8 +211,7 @@ def item_varsigma(ctx: Context) -> dict:
     chosen = choose_varsigma(study)
     robust = varsigma_robustness(duration=ctx.duration)
     write_json(ctx.out / "varsigma_robustness.json", clean({"draws": ROBUST_DRAWS, "rows": robust}))
-    p_at = {r["varsigma_1_s"]: round(r["p_leave"], 3) for r in robust}
-    never = [r["varsigma_1_s"] for r in robust if r["p_leave"] == 0.0]
+    p_at = {r["varsigma_1_s"]: fraction(r["leave"]["k"], r["leave"]["n"]).text() for r in robust}
     default = float(PAPER_BSMC.varsigma[0])
     write_json(ctx.out / "varsigma.json", clean({"criterion": CRITERION, "chosen_1_s": chosen, "study": study}))
     write_csv(
@@ -231,11 +226,20 @@ def item_varsigma(ctx: Context) -> dict:
         ],
     )
     save_figure(varsigma_figure(study, "BSMC (as printed) on the paper's scenario, 1 kHz"), ctx.out / "varsigma")
-    # the old rule's premise: sigma^ settles near 5 rad/s^2
     at10 = next((s for s in study if s["varsigma_1_s"] == 10.0), None)
     rule_q = [sg / (RHO_SS * 10.0) * 1e-3 for sg in at10["final_sigma_hat"]] if at10 and at10["complete"] else None
     failing = [s["varsigma_1_s"] for s in study if not s["complete"]]
     tv = {s["varsigma_1_s"]: round(sum(s["chatter_tv_u_2_10s_N_m"]), 1) for s in study if s["complete"]}
+    sweep = [
+        {
+            "point": f"ς = {s['varsigma_1_s']:g} 1/s",
+            "robustness": (1.0 - max(s["max_abs_xi"])) if s["complete"] else min(0.0, 1.0 - max(s["max_abs_xi"])),
+        }
+        for s in study
+    ]
+    at = next((r for r in robust if r["varsigma_1_s"] == chosen), None) or next(
+        (r for r in robust if r["varsigma_1_s"] == default), robust[0]
+    )
     return item(
         "varsigma chosen from evidence",
         f"criterion: {CRITERION}",
@@ -246,22 +250,17 @@ def item_varsigma(ctx: Context) -> dict:
             "old_rule_quantity_at_10": rule_q,
             "failing_1_s": failing,
             "tv_2_10s_sum_N_m": tv,
-            "p_leave_over_initial_errors": p_at,
+            "leave_over_initial_errors": p_at,
             "robustness": robust,
         },
-        f"criterion selects varsigma = {chosen} 1/s; the default is {default:g} 1/s "
-        + ("(matches)" if chosen == default else "(DIFFERS: update toolkit/controllers/bsmc.py)")
-        + f"; runs stop for varsigma in {failing} 1/s; TV(u) 2-10 s summed over joints {tv} N m; the old rule's "
-        f"sigma^ / (rho_ss varsigma) * T at varsigma = 10 is {fmt(rule_q, 2) if rule_q else 'n/a'} "
-        "(premise sigma^ ~ 5 rad/s^2 gave 0.1)"
-        + f"; but over {ROBUST_DRAWS} initial errors drawn inside 0.95 rho(0), BSMC leaves the funnel with probability "
-        f"{p_at} per varsigma [1/s]"
-        + (
-            f" (no varsigma keeps every start inside: the guarantee of eq. 8 does not hold sampled at 1 kHz; "
-            f"at the chosen {chosen} 1/s, P(leave) = {p_at.get(chosen)})"
-            if not never
-            else f"; only varsigma in {never} 1/s keep every start inside"
-        ),
+        f"TV(u) 2-10 s summed over joints {tv} N m; the old rule's sigma^ / (rho_ss varsigma) T at varsigma = 10 is "
+        f"{fmt(rule_q, 2) if rule_q else 'n/a'} (premise sigma^ ~ 5 rad/s^2 gave 0.1); P(leave) over {ROBUST_DRAWS} "
+        f"starts inside 0.95 rho(0) per varsigma [1/s]: {p_at}",
+        claims=[
+            ("varsigma-any", {"sweep": sweep}),
+            ("varsigma-chosen-every-start", {"draws": at["leave"]}),
+            ("varsigma-criterion-default", {"same": chosen == default, "chosen": chosen, "default": default}),
+        ],
         table="varsigma.csv",
     )
 

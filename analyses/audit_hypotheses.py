@@ -13,8 +13,8 @@ Hypotheses (each run with every law: smc, ftsmc, bsmc in both readings, logblf):
 Each figure's printed axis (PAPER.md §11) is compared with the measured range; a hypothesis
 *fits* a figure when every measured range of the figure lies inside the printed axis (ratio
 <= 1, the ratio being the measured extent over the axis' extent on the same side). Input ranges
-are measured over t >= 2 s (after the initial transient, as Fig. 6's curves are read), the
-others over the whole run.
+are measured over t >= INPUT_WINDOW T = 2 s (after the initial transient; with the first 2 s
+Fig. 6's inputs peak at 68-73 N m, 24x the axis), the others over the whole run.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from audit_common import LAWS, Context, clean, fmt, item, late
 
 from toolkit.io import write_csv, write_json
 
+INPUT_WINDOW = 0.2  # 1: Fig. 6's inputs are read over t >= 0.2 T (2 s of the paper's 10 s; a reading, stated)
 HYPOTHESES = {
     "a printed (vertical plane)": (),
     "b horizontal plane": ("plant.gravity=0",),
@@ -189,30 +190,22 @@ def item_plant_hypotheses(ctx: Context) -> dict:
         ctx.out / "plant_hypotheses.json",
         clean({"figures": fits, "fig3_ftsmc_better": claim3, "rms_e_2_10s_rad": rms3}),
     )
-    lines = []
-    for fig, f in fits.items():
-        r = f["worst_ratio_per_hypothesis"]
-        got = ", ".join(f["fitting"]) if f["fitting"] else f"none (closest {f['closest']})"
-        lines.append(f"{fig}: fits {got} [worst ratio " + ", ".join(f"{h[0]} {v:.2g}" for h, v in r.items()) + "]")
-    better = [h[0] for h, v in claim3.items() if all(v)]
-    lines.append(
-        "Fig. 3's 'FTSMC slightly better': holds on both joints under "
-        + (", ".join(better) if better else "no hypothesis")
-        + " (RMS e 2-10 s SMC/FTSMC: "
-        + "; ".join(f"{h[0]} {fmt(v['smc'], 4)}/{fmt(v['ftsmc'], 4)} rad" for h, v in rms3.items())
-        + ")"
-    )
     rec = runs[next(iter(runs))]["bsmc"]
     s2 = np.array(rec.meta["scenario"]["plant"]["friction"]["sigma2"]["value"], dtype=float)
     floor = s2 * np.abs(rec.dq_des).max(axis=0)  # viscous torque at the reference's peak rate [N m]
-    friction = rec.meta["scenario"]["plant"]["friction"]["model"]["value"] == "lugre"
-    if friction:
-        lines.append(
-            f"Table 1's viscous friction alone needs sigma2 |q_d'|max = {fmt(floor, 2)} N m at the reference's "
-            "peak rate, "
-            + ("more than" if floor.max() > 1.5 else "within")
-            + " Fig. 6(c)'s +-1.5 N m under every hypothesis"
+    note = (
+        f"windows: inputs over t >= {INPUT_WINDOW * float(rec.t[-1]):g} s, "
+        "the other quantities over the whole run; Table 1's viscous "
+        f"friction alone needs sigma2 |q_d'|max = {fmt(floor, 2)} N m at the reference's peak rate (Fig. 6(c)'s "
+        "half-range: 1.5 N m)"
+    )
+    fit_claims = [
+        (
+            "fit-" + fig.lower().replace(" ", "").replace("(", "").replace(")", "").replace(",", ""),
+            {"cases": {h.split()[0]: {"ratio": v} for h, v in f["worst_ratio_per_hypothesis"].items()}},
         )
+        for fig, f in fits.items()
+    ]
     return item(
         "plant hypotheses vs Figs. 3-6",
         "the paper's axes (Fig. 3 +-0.15 rad, Fig. 5b 0-2, 5c 0-1, Fig. 6 about +-3 and +-1.5 N m) and claims "
@@ -223,7 +216,15 @@ def item_plant_hypotheses(ctx: Context) -> dict:
             "rms_e_2_10s_rad": rms3,
             "funnel_claims": funnel_claim,
         },
-        "; ".join(lines),
+        note,
+        claims=fit_claims
+        + [
+            ("funnel-claims-by-hypothesis", {"cases": {h.split()[0]: c for h, c in funnel_claim.items()}}),
+            (
+                "ftsmc-better",
+                {"cases": {h.split()[0]: {"ftsmc": v["ftsmc"], "smc": v["smc"]} for h, v in rms3.items()}},
+            ),
+        ],
         table="plant_hypotheses.csv, figure_fits.csv, figure_fit_summary.csv",
     )
 
@@ -246,25 +247,20 @@ def item_motor_side(ctx: Context) -> dict:
         N[r] = (np.abs(u).max(axis=0) / np.array(ax)).tolist()
         signs[r] = {"u_min_2_10s_N_m": u.min(axis=0).tolist(), "u_max_2_10s_N_m": u.max(axis=0).tolist()}
         ripple[r] = (0.5 * np.ptp(u, axis=0) / np.maximum(np.abs(u.mean(axis=0)), 1e-12)).tolist()
-    u1_pos = all(signs[r]["u_min_2_10s_N_m"][0] > 0 for r in axes)
-    verdict = (
-        "cannot be stated from the paper: Fig. 2 names a DC motor drive, D/A and A/D converters and a rotary encoder "
-        "but no gear ratio, motor constant or amplifier gain. As a pure scale u / N (motor-side torque or "
-        f"command), the ratio that brings u1 onto Fig. 6 would be N = {fmt([N[r][0] for r in axes], 1)} "
-        "(SMC, FTSMC, BSMC), and a scale keeps the sign and the ripple-to-mean ratio: u1 stays "
-        + (
-            "positive over 2-10 s (min " + ", ".join(f"{signs[r]['u_min_2_10s_N_m'][0]:.1f}" for r in axes) + " N m)"
-            if u1_pos
-            else "of both signs"
-        )
-        + f" with half-range/|mean| {fmt([ripple[r][0] for r in axes], 2)}, so the scaled u1 would be a nearly "
-        "constant offset, not the two-sided axes of Fig. 6 (which (b) and (c) produce)"
-    )
+    two_sided = all(signs[r]["u_min_2_10s_N_m"][0] < 0 < signs[r]["u_max_2_10s_N_m"][0] for r in axes)
+    n1 = [N[r][0] for r in axes]
     return item(
         "(d) motor-side hypothesis",
         "Fig. 2: the controller drives DC servo motors through a servo drive (a gear and motor constants)",
-        {"scale_N_to_fit_axis": N, "ranges": signs, "u_half_range_over_abs_mean": ripple, "u1_positive": u1_pos},
-        verdict,
+        {"scale_N_to_fit_axis": N, "ranges": signs, "u_half_range_over_abs_mean": ripple, "u1_two_sided": two_sided},
+        "Fig. 2 names a DC motor drive, D/A and A/D converters and a rotary encoder but no gear ratio, motor "
+        f"constant or amplifier gain; as a pure scale u / N the ratio bringing u1 onto Fig. 6 is N = {fmt(n1, 1)} "
+        "(SMC, FTSMC, BSMC); a scale keeps the sign and the half-range/|mean| of u1: "
+        f"{fmt([ripple[r][0] for r in axes], 2)}",
+        claims=[
+            ("motor-one-ratio", {"spread": max(n1) / min(n1), "N": n1}),
+            ("motor-two-sided", {"two_sided": two_sided}),
+        ],
     )
 
 
@@ -312,11 +308,16 @@ def item_ftsmc_droop(ctx: Context) -> dict:
             "horizontal_rms_e_2_10s_rad": rms_flat,
             "smc_rms_e_2_10s_rad": rs,
         },
-        f"finding: FTSMC droops under gravity by a mean error {fmt(measured, 3)} rad over 2-10 s; the static "
-        f"balance of eq. 39 with W^ ~ 0 predicts {fmt(pred, 3)} rad (K1 alone: {fmt(pred_k1, 3)} rad = "
-        "-G/(M_n K1)); cause: eq. 39 has no sigma^ term and its W^ regressor S ~ e is about 1/c of SMC's s, so "
-        f"nothing integrates the gravity load. In a horizontal plane the mean error is {fmt(measured_flat, 4)} rad "
-        f"and the RMS error {fmt(rms_flat, 4)} rad (SMC vertical: {fmt(rs, 4)} rad)",
+        f"static balance of eq. 39 with W^ ~ 0: predicted mean e {fmt(pred, 3)} rad (K1 alone -G/(M_n K1) = "
+        f"{fmt(pred_k1, 3)} rad), measured {fmt(measured, 3)} rad over 2-10 s; horizontal plane: mean e "
+        f"{fmt(measured_flat, 4)} rad, RMS e {fmt(rms_flat, 4)} rad (SMC vertical: {fmt(rs, 4)} rad)",
+        claims=[
+            (
+                "ftsmc-droop-static",
+                {"gap": (np.abs(np.array(pred) - measured) / np.maximum(np.abs(measured), 1e-12)).tolist()},
+            ),
+            ("ftsmc-droop-gravity", {"ratio": (np.abs(measured_flat) / np.maximum(np.abs(measured), 1e-12)).tolist()}),
+        ],
     )
 
 

@@ -30,13 +30,12 @@ def item_printed_C(ctx: Context) -> dict:
             "skew_residual_pinocchio_kg_m2_s": rep.skew["pinocchio"],
             "C_dq_difference_N_m": rep.row("C dq (RNEA)", "printed C dq, eq. 40").max_abs,
         },
-        (
-            "confirmed: the printed C gives the right C q' but M' - 2C is not skew"
-            if rep.skew["printed"] > 1e-6
-            else "not confirmed: the printed C is skew-consistent"
-        )
-        + f" (residual {rep.skew['printed']:.2f} vs {rep.skew['pinocchio']:.1e} kg m^2/s for the Christoffel C)",
+        f"max |C q' (printed) - C q' (RNEA)| = {rep.row('C dq (RNEA)', 'printed C dq, eq. 40').max_abs:.1e} N m",
+        claims=[("printed-c-skew", {"skew": rep.skew["printed"], "skew_pinocchio": rep.skew["pinocchio"]})],
     )
+
+
+FIG6_HALF_RANGE = {"smc": 3.0, "ftsmc": 3.0, "bsmc": 1.5}  # N m: Fig. 6's axes, about +-3 and +-1.5 (PAPER.md §11)
 
 
 def item_gravity_vs_fig6(ctx: Context) -> dict:
@@ -45,13 +44,22 @@ def item_gravity_vs_fig6(ctx: Context) -> dict:
     return item(
         "10.2 G1(0) vs Fig. 6",
         "Fig. 6 plots inputs within about +-3 N m (SMC/FTSMC) and +-1.5 N m (BSMC)",
-        {"G1_at_q0_N_m": G1, "median_abs_u_last_80pc_N_m": steady, "fig6_range_N_m": {"smc/ftsmc": 3.0, "bsmc": 1.5}},
-        f"inconsistent: holding the arm at q = 0 takes G1 = {G1:.1f} N m with Table 1; the simulated BSMC "
-        f"input u1 has median |u1| = {steady['bsmc'][0]:.1f} N m over the last 80 % of the run, "
-        f"{steady['bsmc'][0] / 1.5:.0f}x Fig. 6's "
-        "range: the plotted inputs cannot be joint torques of this model (a gear ratio, other units or other masses "
-        "would explain it)",
+        {"G1_at_q0_N_m": G1, "median_abs_u_last_80pc_N_m": steady, "fig6_range_N_m": FIG6_HALF_RANGE},
+        f"G1(q = 0) = {G1:.1f} N m with Table 1; median |u1| over the last 80 % of the run: "
+        + ", ".join(f"{r} {steady[r][0]:.1f} N m" for r in FIG6_HALF_RANGE)
+        + "; the plant hypotheses item and the motor-side item decide what the axes could be",
+        claims=[
+            (
+                "fig6-joint-torques",
+                {"ratio": max(max(steady[r]) / lim for r, lim in FIG6_HALF_RANGE.items()), "G1": G1},
+            )
+        ],
     )
+
+
+def _xi_or_stop(rec, m) -> list:
+    """max |xi| per joint [1]; a run stopped at the barrier counts as at least 1 on every joint."""
+    return [x["max_abs_xi"] if rec.complete else max(1.0, x["max_abs_xi"] or 1.0) for x in m]
 
 
 def item_bsmc_readings(ctx: Context) -> dict:
@@ -70,13 +78,19 @@ def item_bsmc_readings(ctx: Context) -> dict:
             "max_abs_xi_after_1s_printed": late_xi(b).tolist(),
             "max_abs_xi_after_1s_consistent": late_xi(bc).tolist(),
         },
-        (
-            "both readings keep |xi| < 1"
-            if b.complete and bc.complete and max(m["max_abs_xi"] for m in mb + mc) < 1
-            else "at least one reading leaves the funnel"
-        )
-        + f" on the paper's scenario; they differ by {np.abs(b.q[:K] - bc.q[:K]).max():.1e} rad in q and "
+        f"the readings differ by {np.abs(b.q[:K] - bc.q[:K]).max():.1e} rad in q and "
         f"{np.abs(b.u[:K] - bc.u[:K]).max():.1f} N m in u",
+        claims=[
+            (
+                "bsmc-readings",
+                {
+                    "cases": {
+                        "printed": {"max_abs_xi": _xi_or_stop(b, mb)},
+                        "consistent": {"max_abs_xi": _xi_or_stop(bc, mc)},
+                    }
+                },
+            )
+        ],
     )
 
 
@@ -92,9 +106,8 @@ def item_ftsmc_signs(ctx: Context) -> dict:
             "rms_error_last_80pc_printed_rad": rms_p,
             "rms_error_last_80pc_consistent_rad": rms_c,
         },
-        f"printed signs: RMS error over the last 80 % of the run {np.round(rms_p, 4).tolist()} rad against "
-        f"{np.round(rms_c, 4).tolist()} rad for the sign-consistent form (the feedback terms have the same sign "
-        "in both; the printed feedforward and RBF terms have the wrong one)",
+        f"stop reason of the printed form: {ft.meta['stop_reason'] or 'none'}",
+        claims=[("ftsmc-printed-signs", {"complete": ft.complete, "printed": rms_p, "consistent": rms_c})],
     )
 
 
@@ -110,21 +123,30 @@ def item_smc_printed(ctx: Context) -> dict:
             "violation_fraction_printed": [m["violation_fraction"] for m in msp],
             "violation_fraction_with_c_de": [m["violation_fraction"] for m in msc],
         },
-        "SMC leaves the funnel in both forms (violation fractions "
-        f"{np.round([m['violation_fraction'] for m in msp], 3).tolist()} printed, "
-        f"{np.round([m['violation_fraction'] for m in msc], 3).tolist()} with -c e'), as the paper reports"
-        if all(m["violation_fraction"] > 0 for m in msp + msc)
-        else "SMC stays inside the funnel in at least one form, unlike the paper's report",
+        claims=[
+            (
+                "smc-leaves",
+                {
+                    "cases": {
+                        "printed": {"violation_fraction": [m["violation_fraction"] for m in msp]},
+                        "with -c e'": {"violation_fraction": [m["violation_fraction"] for m in msc]},
+                    }
+                },
+            )
+        ],
     )
 
 
 def item_objective_2(ctx: Context) -> dict:
-    units = 25
+    """The adapted parameters per joint follow the network design of BSMC's record (grid^2 units)."""
+    grid = int(ctx.runs["bsmc"].meta["scenario"]["controller"]["rbf"]["grid"]["value"])
+    units = grid * grid
     return item(
         "10.4 objective (2)",
         "Section 3.1: 'without parameter estimates or intelligent approximations'",
-        {"adapted_parameters_per_joint": units + 1},
-        f"contradicted: BSMC adapts an RBF network ({units} weights) and sigma^ per joint",
+        {"adapted_parameters_per_joint": units + 1, "rbf_grid": grid, "rbf_units": units},
+        f"BSMC adapts {units} RBF weights ({grid} x {grid} lattice) and sigma^ per joint",
+        claims=[("objective-2", {"adapted": units + 1})],
     )
 
 
@@ -140,53 +162,48 @@ def item_lugre_stick_slip(ctx: Context) -> dict:
             "max_stribeck_drop_slope_N_m_s_rad": ((f.Fs - f.Fc) * np.sqrt(2 / np.e) / f.vs).tolist(),
             "sigma2_N_m_s_rad": f.s2.tolist(),
         },
-        (
-            f"no: the steady-state friction g(v) + sigma2 v is increasing (min slope {slope.min():.2f} N m s/rad; "
-            "sigma2 outweighs the Stribeck drop), so a steady drag slides (tests/test_simulate.py; sigma2 = 0 "
-            "restores stick-slip)"
-            if slope.min() > 0
-            else f"yes: the steady-state friction has a negative slope ({slope.min():.2f} N m s/rad) at low rates"
-        ),
+        f"Stribeck drop slope {np.round((f.Fs - f.Fc) * np.sqrt(2 / np.e) / f.vs, 2).tolist()} N m s/rad against "
+        f"sigma2 {f.s2.tolist()} N m s/rad",
+        claims=[("lugre-stick-slip", {"slope": slope.min(axis=1).tolist()})],
     )
 
 
 SETTLED = 0.5
 """choice: [s] after which a jump of u is a burst, not the start's transient (rho(t) has shrunk by 86 %)."""
+JUMPS = (5.0, 1.0)  # N m: the jump thresholds of the smoothness claim (choice; 1 N m is toolkit.metrics')
+WINDOWS = (SETTLED, 0.0)  # s: the windows t >= t0 over which steps are counted
+
+
+def _bursts(rec, jump: float, t0: float) -> dict:
+    """Steps of u with |du| > jump [N m] on any joint, counted over t >= t0 [s]: {"k", "n"}."""
+    du = np.abs(np.diff(rec.u, axis=0))
+    big = (du > jump).any(1)
+    win = rec.t[1 : len(rec.u)] >= t0
+    return {"k": int(big[win].sum()), "n": int(win.sum())}
 
 
 def item_bsmc_bursts(ctx: Context) -> dict:
-    """Steps where BSMC's u jumps by more than 5 N m, at the default varsigma and at the earlier 10 1/s."""
+    """Steps where BSMC's u jumps, per threshold, window and plant hypothesis (and at varsigma = 10)."""
+    from audit_hypotheses import HYPOTHESES
 
-    def bursts(rec):
-        du = np.abs(np.diff(rec.u, axis=0))
-        big = (du > 5).any(1)
-        settled = rec.t[1 : len(rec.u)] >= SETTLED  # the steps after the start's transient
-        return {
-            "fraction_of_steps_any_joint_after_transient": float(big[settled].mean()) if settled.any() else 0.0,
-            "varsigma_1_s": rec.meta["controller"]["parameters"]["varsigma"]["value"],
-            "fraction_of_steps_with_du_over_5_N_m": (du > 5).mean(axis=0).tolist(),
-            "fraction_of_steps_any_joint": float(big.mean()),
-            "times_of_bursts_s": sorted({round(float(rec.t[k]), 1) for k in np.nonzero(big)[0]}),
-        }
-
-    now = bursts(ctx.runs["bsmc"])
-    old = bursts(ctx.variant("bsmc", "controller.varsigma=10.0", label="varsigma = 10").rec)
-    vs = now["varsigma_1_s"][0]
-
-    def say(b):
-        f = 100 * b["fraction_of_steps_any_joint"]
-        return f"{f:.2f} % of the steps jump by more than 5 N m" + (
-            f" (bursts at t = {b['times_of_bursts_s'][:6]} s)" if f > 0 else ""
-        )
-
+    cases, times = {}, {}
+    for h, changes in HYPOTHESES.items():
+        rec = ctx.runs["bsmc"] if not changes else ctx.variant("bsmc", *changes, label=f"{h[0]}: bsmc").rec
+        for jump in JUMPS:
+            for t0 in WINDOWS:
+                cases[f"({h[0]}), |du| > {jump:g} N m, t >= {t0:g} s"] = {"steps": _bursts(rec, jump, t0)}
+        big = (np.abs(np.diff(rec.u, axis=0)) > JUMPS[0]).any(1)
+        times[h] = sorted({round(float(rec.t[k]), 1) for k in np.nonzero(big)[0]})[:12]
+    old = ctx.variant("bsmc", "controller.varsigma=10.0", label="varsigma = 10").rec
+    vs = ctx.runs["bsmc"].meta["controller"]["parameters"]["varsigma"]["value"][0]
     return item(
         "sampled BSMC bursts",
         "BSMC's inputs are smooth (Fig. 6)",
-        {"default": now, "varsigma_10": old},
-        f"at the default varsigma = {vs:g} 1/s {say(now)}; at varsigma = 10 1/s {say(old)}: short self-quenching "
-        "bursts of sample-rate oscillation where the sigma^ term's linear-region gain sigma^/(rho varsigma) times "
-        "the period is large (a thin boundary layer at 1 kHz); the chattering item has the three measures",
-        status="holds" if now["fraction_of_steps_any_joint_after_transient"] == 0.0 else "does not hold",
+        {"cases": cases, "times_of_bursts_over_5_N_m_s": times, "varsigma_1_s": vs},
+        f"default varsigma = {vs:g} 1/s; at varsigma = 10 1/s, steps with |du| > 5 N m after {SETTLED:g} s: "
+        f"{_bursts(old, JUMPS[0], SETTLED)}; burst times (|du| > 5 N m) per hypothesis: {times} s; the chattering "
+        "item compares the three measures with FTSMC",
+        claims=[("bsmc-smooth", {"cases": cases})],
     )
 
 
@@ -206,23 +223,23 @@ def item_log_blf(ctx: Context) -> dict:
             "max_abs_u_bsmc_N_m": [m["max_abs_u"] for m in mb],
             "rms_window_s": mb[0]["rms_window"],
         },
-        (
-            "both barriers keep |xi| < 1 on the paper's scenario"
-            if lb.complete and max(m["max_abs_xi"] for m in mlb + mb) < 1
-            else "at least one barrier controller leaves the funnel"
-        )
-        + f"; RMS error log-BLF {np.round([m['rms_error'] for m in mlb], 6).tolist()} rad against BSMC "
+        f"RMS error log-BLF {np.round([m['rms_error'] for m in mlb], 6).tolist()} rad against BSMC "
         f"{np.round([m['rms_error'] for m in mb], 6).tolist()} rad, peak |u| "
         f"{np.round([m['max_abs_u'] for m in mlb], 1).tolist()} against "
         f"{np.round([m['max_abs_u'] for m in mb], 1).tolist()} N m",
+        claims=[("logblf-funnel", {"complete": lb.complete, "max_abs_xi": _xi_or_stop(lb, mlb)})],
     )
 
 
 def variants(ctx: Context) -> list:
     """The runs this module's items make: (law, changes)."""
-    return [("ftsmc", ("controller.form=printed",)), ("smc", ("controller.form=printed",))] + [
-        ("bsmc", ("controller.varsigma=10.0",))
-    ]
+    from audit_hypotheses import HYPOTHESES
+
+    return (
+        [("ftsmc", ("controller.form=printed",)), ("smc", ("controller.form=printed",))]
+        + [("bsmc", ("controller.varsigma=10.0",))]
+        + [("bsmc", ch) for ch in HYPOTHESES.values() if ch]
+    )
 
 
 ITEMS = (

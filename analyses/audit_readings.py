@@ -38,12 +38,10 @@ def item_eq41_clauses(ctx: Context) -> dict:
         "eq. 41 clauses on sign e(0)",
         "eq. 41: rho_1 = (0.2 - 0.005) e^(-4t) + 0.005 if e_1(0) < 0; rho_2 = the same if e_2(0) >= 0",
         {"e0_rad": e0, "clauses_hold": holds, "same_rho_on_both_joints": same},
-        (
-            f"explained, not implemented: e(0) = {fmt(e0, 3)} rad satisfies both clauses ({holds}); the clauses are "
-            "those of an asymmetric prescribed-performance bound (-delta rho < e < rho for e(0) >= 0, mirrored "
-            "for e(0) < 0), but the BLF of eq. 24 bounds |xi| < 1 symmetrically, and both printed formulas are "
-            f"the same function (identical on both joints: {same}), so the sign of e(0) selects nothing"
-        ),
+        f"e(0) = {fmt(e0, 3)} rad; clauses satisfied: {holds}; the clauses are those of an asymmetric "
+        "prescribed-performance bound (-delta rho < e < rho for e(0) >= 0, mirrored for e(0) < 0), while the BLF "
+        "of eq. 24 bounds |xi| < 1 symmetrically",
+        claims=[("eq41-clauses", {"different": not same})],
     )
 
 
@@ -58,19 +56,21 @@ def item_provenance(ctx: Context) -> dict:
             "z0": (init.get("z") or {}).get("source"),
             "F_d": (dist.get("constant") or {}).get("source"),
         }
-    ok = all(
-        isinstance(v, str) and v.split(":")[0] in ("paper", "reading", "choice")
-        for f in found.values()
-        for v in f.values()
-    )
+    pts = [
+        {
+            "point": f"{v} of {name}",
+            "robustness": 1.0 if isinstance(src, str) and src.split(":")[0] in ("paper", "reading", "choice") else -1.0,
+        }
+        for name, f in found.items()
+        for v, src in f.items()
+    ]
     ex = found.get("bsmc", {})
     return item(
         "provenance of q'(0), z(0), F_d",
         "every value of the paper scenario says where it comes from",
         {"sources": found},
-        ("present in every record" if ok else "MISSING in at least one record")
-        + f": q'(0) '{ex.get('dq0')}', z(0) '{ex.get('z0')}', F_d '{ex.get('F_d')}'",
-        status="holds" if ok else "does not hold",
+        f"q'(0) '{ex.get('dq0')}', z(0) '{ex.get('z0')}', F_d '{ex.get('F_d')}'",
+        claims=[("provenance", {"points": pts})],
     )
 
 
@@ -84,9 +84,8 @@ def item_labels(ctx: Context) -> dict:
         "(38) and the RBF FTSMC (39), but its text calls the SMC '(33)' and the FTSMC '(38)'",
         {"recorded_law_labels": laws},
         "the toolkit follows the printed labels: SMC eq. 35, reaching law eq. 37, RBF FTSMC eq. 39 (the text's "
-        "'(33)' points at the Lyapunov bound and is a misprint); recorded SMC label "
-        + ("uses eq. 35" if smc_ok else "does NOT use eq. 35 (records made before the correction)"),
-        status="holds" if smc_ok else "does not hold",
+        "'(33)' points at the Lyapunov bound eq. 33)",
+        claims=[("smc-label", {"ok": smc_ok})],
     )
 
 
@@ -94,16 +93,15 @@ def item_figure_files(ctx: Context) -> dict:
     """Figure files named after the figure they reproduce, each from t = 0 to the run's end."""
     have = {stem: (ctx.repro / f"{stem}.png").is_file() for stem in FIGURE_FILES}
     spans = {n: [float(r.t[0]), float(r.t[-1])] for n, r in ctx.runs.items()}
+    full = min(v[0] for v in spans.values()) == 0.0 and max(v[1] for v in spans.values()) >= 10.0
+    pts = [{"point": f"{s}.png ({f})", "robustness": 1.0 if have[s] else -1.0} for s, f in FIGURE_FILES.items()]
+    pts.append({"point": "runs span 0-10 s", "robustness": 1.0 if full else -1.0})
     return item(
         "figure files",
         "each reproduced figure is named after the paper's figure and spans the same time (0-10 s)",
         {"files": {s: {"figure": f, "present": have[s]} for s, f in FIGURE_FILES.items()}, "run_spans_s": spans},
-        ("all present: " if all(have.values()) else "MISSING some: ")
-        + ", ".join(f"{s}.png = {f}" for s, f in FIGURE_FILES.items() if have[s])
-        + f"; runs span {min(v[0] for v in spans.values()):g}-{max(v[1] for v in spans.values()):g} s",
-        status="holds"
-        if all(have.values()) and min(v[0] for v in spans.values()) == 0.0 and max(v[1] for v in spans.values()) >= 10.0
-        else "does not hold",
+        f"runs span {min(v[0] for v in spans.values()):g}-{max(v[1] for v in spans.values()):g} s",
+        claims=[("figure-files", {"points": pts})],
     )
 
 
@@ -120,22 +118,41 @@ def readings_section() -> str | None:
     return sec if nxt < 0 else sec[: nxt + 1]
 
 
+# reading: a pattern its row in PAPER.md §13 carries (each such row names the alternative and its effect)
+REQUIRED_READINGS = {
+    "g not given (eq. 40)": r"\| eq\. 40 \| g not given",
+    "Fig. 6's window t >= 2 s": r"t >= 2 s",
+    "eq. 31's gamma_i |s_i| term and the undefined k_i in mu": r"\| eq\. 31 \|",
+    "eq. 30's garbled inequality": r"\| eq\. 30 \|",
+    "'time derivative of (10)' (it is (9))": r"time derivative of \(10\)",
+    "'Considering (5), (17) can be written' (eq. 17 read as s')": r"Considering \(5\)",
+    "where the Delta M_i^-1 u part of eq. 26 goes for BSMC": r"Delta M",
+    "c_i of eq. 35 read as the reaching gain": r"\| eq\. 35 \| c_i",
+    "FTSMC's W^ regressor and its dropped 1/(beta gamma |e'|^(gamma-1)) factor": r"regressor",
+}
+
+
 def item_readings_doc(ctx: Context) -> dict:
-    sec = readings_section()
+    """Each reading of :data:`REQUIRED_READINGS` has a row in PAPER.md §13 that names its alternative
+    and its effect."""
+    import re
+
+    sec = readings_section() or ""
+    rows = [ln for ln in sec.splitlines() if ln.startswith(("| eq", "| Section", "| Fig"))]
+    pts = []
+    for name, pat in REQUIRED_READINGS.items():
+        row = next((r for r in rows if re.search(pat, r)), None)
+        ok = row is not None and "alternative" in row and "effect" in row
+        pts.append({"point": name, "robustness": 1.0 if ok else -1.0})
     readme = (ROOT / "README.md").read_text(encoding="utf-8") if (ROOT / "README.md").is_file() else ""
-    linked = READINGS_DOC in readme
-    rows = [ln for ln in (sec or "").splitlines() if ln.startswith("| eq") or ln.startswith("| Section")]
+    pts.append({"point": "linked from README.md", "robustness": 1.0 if READINGS_DOC in readme else -1.0})
     return item(
         "readings and corrections document",
-        "a document in the repository states every reading and correction, with the equation number",
-        {"path": READINGS_DOC, "section": READINGS_SECTION, "exists": sec is not None, "linked_from_README": linked}
-        | {"rows": len(rows)},
-        f"{READINGS_DOC} '{READINGS_SECTION[3:]}': "
-        + ("present" if sec else "MISSING")
-        + f", {len(rows)} rows by equation, "
-        + ("the file is linked from README.md" if linked else "NOT linked from README.md")
-        + "; copied to results/audit/READINGS.md",
-        status="holds" if sec and linked and rows else "does not hold",
+        "a document in the repository states every reading and correction, with the equation number, the "
+        "alternative and its effect",
+        {"path": READINGS_DOC, "section": READINGS_SECTION, "rows": len(rows), "readings": pts},
+        f"{READINGS_DOC} '{READINGS_SECTION[3:]}': {len(rows)} rows; copied to results/audit/READINGS.md",
+        claims=[("readings-doc", {"points": pts})],
     )
 
 

@@ -50,26 +50,14 @@ def item_known_model_V(ctx: Context) -> dict:
             "period_s": KNOWN_PERIOD,
             **summ,
         },
-        f"on the {summ['samples_used']} samples with |s| >= {s_floor:g} 1/s "
-        f"(until t = {fmt(summ['last_time_used_s'], 3)} s), "
-        f"the recorded V_s follows eq. 21 (median relative gap of its central-difference V' {fmt(gap, 3)}); "
-        + (
-            "eq. 31's bound -(k s^2 + g|s|)/(1 - xi^2) holds at all of them (within 5 %; max V' - bound "
-            f"{fmt(summ['max_excess_over_eq31_bound_1_s3'], 4)} 1/s^3)"
-            if max(frac) == 0.0
-            else "eq. 31's bound -(k s^2 + g|s|)/(1 - xi^2) is exceeded (by > 5 %) at "
-            f"{fmt(100 * np.array(frac), 1)} % "
-            f"of them (max excess {fmt(summ['max_excess_over_eq31_bound_1_s3'], 3)} 1/s^3; share with a positive "
-            f"cross term {fmt(coinc, 3)})"
-        )
-        + f"; the cross term s^2 xi xi'/(1 - xi^2)^2, which eq. 20 leaves (eq. 27's last term cancels it), is positive "
-        f"at {fmt(100 * np.array(summ['fraction_cross_term_positive']), 1)} % of them; "
-        + (
-            "V stays below eq. 34's V(0) e^(-2 k t)"
-            if max(ratio) <= 1.0 + 1e-9
-            else f"V exceeds eq. 34's V(0) e^(-2 k t) by up to {fmt(ratio, 3)}x"
-        ),
-        status="holds" if max(frac) == 0.0 and max(ratio) <= 1.0 + 1e-9 else "does not hold",
+        f"on the {summ['samples_used']} samples with |s| >= {s_floor:g} 1/s (until t = "
+        f"{fmt(summ['last_time_used_s'], 3)} s) the recorded V_s follows eq. 21 (median relative gap of its "
+        f"central-difference V' {fmt(gap, 3)}); max V' - bound {fmt(summ['max_excess_over_eq31_bound_1_s3'], 4)} "
+        f"1/s^3; share of exceedances with a positive cross term {fmt(coinc, 3)}; the cross term "
+        "s^2 xi xi'/(1 - xi^2)^2 that eq. 20 leaves (eq. 27's last term cancels it) is positive at "
+        f"{fmt(100 * np.array(summ['fraction_cross_term_positive']), 1)} % of the samples. BSMC's own V (eqs. 30-34, "
+        "with W~, sigma~ against W*) is not evaluated here",
+        claims=[("v24-known-model", {"frac": list(np.atleast_1d(frac)), "ratio": list(np.atleast_1d(ratio))})],
     )
 
 
@@ -91,14 +79,9 @@ def item_logblf_V(ctx: Context) -> dict:
         "V of eq. 25 (log-type BLF) with the known model",
         "Remark 1's log-type BLF on the funnel (toolkit/controllers/logblf.py): V' <= -k1 e^2/D - k2 z2^2",
         {"k1_1_s": k1, "k2_1_s": k2, "duration_s": KNOWN_DURATION, "period_s": KNOWN_PERIOD, **res},
-        (
-            "holds"
-            if max(frac) == 0.0
-            else f"exceeded (by > 5 % of |bound|) at {fmt(100 * np.array(frac), 2)} % of the samples"
-        )
-        + f" on {res['samples_used']} samples, within the 5 % tolerance of a central difference: max "
-        f"(V' - bound)/|bound| = {fmt(res['max_relative_excess'], 4)}",
-        status="holds" if max(frac) == 0.0 else "does not hold",
+        f"{res['samples_used']} samples, 5 % tolerance of a central difference: max (V' - bound)/|bound| = "
+        f"{fmt(res['max_relative_excess'], 4)}",
+        claims=[("v25-logblf", {"frac": list(np.atleast_1d(frac))})],
     )
 
 
@@ -113,24 +96,18 @@ def _eq32_for_paper():
 
 def item_eq32(ctx: Context) -> dict:
     reps = _eq32_for_paper()
-    verdicts = []
-    for name, r in reps.items():
-        verdicts.append(
-            f"with {name}: C_i = {fmt(r.C, 4)} 1/s, "
-            + ("eq. 32 holds" if r.all_hold else "eq. 32 FAILS")
-            + f" (needs c = C: {fmt(r.c, 3)} vs {fmt(r.C, 4)}; "
-            f"eta'_f = 2C: {fmt(r.eta_f_leak, 3)} vs {fmt(2 * r.C, 4)}; "
-            f"eta'_sigma = 2C: {fmt(r.eta_s_leak, 4)} vs {fmt(2 * r.C, 4)}); eq. 33's C = {r.C_paper:.4g} 1/s, "
-            f"the rate eq. 31 supports (with Gamma, eta_sigma) {r.rate:.3g} 1/s"
-        )
+    lines = [
+        f"with {name}: C_i = {fmt(r.C, 4)} 1/s (c = C: {fmt(r.c, 3)} vs {fmt(r.C, 4)}; eta'_f = 2C: "
+        f"{fmt(r.eta_f_leak, 3)} vs {fmt(2 * r.C, 4)}; eta'_sigma = 2C: {fmt(r.eta_s_leak, 4)} vs {fmt(2 * r.C, 4)}); "
+        f"eq. 33's C = {r.C_paper:.4g} 1/s, the rate eq. 31 supports (with Gamma, eta_sigma) {r.rate:.3g} 1/s"
+        for name, r in reps.items()
+    ]
     return item(
         "eq. 32 for Section 4's gains",
         "eq. 32: c_i = C_i, eta'_f = 2 C_i, eta'_sigma = 2 C_i with C_i = min[c_i, eta'_f, eta'_sigma]",
         {n: r.as_dict() for n, r in reps.items()},
-        "; ".join(verdicts),
-        status="holds"
-        if all(r.all_hold for r in reps.values())
-        else ("does not hold" if not any(r.all_hold for r in reps.values()) else "depends"),
+        "; ".join(lines),
+        claims=[("eq32", {"cases": {n: {"all_hold": bool(r.all_hold)} for n, r in reps.items()}})],
     )
 
 
@@ -180,14 +157,19 @@ def item_network_fit(ctx: Context) -> dict:
         "F_Lambda = W*^T Phi + eps with |eps| <= sigma* (eqs. 13-15, 22); least-squares W* along the reference "
         "(e = 0: F = q_d'' - u*/M^, u* the inverse dynamics with steady LuGre)",
         out,
-        "; ".join(lines)
-        + "; Fig. 5(b)'s 0-2 needs ||W*|| <= 2: "
-        + ", ".join(f"{h[0]} {'yes' if max(v['W_star_norm']) <= 2 else 'no'}" for h, v in out.items()),
+        "; ".join(lines),
+        claims=[
+            (
+                "network-residual",
+                {
+                    "cases": {
+                        h.split()[0]: {"rel": (np.array(v["eps_rms_rad_s2"]) / np.array(v["F_rms_rad_s2"])).tolist()}
+                        for h, v in out.items()
+                    }
+                },
+            )
+        ],
         table="network_fit.csv",
-        # eqs. 13-15 claim a W* with a small residual: holds when eps_RMS <= 5 % of F_Lambda's RMS (choice)
-        status="holds"
-        if all(max(np.array(v["eps_rms_rad_s2"]) / np.array(v["F_rms_rad_s2"])) <= 0.05 for v in out.values())
-        else "does not hold",
     )
 
 

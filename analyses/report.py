@@ -35,75 +35,46 @@ from toolkit.record import load_record
 KNOWN_DIRS = {"model_check", "coupling", "reproduction", "audit", "replay", "bench", "report"}
 
 
+def _claim_row(c: dict) -> list:
+    src = f'<a href="{_esc(c["source"])}">{_esc(Path(c["source"]).name)}</a>'
+    more = f"<br><i>{_esc(c['runs_to_decide'])} more runs would decide it</i>" if c.get("runs_to_decide") else ""
+    return [
+        f'<a href="#{_esc(c["section"])}">{_esc(c["claim"])}</a><br><span class="src">{_esc(c["where"])}</span>',
+        f'<span class="small">{_esc(c["quantifier"])}; {_esc(c["domain"])}</span>',
+        _badge(c["verdict"]) + more,
+        f'<span class="small">{_esc(c["number"])}</span><br><span class="src">rule: {_esc(c["rule"])}</span>',
+        src + f'<br><span class="src">{_esc(c["evidence"])}</span>',
+    ]
+
+
 def findings_section(claims: list[dict]) -> str:
-    """The paper's claims on its experiment, one row each; then the audit, one row per item (with a
-    verdict per claim the item decides)."""
+    """Every decided claim, one row each (statement, domain, verdict, numbers against the rule,
+    evidence): the paper's claims on its experiment first, then the studies and searches, then the
+    audit's."""
     if not claims:
         return '<section id="summary"><h2>Findings</h2><p>No analysis output found.</p></section>'
     counts: dict = {}
     for c in claims:
-        k = claims_mod.verdict_class(c["verdict"])
-        counts[k] = counts.get(k, 0) + 1
-    words = {  # (one, several)
-        "holds": ("holds", "hold"),
-        "fails": ("does not hold", "do not hold"),
-        "depends": ("depends on a reading", "depend on a reading"),
-        "stated": ("is only stated", "are only stated"),
-    }
-    summary = ", ".join(f"{n} {words[k][n != 1]}" for k, n in counts.items())
-    src = lambda c: f'<a href="{_esc(c["source"])}">{_esc(Path(c["source"]).name)}</a>'  # noqa: E731
-    paper = [c for c in claims if not c["source"].startswith("audit")]
-    rows = [
-        [
-            f'<a href="#{_esc(c["section"])}">{_esc(c["claim"])}</a><br><span class="src">{_esc(c["where"])}</span>',
-            _badge(c["verdict"]),
-            _esc(c["number"]),
-            src(c),
-        ]
-        for c in paper
-    ]
-    items: dict = {}
-    for c in claims:
-        if c["source"].startswith("audit"):
-            items.setdefault(c["section"], []).append(c)
-    arows = []
-    for sid, cs in items.items():
-        first = cs[0]
-        title = first["where"].removeprefix("audit item ")
-        if len(cs) == 1:
-            text = first["number"] if len(first["number"]) <= 240 else first["number"][:237] + "…"
-            claim, verdicts, number = _esc(first["claim"]), _badge(first["verdict"]), _esc(text)
-        else:
-            claim = _esc(title)
-            verdicts = "".join(_badge(c["verdict"]) + "<br>" for c in cs)
-            number = "".join(f"{_esc(c['claim'])}: {_esc(c['number'])}<br>" for c in cs)
-        arows.append(
-            [
-                f'<a href="#{_esc(sid)}">{claim}</a><br><span class="src">audit item {_esc(title)}</span>',
-                verdicts,
-                f'<span class="small">{number}</span>',
-                src(first),
-            ]
-        )
-    head = ["claim", "verdict", "deciding number", "from"]
-    return (
-        '<section id="summary"><h2>Findings</h2>'
-        f"<p><b>{len(claims)} claims checked: {summary}.</b> Each verdict is computed from the numbers in the "
-        "file of the last column; a claim links to the section that shows it.</p>"
-        + (
-            "<h3>The paper's claims on its experiment (Figs. 3–6)</h3>"
-            + _table(head, rows).replace("<table>", '<table class="claims">')
-            if rows
-            else ""
-        )
-        + (
-            f"<h3>The audit ({len(arows)} items)</h3>"
-            + _table(head, arows).replace("<table>", '<table class="claims">')
-            if arows
-            else ""
-        )
-        + "</section>"
+        counts[c["verdict"]] = counts.get(c["verdict"], 0) + 1
+    summary = ", ".join(f"{n} × {v}" for v, n in counts.items())
+    head = ["claim", "quantifier and domain", "verdict", "numbers against the rule", "evidence"]
+    groups = (
+        ("The paper's claims on its experiment (Figs. 3–6)", lambda c: c.get("group") == "paper"),
+        ("Beyond the paper's one start: studies and searches", lambda c: c.get("group") == "study"),
+        ("The audit", lambda c: c.get("group") == "audit"),
     )
+    parts = [
+        '<section id="summary"><h2>Findings</h2>'
+        f"<p><b>{len(claims)} claims checked: {_esc(summary)}.</b> Each verdict is computed by the claim's rule "
+        "(toolkit/claims_registry.py: thresholds and windows declared beside it) from the numbers in the file of "
+        "the last column; every fraction is shown as k/n = p [95 % Wilson interval]; a claim about a probability "
+        "is decided only when the interval is on one side of its threshold.</p>"
+    ]
+    for title, sel in groups:
+        rows = [_claim_row(c) for c in claims if sel(c)]
+        if rows:
+            parts.append(f"<h3>{title}</h3>" + _table(head, rows).replace("<table>", '<table class="claims">'))
+    return "\n".join(parts) + "</section>"
 
 
 def _git(root: Path) -> str:
@@ -161,10 +132,17 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
             if (runs_dir / f"{name}.npz").is_file():
                 records[name] = load_record(runs_dir / f"{name}.npz")
     maps = _json(results / "robustness" / "maps.json")
+    searches = {
+        p.relative_to(results).as_posix(): _json(p) for p in sorted((results / "falsify").glob("*/search.json"))
+    }
+    audited = claims_mod.audit_claims(audit) if audit else []
+    paper = claims_mod.merge(claims_mod.reproduction_claims(metrics, records) if metrics else [], audited)
+    studies = (claims_mod.robustness_claims(maps) if maps else []) + claims_mod.falsify_claims(searches)
+    keys = {c["key"] for c in paper}
     claims = (
-        (claims_mod.reproduction_claims(metrics, records) if metrics else [])
-        + (claims_mod.robustness_claims(maps) if maps else [])
-        + (claims_mod.audit_claims(audit) if audit else [])
+        [dict(c, group="paper") for c in paper]
+        + [dict(c, group="study") for c in studies]
+        + [dict(c, group="audit") for c in audited if c["key"] not in keys]
     )
     rp = sections_mod.write_replay(results, fps, records)
     extra = sorted(p for p in results.iterdir() if p.is_dir() and p.name not in KNOWN_DIRS) if results.is_dir() else []
@@ -190,6 +168,7 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
         ("files", "Files", data_mod.files_section(page)),
     ]
     ids = set(re.findall(r'id="([^"]+)"', "".join(b for _, _, b in sections)))
+    ids |= {"study-falsify"} if searches else set()
     for c in claims:
         if c["section"] not in ids:
             c["section"] = (

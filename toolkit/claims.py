@@ -152,7 +152,7 @@ class Bound:
         return out
 
     def text(self) -> str:
-        return f"{self.agg} {self.label} {_SYM[self.op]} {g(self.threshold * self.scale)} {self.unit}".strip()
+        return f"{self.label} ({self.agg} over joints) {_SYM[self.op]} {g(self.threshold * self.scale)} {self.unit}".strip()
 
 
 @dataclass(frozen=True)
@@ -326,8 +326,8 @@ class Across:
         if vs == {FAILS}:
             return Outcome(FAILS, f"under no {self.axis}: {detail}")
         if HOLDS in vs and FAILS in vs:
-            yes = ", ".join(c for c, o in parts.items() if o.verdict == HOLDS)
-            no = ", ".join(c for c, o in parts.items() if o.verdict == FAILS)
+            yes = " · ".join(c for c, o in parts.items() if o.verdict == HOLDS)
+            no = " · ".join(c for c, o in parts.items() if o.verdict == FAILS)
             return Outcome(depends(f"the {self.axis}"), f"{HOLDS} under {yes}; {FAILS} under {no}. {detail}")
         return Outcome(UNDECIDED, detail)
 
