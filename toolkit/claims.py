@@ -152,7 +152,8 @@ class Bound:
         return out
 
     def text(self) -> str:
-        return f"{self.label} ({self.agg} over joints) {_SYM[self.op]} {g(self.threshold * self.scale)} {self.unit}".strip()
+        thr = g(self.threshold * self.scale)
+        return f"{self.label} ({self.agg} over joints) {_SYM[self.op]} {thr} {self.unit}".strip()
 
 
 @dataclass(frozen=True)
