@@ -149,7 +149,7 @@ def robustness_claims(maps: dict, src: str = "robustness/maps.json") -> list[dic
         out.append(_finding(f"{law}-rarely-leaves", {"draws": draws}, "study-robustness", src))
         cases = {}
         for m in maps.values():
-            if not isinstance(m, dict) or law not in m or "leave" not in m.get(law, {}):
+            if not isinstance(m, dict) or not m.get("mismatch") or "leave" not in m.get(law, {}):
                 continue
             for v, fr in zip(m["values"], m[law]["leave"], strict=True):
                 if fr and fr["n"] and not m.get("nominal_value") == v:

@@ -1,17 +1,24 @@
 """How far does the guarantee hold? The robustness maps the paper never drew: for each law, the
-probability of leaving the funnel |e| < rho (eq. 8, eq. 41) and the RMS tracking error as functions
-of one mismatch at a time — forearm (payload) mass x0.5-1.5 of Table 1's 3.59 kg, friction x0.5-2
-(plant.friction.scale), sample period 0.5-5 ms, a sinusoidal disturbance amplitude (1 Hz) — each
-with the initial error drawn anywhere inside the funnel (|e_i(0)| < 0.95 rho_i(0)); and the varsigma
-front (TV(u) against late max |xi|) of BSMC over varsigma in [0.3, 100] 1/s, both readings.
+probability of leaving the funnel |e| < rho (eq. 8, eq. 41), with its count and Wilson 95 % interval
+(toolkit.stats), and the RMS tracking error, as functions of one plant-model mismatch at a time,
+with the controller's model pinned at the nominal one (``controller.M_n`` = M_ii(q = 0) of the
+nominal model, so that a heavier or lighter plant is a real mismatch): the upper-arm and the
+forearm mass x0.7-1.3 of Table 1's (12.1 kg, 3.59 kg), friction x0.5-2 (plant.friction.scale),
+and, on fewer draws, the sample period 0.5-5 ms and a 1 Hz disturbance amplitude; each with the
+initial error drawn uniformly inside the funnel (|e_i(0)| < 0.95 rho_i(0)), a different seed per
+axis so that the nominal points of the axes are independent draws (pooled in maps.json's
+``nominal``). And the varsigma front (TV(u) against max |xi|) of BSMC over varsigma in
+[0.3, 100] 1/s, both readings.
 
 Every map is a study (toolkit.study) run on Dask into a Parquet store under ``--out``; a study
 already in its store is not run again (delete the folder to rerun). Writes ``--out``:
-  <axis>/ (the stores), maps.json, maps.csv (per law and axis value: P(leave), median RMS error),
-  robustness.png/svg, varsigma_front.png/svg
+  <axis>/ (the stores), maps.json, maps.csv (per law and axis value: runs, leaving runs, P(leave)
+  with its 95 % interval, median RMS error of the runs that completed), robustness.png/svg,
+  varsigma_front.png/svg
 
-    python analyses/robustness.py              # reduced: 10 s runs, 5 draws per point (make run)
-    python analyses/robustness.py --full       # 10 s runs, 100 draws per point (the full study)
+    python analyses/robustness.py          # make run: 100 draws per mismatch point, 50 on period and
+                                           # disturbance, 10 s runs: 8 060 runs, about 30 s on 2 cores
+    python analyses/robustness.py --full   # 1000 / 500 draws: 80 060 runs, about 5 min on 2 cores
 """
 
 from __future__ import annotations
@@ -24,21 +31,40 @@ import numpy as np
 
 from toolkit import ToolkitError
 from toolkit.io import write_csv, write_json
+from toolkit.stats import fraction
 from toolkit.study import StudySpec, read_store, run_study
 
 LAWS = ("smc", "ftsmc", "bsmc", "logblf")
-M2 = 3.59  # kg, Table 1
-AXES = {
-    "forearm_mass": ("robot.link_mass.forearm", [round(M2 * f, 4) for f in (0.5, 0.75, 1.0, 1.25, 1.5)], "kg"),
-    "friction": ("plant.friction.scale", [0.5, 0.75, 1.0, 1.5, 2.0], "1"),
-    "period": ("period", [0.0005, 0.001, 0.002, 0.0025, 0.005], "s"),
-    "disturbance": ("plant.disturbance.amplitude", [0.0, 1.0, 3.0, 10.0, 30.0], "N m"),
+M1, M2 = 12.1, 3.59  # kg, Table 1
+RATIOS = [0.7, 0.85, 1.0, 1.15, 1.3]
+AXES = {  # axis: (key, values, unit, label, nominal value, mismatch axis?)
+    "mass_upper": ("robot.link_mass.upper_arm", [round(M1 * f, 4) for f in RATIOS], "kg", "m1", M1, True),
+    "mass_forearm": ("robot.link_mass.forearm", [round(M2 * f, 4) for f in RATIOS], "kg", "m2", M2, True),
+    "friction": ("plant.friction.scale", [0.5, 0.75, 1.0, 1.5, 2.0], "1", "friction scale", 1.0, True),
+    "period": ("period", [0.0005, 0.001, 0.002, 0.0025, 0.005], "s", "period", 0.001, False),
+    "disturbance": ("plant.disturbance.amplitude", [0.0, 1.0, 3.0, 10.0, 30.0], "N m", "F_d amplitude", 0.0, False),
 }
+DRAWS = {True: (100, 1000), False: (50, 500)}  # draws per point (make run, --full), mismatch axes / the others
 VARSIGMAS = [0.3, 1.0, 3.0, 10.0, 30.0, 100.0]  # 1/s
+STYLE = {  # law: (marker, line style, x offset as a fraction of the axis step): no line hides another
+    "smc": ("s", "-", -0.09),
+    "ftsmc": ("^", "--", -0.03),
+    "bsmc": ("o", "-", 0.03),
+    "logblf": ("D", ":", 0.09),
+}
 
 
-def _spec(name, grid: dict, runs, duration, extra_base=None) -> str:
-    lines = ["[study]", f'name = "{name}"', f"runs = {runs}", "seed = 2026", "[base]", f"duration = {duration}"]
+def nominal_M_n() -> list[float]:
+    """M_ii(q = 0) [kg m^2] of the nominal (bundled, Table 1) model: the controller's model on every map."""
+    from toolkit.controllers._adaptive import nominal_inertia
+    from toolkit.runner import load_robot
+    from toolkit.scenario import paper_scenario
+
+    return [float(x) for x in nominal_inertia(load_robot(paper_scenario("bsmc")))[0]]
+
+
+def _spec(name, grid: dict, runs, duration, extra_base=None, seed: int = 2026) -> str:
+    lines = ["[study]", f'name = "{name}"', f"runs = {runs}", f"seed = {seed}", "[base]", f"duration = {duration}"]
     for k, v in (extra_base or {}).items():
         lines.append(f'"{k}" = {v}')
     lines.append("[grid]")
@@ -59,23 +85,23 @@ def _leaves(table) -> np.ndarray:
 
 def run(out="results/robustness", full=False, workers=None) -> dict:
     out = Path(out)
-    runs, duration = (100, 10.0) if full else (5, 10.0)
-    maps = {}
-    rows = []
-    for axis, (key, values, unit) in AXES.items():
+    duration = 10.0
+    M_n = nominal_M_n()
+    maps, rows = {}, []
+    pooled = {law: [0, 0] for law in LAWS}
+    for k_axis, (axis, (key, values, unit, label, nom, mismatch)) in enumerate(AXES.items()):
+        runs = DRAWS[mismatch][1 if full else 0]
         grid = {"controller.name": list(LAWS), key: values}
-        extra = {"plant.disturbance.frequency": "[1.0, 1.0]"} if axis == "disturbance" else None
-        st = StudySpec.from_toml(_spec(f"robustness-{axis}", grid, runs, duration, extra))
+        extra = {"controller.M_n": str(M_n)}
+        if axis == "disturbance":
+            extra["plant.disturbance.frequency"] = "[1.0, 1.0]"
+        st = StudySpec.from_toml(_spec(f"robustness-{axis}", grid, runs, duration, extra, seed=2026 + k_axis))
         res = run_study(st, out / axis, workers=workers)
         _, _, table = read_store(out / axis)
-        law = (
-            np.asarray(table.column("controller.name").to_pylist()) if "controller.name" in table.column_names else None
-        )
-        if law is None:  # a grid over controller.name stores the law per run
-            law = np.array([st.axis_values(int(k))["controller.name"] for k in table.column("run").to_pylist()])
-        col = key if key in table.column_names else f"{key}[1]"
-        x = np.asarray(table.column(col), dtype=float)
+        law = np.array([st.axis_values(int(k))["controller.name"] for k in table.column("run").to_pylist()])
+        x = np.array([float(np.atleast_1d(st.axis_values(int(k))[key])[0]) for k in table.column("run").to_pylist()])
         leave = _leaves(table)
+        done = np.asarray(table.column("completed"))
         rms = np.fmax(
             np.asarray(table.column("rms_error_1").to_numpy(zero_copy_only=False), dtype=float),
             np.asarray(table.column("rms_error_2").to_numpy(zero_copy_only=False), dtype=float),
@@ -83,25 +109,38 @@ def run(out="results/robustness", full=False, workers=None) -> dict:
         maps[axis] = {
             "key": key,
             "unit": unit,
+            "label": label,
             "values": values,
+            "nominal_value": nom,
+            "mismatch": mismatch,
+            "runs_per_point": runs,
             "store": str(out / axis),
             "wall_time_s": res.wall_time,
         }
         for name in LAWS:
-            p, r = [], []
+            fr, r = [], []
             for v in values:
                 sel = (law == name) & np.isclose(x, v)
-                p.append(float(leave[sel].mean()) if sel.any() else None)
-                ok = sel & ~leave & np.isfinite(rms)
+                f = fraction(int(leave[sel].sum()), int(sel.sum()))
+                fr.append(f.as_dict())
+                ok = sel & done & np.isfinite(rms)
                 r.append(float(np.median(rms[ok])) if ok.any() else None)
-                rows.append([axis, key, v, unit, name, int(sel.sum()), p[-1], r[-1]])
-            maps[axis][name] = {"p_leave": p, "median_rms_error_rad": r}
+                rows.append([axis, key, v, unit, name, f.n, f.k, f.p, f.lo, f.hi, r[-1]])
+                if np.isclose(v, nom) and axis in ("mass_upper", "mass_forearm", "friction"):
+                    pooled[name][0] += f.k
+                    pooled[name][1] += f.n
+            maps[axis][name] = {"leave": fr, "p_leave": [f["p"] for f in fr], "median_rms_error_rad": r}
+    maps["nominal"] = {
+        law: {"k": k, "n": n, "ci": [fraction(k, n).lo, fraction(k, n).hi], "pooled_over": "the mismatch axes"}
+        for law, (k, n) in pooled.items()
+    }
+    maps["controller_M_n_kg_m2"] = M_n
     # the varsigma front: BSMC, both readings
     st = StudySpec.from_toml(
         _spec(
             "robustness-varsigma",
             {"controller.reading": ["printed", "consistent"], "controller.varsigma": VARSIGMAS},
-            runs,
+            5,
             duration,
         ).replace("duration =", '"controller.name" = "bsmc"\nduration =')
     )
@@ -122,10 +161,20 @@ def run(out="results/robustness", full=False, workers=None) -> dict:
             }
         )
     maps["varsigma_front"] = {"store": str(out / "varsigma"), "runs": front}
-    maps["settings"] = {"runs_per_point": runs, "duration_s": duration, "initial_q": "uniform in [-0.19, 0.19] rad"}
+    maps["settings"] = {
+        "runs_per_point": {a: m["runs_per_point"] for a, m in maps.items() if a in AXES},
+        "duration_s": duration,
+        "initial_q": "uniform in [-0.19, 0.19] rad (0.95 rho(0))",
+        "controller_M_n": "pinned at the nominal model's M_ii(q = 0)",
+        "interval": "Wilson 95 % (toolkit.stats.fraction)",
+        "median_rms": "over the runs that completed (a law stopped by its barrier has none)",
+    }
     write_json(out / "maps.json", maps)
     write_csv(
-        out / "maps.csv", ["axis", "key", "value", "unit", "law", "runs", "p_leave", "median_rms_error_rad"], rows
+        out / "maps.csv",
+        ["axis", "key", "value", "unit", "law", "runs", "leaving_runs", "p_leave", "ci_lo", "ci_hi"]
+        + ["median_rms_error_rad"],
+        rows,
     )
     _figures(maps, out)
     return maps
@@ -134,19 +183,24 @@ def run(out="results/robustness", full=False, workers=None) -> dict:
 def _figures(maps, out):
     from toolkit.plotting import plt, save_figure
 
-    fig, axes = plt.subplots(2, len(AXES), figsize=(13, 5.5), sharey="row")
-    for j, (axis, (key, values, unit)) in enumerate(AXES.items()):
+    fig, axes = plt.subplots(2, len(AXES), figsize=(15, 6.5), sharey="row")
+    for j, (axis, (key, values, unit, *_)) in enumerate(AXES.items()):
+        step = (max(values) - min(values)) / (len(values) - 1)
         for name in LAWS:
             m = maps[axis][name]
-            axes[0, j].plot(values, [np.nan if v is None else v for v in m["p_leave"]], "o-", label=name)
-            axes[1, j].semilogy(
-                values, [np.nan if v is None else v for v in m["median_rms_error_rad"]], "o-", label=name
-            )
+            mk, ls, dx = STYLE[name]
+            xs = np.array(values) + dx * step
+            p = np.array([f["p"] for f in m["leave"]])
+            err = np.array([[f["p"] - f["ci"][0], f["ci"][1] - f["p"]] for f in m["leave"]]).T
+            axes[0, j].errorbar(xs, p, yerr=err, marker=mk, ls=ls, ms=5, capsize=2, label=name, mfc="none")
+            r = [np.nan if v is None else v for v in m["median_rms_error_rad"]]
+            axes[1, j].semilogy(values, r, marker=mk, ls=ls, ms=5, label=name, mfc="none")
         axes[1, j].set_xlabel(f"{key} [{unit}]")
-        axes[0, j].set_title(axis.replace("_", " "))
-    axes[0, 0].set_ylabel("P(leave the funnel)")
-    axes[1, 0].set_ylabel("median RMS error [rad]")
+        axes[0, j].set_title(f"{axis.replace('_', ' ')} ({maps[axis]['runs_per_point']} draws per point)", fontsize=9)
+    axes[0, 0].set_ylabel("P(leave the funnel), 95 % Wilson [1]")
+    axes[1, 0].set_ylabel("median RMS e of completed runs [rad]")
     axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    fig.suptitle("controller model M_n pinned at the nominal model; markers offset sideways so none hides another")
     fig.tight_layout()
     save_figure(fig, out / "robustness")
     fig, ax = plt.subplots(figsize=(6.5, 4))
@@ -173,7 +227,9 @@ def main(argv=None) -> int:
         "disturbance mismatch, and BSMC's varsigma front, as Dask studies into Parquet stores."
     )
     p.add_argument("--out", default="results/robustness", help="output folder (default results/robustness)")
-    p.add_argument("--full", action="store_true", help="100 draws per point (default: 5); 10 s runs either way")
+    p.add_argument(
+        "--full", action="store_true", help="1000/500 draws per point (default 100/50); 10 s runs either way"
+    )
     p.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
     args = p.parse_args(argv)
     try:
@@ -183,7 +239,10 @@ def main(argv=None) -> int:
         return 2
     for axis in AXES:
         for name in LAWS:
-            print(f"{axis:<13} {name:<7} P(leave) {maps[axis][name]['p_leave']}")
+            texts = [fraction(f["k"], f["n"]).text() for f in maps[axis][name]["leave"]]
+            print(f"{axis:<13} {name:<7} P(leave) {'; '.join(texts)}")
+    for name, d in maps["nominal"].items():
+        print(f"nominal (pooled) {name:<7} {fraction(d['k'], d['n']).text()}")
     print(f"wrote {args.out}/")
     return 0
 

@@ -283,15 +283,15 @@ class Every:
             fr = fraction(d["k"], d["n"])
             if fr.k == 0:
                 return Outcome(HOLDS, f"no counterexample in {fr.n} {self.label}{b}; share failing {fr.text()}")
-            return Outcome(FAILS, f"{fr.k} counterexamples in {fr.n} {self.label}{b}; share failing {fr.text()}")
+            word = "counterexample" if fr.k == 1 else "counterexamples"
+            return Outcome(FAILS, f"{fr.k} {word} in {fr.n} {self.label}{b}; share failing {fr.text()}")
         bad = sorted((p for p in d if _num(p["robustness"]) <= 0), key=lambda p: _num(p["robustness"]))
         worst = min((_num(p["robustness"]) for p in d), default=math.nan)
         if not bad:
             return Outcome(HOLDS, f"no counterexample in {len(d)} {self.label}{b}; least robustness {g(worst)}")
         listed = ", ".join(str(p["point"]) for p in bad[: self.show]) + (" …" if len(bad) > self.show else "")
-        return Outcome(
-            FAILS, f"{len(bad)} counterexamples in {len(d)} {self.label}{b}: {listed}; least robustness {g(worst)}"
-        )
+        word = "counterexample" if len(bad) == 1 else "counterexamples"
+        return Outcome(FAILS, f"{len(bad)} {word} in {len(d)} {self.label}{b}: {listed}; least robustness {g(worst)}")
 
     def flip(self, numbers) -> dict:
         out = copy.deepcopy(numbers)
