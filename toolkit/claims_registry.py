@@ -117,16 +117,22 @@ for _law, _name in (("bsmc", "BSMC"), ("logblf", "The log-type BLF (Remark 1)"))
         Across("cases", "mismatch point", Probability("draws", "<=", P_TOL, "P(leave)")),
         _cases(m2_x0_7={"draws": {"k": 30, "n": 60}}, m2_x1_3={"draws": {"k": 0, "n": 60}}),
     )
-_claim(
-    "bsmc-every-start-search",
-    "BSMC keeps |ξ_i| < 1 from every start inside the funnel: worst case searched",
-    "eq. 8, Theorem 1",
-    "for every e(0) inside 0.95 ρ(0)",
-    f"{NOMINAL}, Section 4's gains",
-    "falsify/bsmc-every-start/ (scipy differential_evolution on 1 - max_t |ξ(t)|; worst case stored as a scenario)",
-    Every("points", "points evaluated by the search", "differential evolution"),
-    {"points": [{"point": "e(0) = (0.1, -0.1) rad", "robustness": 0.3}]},
-)
+for _key, _name, _dom in (
+    ("bsmc-every-start-search", "BSMC", "for every e(0) inside 0.95 ρ(0)"),
+    ("logblf-every-start-search", "The log-type BLF (Remark 1)", "for every e(0) inside 0.95 ρ(0)"),
+    ("logblf-mismatch-search", "The log-type BLF (Remark 1)", "for every e(0) inside 0.95 ρ(0) and m1, m2 x0.7-1.3"),
+):
+    _claim(
+        _key,
+        f"{_name} keeps |ξ_i| < 1 {_dom}: worst case searched",
+        "eq. 8, Theorem 1",
+        _dom,
+        f"{NOMINAL} (plant masses on the domain), Section 4's gains, 10 s",
+        f"falsify/{_key}/search.json (scipy differential_evolution on r = 1 - max_t |ξ(t)|; worst case stored "
+        "as a scenario and a record)",
+        Every("points", "runs of the search", "differential evolution, the declared budget"),
+        {"points": [{"point": "e(0) = (0.1, -0.1) rad", "robustness": 0.3}]},
+    )
 
 # ---- the audit (audit/audit.json): each item's claims ----
 
