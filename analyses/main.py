@@ -2,6 +2,7 @@
 
 Steps: the model check (``results/model_check/``), the coupling analysis (``results/coupling/``),
 the reproduction of Figs. 3-6 (``results/reproduction/``), the audit (``results/audit/``), the
+robustness maps (``results/robustness/``), the counterexample searches (``results/falsify/``), the
 replay (``results/replay/replay.html``) and the one-page report ``results/index.html``. Re-runnable:
 every file is overwritten atomically.
 """
@@ -14,6 +15,7 @@ import time
 
 import audit
 import coupling
+import falsify
 import model_check
 import report
 import reproduce_paper
@@ -25,8 +27,13 @@ STEPS = [
     ("reproduction of Figs. 3-6 (SMC, FTSMC, BSMC x 2 readings)", lambda: reproduce_paper.main([])),
     ("audit of the paper (reads the reproduction's records)", lambda: audit.main([])),
     (
-        "robustness maps, reduced (10 s runs, 5 draws per point; the full study: analyses/robustness.py --full)",
+        "robustness maps, controller at the nominal model (10 s runs, 100 draws per mismatch point, 50 on period "
+        "and disturbance; 10x more: analyses/robustness.py --full, about 5 min)",
         lambda: robustness.main([]),
+    ),
+    (
+        "counterexamples searched for (differential evolution, 200 runs per claim)",
+        lambda: falsify.main([]),
     ),
     ("replay of the three controllers and results/index.html", lambda: report.main([])),
 ]

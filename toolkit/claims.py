@@ -289,7 +289,7 @@ class Every:
         worst = min((_num(p["robustness"]) for p in d), default=math.nan)
         if not bad:
             return Outcome(HOLDS, f"no counterexample in {len(d)} {self.label}{b}; least robustness {g(worst)}")
-        listed = ", ".join(str(p["point"]) for p in bad[: self.show]) + (" …" if len(bad) > self.show else "")
+        listed = " · ".join(str(p["point"]) for p in bad[: self.show]) + (" …" if len(bad) > self.show else "")
         word = "counterexample" if len(bad) == 1 else "counterexamples"
         return Outcome(FAILS, f"{len(bad)} {word} in {len(d)} {self.label}{b}: {listed}; least robustness {g(worst)}")
 

@@ -11,7 +11,7 @@ Pure computation (arrays in, result objects out):
 * :func:`logblf_check`: the log-type BLF of Remark 1 (eq. 25) along its known-model law against
   its derivation's bound;
 * :func:`network_fit`: the least-squares W* of the RBF network for F_Lambda along the reference
-  (eqs. 13-15), its residual eps (|eps| <= sigma* of eq. 23), and how close an adapted W^ gets.
+  (eqs. 13-15), its residual eps (|eps| <= sigma* of eq. 22), and how close an adapted W^ gets.
 """
 
 from __future__ import annotations
@@ -219,7 +219,7 @@ class NetworkFit:
     """The best least-squares weights W* (n, units) of the network for the target F (K, n)
     [rad/s^2] on the regressors Phi (K, n, units) (eqs. 13-15; min-norm where the reference does
     not excite a unit), and its residual eps = Phi W* - F: eps_max = max |eps| (the bound
-    sigma* >= |eps| of eq. 23), eps_rms [rad/s^2]; F_rms: RMS of the target [rad/s^2];
+    sigma* >= |eps| of eq. 22), eps_rms [rad/s^2]; F_rms: RMS of the target [rad/s^2];
     W_norm: ||W*_i|| [1]; rank: numerical rank of each joint's Phi."""
 
     W: np.ndarray
