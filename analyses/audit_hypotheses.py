@@ -186,9 +186,20 @@ def item_plant_hypotheses(ctx: Context) -> dict:
         }
         for h in runs
     }
+    cal = calibrate_fig6(fits)
+    write_csv(
+        ctx.out / "figure_calibration.csv",
+        ["figure", "hypothesis", "parameter", "range", "best_value", "worst_ratio_at_best", "fill_at_best"]
+        + [f"ratio_{f.split()[-1].strip('()')}" for f in FIG6],
+        [
+            ["Fig. 6 (a-c) at once", h, "gear ratio N (u / N)", f"{GEAR_RANGE[0]:g}-{GEAR_RANGE[1]:g}", c["N"]]
+            + [c["worst"], c["fill"], *c["ratios"]]
+            for h, c in cal.items()
+        ],
+    )
     write_json(
         ctx.out / "plant_hypotheses.json",
-        clean({"figures": fits, "fig3_ftsmc_better": claim3, "rms_e_2_10s_rad": rms3}),
+        clean({"figures": fits, "fig6_calibration": cal, "fig3_ftsmc_better": claim3, "rms_e_2_10s_rad": rms3}),
     )
     rec = runs[next(iter(runs))]["bsmc"]
     s2 = np.array(rec.meta["scenario"]["plant"]["friction"]["sigma2"]["value"], dtype=float)
@@ -221,12 +232,36 @@ def item_plant_hypotheses(ctx: Context) -> dict:
         + [
             ("funnel-claims-by-hypothesis", {"cases": {h.split()[0]: c for h, c in funnel_claim.items()}}),
             (
+                "fit-fig6-gear",
+                {"cases": {f"{h.split()[0]} (best N = {c['N']:.3g})": c for h, c in cal.items()}},
+            ),
+            (
                 "ftsmc-better",
                 {"cases": {h.split()[0]: {"ftsmc": v["ftsmc"], "smc": v["smc"]} for h, v in rms3.items()}},
             ),
         ],
-        table="plant_hypotheses.csv, figure_fits.csv, figure_fit_summary.csv",
+        table="plant_hypotheses.csv, figure_fits.csv, figure_fit_summary.csv, figure_calibration.csv",
     )
+
+
+GEAR_RANGE = (1.0, 100.0)  # 1: the gear ratio N searched for Fig. 6 (choice: a plausible servo gear)
+FILL = 0.5  # 1: a printed axis "holds" a panel when its widest curve spans at least half of it (choice)
+FIG6 = ("Fig. 6 (a)", "Fig. 6 (b)", "Fig. 6 (c)")
+
+
+def calibrate_fig6(fits: dict) -> dict:
+    """Per hypothesis, the gear ratio N in GEAR_RANGE (inputs read as u / N) that puts Fig. 6 (a)-(c)
+    on their printed axes at once: N minimising the worst of max(R_p / N, FILL N / R_p) over the
+    panels (R_p: the panel's worst ratio at N = 1), on a log grid of 2001 points; returns
+    {hypothesis: {"N", "worst" (max_p R_p / N), "fill" (min_p R_p / N), "ratios"}}."""
+    grid = np.geomspace(*GEAR_RANGE, 2001)
+    out = {}
+    for h in next(iter(fits.values()))["worst_ratio_per_hypothesis"]:
+        R = np.array([fits[f]["worst_ratio_per_hypothesis"][h] for f in FIG6])
+        bad = np.max(np.maximum(R[None, :] / grid[:, None], FILL * grid[:, None] / R[None, :]), axis=1)
+        N = float(grid[int(np.argmin(bad))])
+        out[h] = {"N": N, "worst": float(np.max(R / N)), "fill": float(np.min(R / N)), "ratios": (R / N).tolist()}
+    return out
 
 
 def _rho(rec):

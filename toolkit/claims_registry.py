@@ -270,6 +270,27 @@ for _fig in FIGURES:
         _cases(a={"ratio": 20.0}, b={"ratio": 0.8}),
     )
 _claim(
+    "fit-fig6-gear",
+    "Some gear ratio N in 1-100 (inputs read as u / N) puts Fig. 6 (a)-(c) on their printed axes at once, each "
+    "panel's widest curve filling at least half its axis",
+    "Figs. 2, 6",
+    "for the best N of the range (log grid of 2001 values)",
+    f"{PAPER_RUN}; inputs over t >= 2 s; each plant hypothesis",
+    "audit/figure_calibration.csv (audit_hypotheses.calibrate_fig6)",
+    Across(
+        "cases",
+        "plant hypothesis",
+        AllOf(
+            (
+                Bound("worst", "<=", 1.0, "worst extent / axis at the best N"),
+                Bound("fill", ">=", 0.5, "least panel fill at the best N", why="choice: half the axis"),
+            )
+        ),
+    ),
+    _cases(a={"worst": 2.2, "fill": 0.45, "N": 19.0}, b={"worst": 3.2, "fill": 0.21, "N": 6.6}),
+    show=(),
+)
+_claim(
     "funnel-claims-by-hypothesis",
     "The paper's funnel claims (BSMC inside, SMC and FTSMC leave) hold together",
     "Figs. 4c, d, 5a",
