@@ -51,8 +51,8 @@ def item_known_model_V(ctx: Context) -> dict:
             **summ,
         },
         f"on the {summ['samples_used']} samples with |s| >= {s_floor:g} 1/s (until t = "
-        f"{fmt(summ['last_time_used_s'], 3)} s) the recorded V_s follows eq. 21 (median relative gap of its "
-        f"central-difference V' {fmt(gap, 3)}); max V' - bound {fmt(summ['max_excess_over_eq31_bound_1_s3'], 4)} "
+        f"{fmt(summ['last_time_used_s'], 3)} s) the median relative gap between the recorded V_s' (central "
+        f"difference) and eq. 21's is {fmt(gap, 3)}; max V' - bound {fmt(summ['max_excess_over_eq31_bound_1_s3'], 4)} "
         f"1/s^3; share of exceedances with a positive cross term {fmt(coinc, 3)}; the cross term "
         "s^2 xi xi'/(1 - xi^2)^2 that eq. 20 leaves (eq. 27's last term cancels it) is positive at "
         f"{fmt(100 * np.array(summ['fraction_cross_term_positive']), 1)} % of the samples. BSMC's own V (eqs. 30-34, "

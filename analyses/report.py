@@ -181,7 +181,7 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
     doc = (
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Scorbot toolkit: what the paper's "
         f"claims come to</title><style>{CSS}</style></head><body>"
-        f"<h1>Han, Cheong &amp; Lee (2013) on a simulated Scorbot: what holds</h1>"
+        f"<h1>Han, Cheong &amp; Lee (2013) on a simulated Scorbot: what the numbers decide</h1>"
         "<p class='src'>S. I. Han, J. Y. Cheong, J. M. Lee, Barrier Lyapunov function-based sliding mode control "
         "for guaranteed tracking performance of robot manipulator, Math. Probl. Eng. 2013, 978241 "
         f"(doi:10.1155/2013/978241). Scorbot toolkit {__version__}; SI units throughout.</p>"

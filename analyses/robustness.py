@@ -83,14 +83,14 @@ def _leaves(table) -> np.ndarray:
     return ~np.asarray(table.column("completed")) | (xi >= 1.0)
 
 
-def run(out="results/robustness", full=False, workers=None) -> dict:
+def run(out="results/robustness", full=False, workers=None, draws: int | None = None, duration: float = 10.0) -> dict:
+    """The maps into ``out``; draws: draws per point on every axis (default DRAWS); duration [s]."""
     out = Path(out)
-    duration = 10.0
     M_n = nominal_M_n()
     maps, rows = {}, []
     pooled = {law: [0, 0] for law in LAWS}
     for k_axis, (axis, (key, values, unit, label, nom, mismatch)) in enumerate(AXES.items()):
-        runs = DRAWS[mismatch][1 if full else 0]
+        runs = draws or DRAWS[mismatch][1 if full else 0]
         grid = {"controller.name": list(LAWS), key: values}
         extra = {"controller.M_n": str(M_n)}
         if axis == "disturbance":
@@ -231,9 +231,13 @@ def main(argv=None) -> int:
         "--full", action="store_true", help="1000/500 draws per point (default 100/50); 10 s runs either way"
     )
     p.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+    p.add_argument("--draws", type=int, help="draws per point on every axis (a short check; default 100/50)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s] (default 10)")
     args = p.parse_args(argv)
     try:
-        maps = run(args.out, args.full, args.workers)
+        if args.draws is not None and args.draws < 1:
+            raise ToolkitError(f"--draws must be at least 1, got {args.draws}")
+        maps = run(args.out, args.full, args.workers, args.draws, args.duration)
     except ToolkitError as exc:
         print(f"robustness: error: {exc}", file=sys.stderr)
         return 2

@@ -111,3 +111,41 @@ def test_csv_tables_parse_with_the_header_width(tmp_path):
         rows = list(csv.reader(f))
     assert all(len(r) == len(rows[0]) for r in rows), [len(r) for r in rows]
     assert any(r[1] == "printed C dq, eq. 40" for r in rows)
+
+
+import falsify as falsify_script  # noqa: E402
+import robustness  # noqa: E402
+
+from toolkit.controllers._adaptive import nominal_inertia  # noqa: E402
+from toolkit.runner import load_robot  # noqa: E402
+from toolkit.scenario import paper_scenario  # noqa: E402
+
+
+def test_robustness_maps_pin_the_controller_model_and_count(tmp_path):
+    out = tmp_path / "rob"
+    assert robustness.main(["--out", str(out), "--draws", "2", "--duration", "0.3", "--workers", "1"]) == 0
+    maps = json.loads((out / "maps.json").read_text())
+    M_n = nominal_inertia(load_robot(paper_scenario("bsmc")))[0]
+    assert maps["controller_M_n_kg_m2"] == pytest.approx(M_n.tolist(), rel=1e-12), "M_n not the nominal model's"
+    m2 = maps["mass_forearm"]
+    assert m2["mismatch"] and m2["values"][0] == pytest.approx(0.7 * 3.59, abs=1e-9)
+    for law in robustness.LAWS:
+        for fr in m2[law]["leave"]:
+            assert fr["n"] == 2 and 0 <= fr["k"] <= 2 and fr["ci"][0] <= fr["p"] <= fr["ci"][1], fr
+    assert maps["nominal"]["bsmc"]["n"] == 3 * 2, "the nominal points of the three mismatch axes are pooled"
+    # the stored run's scenario carries the pinned M_n while its plant's forearm mass is 0.7 x Table 1
+    from toolkit.study import read_store
+
+    st, _, table = read_store(out / "mass_forearm")
+    sc = st.scenario(int(table.column("run").to_pylist()[0]))
+    assert [p.value for p in sc.controller.M_n] == pytest.approx(M_n.tolist(), rel=1e-12)
+
+
+def test_falsify_stores_a_replayable_worst_case(tmp_path):
+    out = tmp_path / "fals"
+    assert falsify_script.main(["--out", str(out), "--budget", "12", "--claim", "bsmc-every-start-search"]) == 0
+    d = json.loads((out / "bsmc-every-start-search" / "search.json").read_text())
+    assert d["runs"] == 12 and len(d["points"]) == 12, d["runs"]
+    rep = json.loads((out / "bsmc-every-start-search" / "replay.json").read_text())
+    assert abs(rep["max_abs_xi_replay"] - rep["max_abs_xi_search"]) <= 1e-9 * max(1.0, rep["max_abs_xi_search"])
+    assert (out / "bsmc-every-start-search" / "worst.npz").is_file()
