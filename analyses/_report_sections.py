@@ -62,7 +62,7 @@ PAPER_FIGURES = (
 
 METRIC_HEADERS = {  # metrics.json key -> (header with unit, scale)
     "max_abs_xi": ("max |ξ| [-]", 1.0),
-    "violation_fraction": ("time outside the funnel [%]", 100.0),
+    "violation_fraction": ("samples outside the funnel, k/n = share [95 % Wilson]", 1.0),
     "first_violation_time": ("first exit [s]", 1.0),
     "rms_error": ("RMS e over {win} [mrad]", 1e3),
     "rms_error_2_10": ("RMS e over 2–10 s [mrad]", 1e3),
@@ -72,8 +72,11 @@ METRIC_HEADERS = {  # metrics.json key -> (header with unit, scale)
     "final_sigma_hat": ("final σ̂ [rad/s²]", 1.0),
     "chatter_tv_u": ("total variation of u over {win} [N m]", 1.0),
     "chatter_hf_rms_u": ("high-frequency RMS of u [N m]", 1.0),
-    "chatter_jump_fraction": ("steps with a jump of u [%]", 100.0),
+    "chatter_jump_fraction": ("steps over {win} with |Δu| > 1 N m, k/n = share [95 % Wilson]", 1.0),
 }
+
+
+COUNTED = ("violation_fraction", "chatter_jump_fraction")  # shares shown with their count and interval
 
 
 def _header(key: str, unit: str) -> str:
@@ -111,6 +114,21 @@ def _our_ranges(anchor: str, stem: str, records: dict) -> str:
     return ""
 
 
+def _counted(key: str, value, rec) -> str:
+    """A share of samples or steps as k/n = p [95 % Wilson] (n from the run's record)."""
+    from toolkit.metrics import rms_window
+    from toolkit.stats import fraction
+
+    if value is None or rec is None:
+        return _fmt(value)
+    if key == "violation_fraction":
+        n = len(rec.t)
+    else:
+        lo, hi = rms_window(rec)
+        n = max(int(((rec.t[: len(rec.u)] >= lo - 1e-12) & (rec.t[: len(rec.u)] <= hi + 1e-12)).sum()) - 1, 0)
+    return _esc(fraction(round(value * n), n).text())
+
+
 def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[dict]) -> str:
     roles = claims_mod.run_roles(metrics, records)
     label = {r: lab for law in roles.values() for r, lab in law.items()}
@@ -132,7 +150,10 @@ def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[
                     f"<b>{_esc(run)}</b><br><span class='src'>{_esc(label.get(run, run))}</span>",
                     _esc(metrics["joints"][i]),
                 ]
-                + [_fmt(j.get(k), s) for k, s in zip(keys, scales, strict=True)]
+                + [
+                    _counted(k, j.get(k), records.get(run)) if k in COUNTED else _fmt(j.get(k), s)
+                    for k, s in zip(keys, scales, strict=True)
+                ]
                 + [f'<span class="{"pass" if inside else "fail"}">{"yes" if inside else "no"}</span>']
             )
     by_key = {c["key"]: c for c in claims}
@@ -141,7 +162,9 @@ def reproduction_section(page: Page, metrics: dict, records: dict, claims: list[
         "<p>The paper's experiment (Section 4): q_d = 0.1 sin(2.5132 t) rad, q(0) = (−0.05, 0.05) rad, funnel of "
         "eq. 41, 1 kHz. Runs of the same law under another reading of the paper are listed apart (e.g. "
         "<i>bsmc_consistent</i>: BSMC with the Lyapunov-consistent reading of eqs. 27–28, PAPER.md §7). "
-        "Every parameter of every run is in <a href='#parameters'>Parameters</a>.</p>",
+        "Every parameter of every run is in <a href='#parameters'>Parameters</a>. A share of samples or steps is "
+        "shown as k/n = share [95 % Wilson interval]; the interval treats the samples as independent draws, which "
+        "successive samples of one run are not, so it understates the uncertainty of a time share.</p>",
         '<div class="wide">' + _table(header, rows, numeric=set(range(2, 2 + len(keys)))) + "</div>",
         "<details><summary>what each column measures (metrics.json's units)</summary><ul>"
         + "".join(f"<li><code>{_esc(k)}</code>: {_esc(v)}</li>" for k, v in metrics.get("units", {}).items())
