@@ -9,6 +9,8 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
   forms, objective (2), LuGre stick-slip, BSMC's bursts, the log-type BLF of Remark 1;
 * ``audit_hypotheses``: plant hypotheses (a) printed, (b) horizontal, (c) gravity compensated
   outside, (d) motor side, against Figs. 3-6; the FTSMC droop;
+* ``audit_calibrate``: the figure fits calibrated: each hypothesis' free parameters (adaptation
+  gain scales, a gear ratio) searched within declared ranges for the best fit of Figs. 3-6;
 * ``audit_gains``: the gain readings of Section 4, the SMC/FTSMC gain rules, varsigma chosen by a
   stated criterion;
 * ``audit_chatter``: three chattering measures, the "less chattering" claim per measure;
@@ -35,6 +37,7 @@ import argparse
 import sys
 from pathlib import Path
 
+import audit_calibrate
 import audit_chatter
 import audit_gains
 import audit_hypotheses
@@ -49,6 +52,7 @@ from toolkit.io import write_csv, write_json, write_text
 MODULES = {
     "audit_paper": audit_paper,
     "audit_hypotheses": audit_hypotheses,
+    "audit_calibrate": audit_calibrate,
     "audit_gains": audit_gains,
     "audit_chatter": audit_chatter,
     "audit_theory": audit_theory,

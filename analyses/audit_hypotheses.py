@@ -32,10 +32,12 @@ HYPOTHESES = {
     "c gravity compensated outside": ("plant.gravity_compensation=true",),
 }
 
-# Figure: (what, [(run, joint, quantity, (lo, hi))]); quantities of _measure
+# Figure: [(run, joint, quantity, (lo, hi))]: every curve the figure draws (q_d and +-rho too); quantities of _measure
 FIGURES = {
-    "Fig. 3 (a, b)": [(r, j, "q", (-0.15, 0.15)) for r in ("smc", "ftsmc") for j in (0, 1)],
-    "Fig. 4 (c, d)": [(r, j, "e", (-0.25, 0.25)) for r in ("smc", "ftsmc", "bsmc") for j in (0, 1)],
+    "Fig. 3 (a, b)": [(r, j, "q", (-0.15, 0.15)) for r in ("smc", "ftsmc") for j in (0, 1)]
+    + [("smc", j, "q_d", (-0.15, 0.15)) for j in (0, 1)],
+    "Fig. 4 (c, d)": [(r, j, "e", (-0.25, 0.25)) for r in ("smc", "ftsmc", "bsmc") for j in (0, 1)]
+    + [("bsmc", j, "rho", (-0.25, 0.25)) for j in (0, 1)],
     "Fig. 5 (b)": [("bsmc", j, "W", (0.0, 2.0)) for j in (0, 1)],
     "Fig. 5 (c)": [("bsmc", j, "sigma", (0.0, 1.0)) for j in (0, 1)],
     "Fig. 6 (a)": [(r, 0, "u", (-2.0, 3.0)) for r in ("smc", "ftsmc")],
@@ -69,6 +71,8 @@ def _measure(rec) -> dict:
             (float(rec.u[wu, j].min()), float(rec.u[wu, j].max())) if wu.any() else (np.nan, np.nan) for j in range(2)
         ],
         "u_whole": [(float(rec.u[:, j].min()), float(rec.u[:, j].max())) for j in range(2)],
+        "q_d": [(float(rec.q_des[:, j].min()), float(rec.q_des[:, j].max())) for j in range(2)],
+        "rho": [(-float(r), float(r)) for r in _rho(rec).max(axis=0)],
         "rms_e": np.sqrt(np.mean(e[w] ** 2, axis=0)).tolist(),
         "mean_e": e[w].mean(axis=0).tolist(),
         "complete": rec.complete,

@@ -144,11 +144,27 @@ for _fig in FIGURES:
         f"{_fig}'s printed axes hold the simulated curves",
         _fig,
         "for every curve of the figure",
-        f"{PAPER_RUN}; inputs over t >= 2 s, the rest over the whole run; best parameters of each hypothesis' "
-        "family where calibrated",
+        f"{PAPER_RUN}, the toolkit's choices for what the paper leaves open (no parameter fitted); inputs over "
+        "t >= 2 s, the rest over the whole run",
         "audit/figure_fit_summary.csv (worst ratio measured extent / printed axis)",
         Across("cases", "plant hypothesis", Bound("ratio", "<=", 1.0, "worst extent / axis")),
         _cases(a={"ratio": 20.0}, b={"ratio": 0.8}),
+    )
+for _fig in (*FIGURES[:4], "Fig. 6 (a-c)"):
+    _claim(
+        "calibrated-fit-" + _fig.lower().replace(" ", "").replace("(", "").replace(")", "").replace(",", ""),
+        f"Some parameters of each plant hypothesis' family put {_fig}'s curves on its printed axes (every curve "
+        "inside, the widest filling at least half)",
+        _fig,
+        "for some parameters: eta_f, eta_sigma scales 0.01-10 (log), one gear ratio N 1-100 on the inputs",
+        f"{PAPER_RUN}; inputs over t >= 0.2 T (2 s of 10 s), the rest over the whole run; each plant hypothesis",
+        "audit/figure_calibration_search.csv (audit_calibrate: differential evolution, the declared budget)",
+        Across(
+            "cases",
+            "plant hypothesis",
+            Bound("badness", "<=", 1.0, "least badness max(worst ratio, 0.5 / worst ratio) found"),
+        ),
+        _cases(a={"badness": 8.0}, b={"badness": 0.9}),
     )
 _claim(
     "fit-fig6-gear",
