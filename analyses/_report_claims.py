@@ -43,6 +43,11 @@ def _finding(key: str, numbers: dict, section: str, source: str, where: str | No
     return f
 
 
+def decide_claim(key: str, numbers: dict) -> dict:
+    """A registry claim decided on ``numbers`` (as a finding dict)."""
+    return decide_key(key, numbers).as_dict()
+
+
 def run_roles(metrics: dict, records: dict) -> dict:
     """{controller name: {run name: reading label}} from the records' meta (the metrics' names as
     fallback): which runs are the same law under another reading or form."""

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 import _report_claims as claims_mod
-from _report_html import Page, _esc, _fmt, _json, _prov, _table, _value
+from _report_html import Page, _badge, _esc, _fmt, _json, _prov, _table, _value
 
 EQUAL_RTOL = 1e-9  # model check: an "equal" row passes when max relative error <= this (choice)
 
@@ -82,55 +82,60 @@ def parameters_section(page: Page, records: dict) -> str:
     )
 
 
+def _margin(max_rel: float, tol: float, expect: str) -> float:
+    """Robustness of a model-check row [1]: > 0 where the row meets its tolerance (relative error at
+    most tol for a row that must agree, at least tol for one that must differ), scaled by tol."""
+    return (tol - max_rel) / tol if expect == "equal" else (max_rel - tol) / tol
+
+
 def model_check_section(page: Page) -> str:
     d = _json(page.results / "model_check" / "consistency.json")
     if not d:
         return ""
-    rows = []
+    rows, points = [], []
     for r in d["rows"]:
         tol = r.get("tolerance")
-        if r["expect"] == "equal":
-            tol = EQUAL_RTOL if tol is None else tol
-            ok, crit = r["max_rel"] <= tol, f"≤ {tol:g}"
-        else:
-            tol = DIFFER_RTOL if tol is None else tol
-            ok, crit = r["max_rel"] >= tol, f"≥ {tol:g} (must differ)"
+        expect = r["expect"]
+        tol = (EQUAL_RTOL if expect == "equal" else DIFFER_RTOL) if tol is None else tol
+        crit = f"≤ {tol:g}" if expect == "equal" else f"≥ {tol:g} (must differ)"
+        m = _margin(r["max_rel"], tol, expect)
+        points.append({"point": f"{r['quantity']} vs {r['reference']}", "robustness": m})
         rows.append(
-            [
-                _esc(r["quantity"]),
-                _esc(r["reference"]),
-                _esc(r["unit"]),
-                _fmt(r["max_abs"]),
-                _fmt(r["max_rel"]),
-                crit,
-                f'<span class="{"pass" if ok else "fail"}">{"pass" if ok else "FAIL"}</span>',
-            ]
+            [_esc(r["quantity"]), _esc(r["reference"]), _esc(r["unit"]), _fmt(r["max_abs"]), _fmt(r["max_rel"])]
+            + [crit, f'<span class="{"pass" if m > 0 else "fail"}">{_fmt(m)}</span>']
         )
     sk = d.get("skew_residual", {})
     for name, expect in (("pinocchio", "equal"), ("printed", "differ")):
         if sk.get(name) is None:
             continue
-        ok = sk[name] <= claims_mod.SKEW_TOL if expect == "equal" else sk[name] > claims_mod.SKEW_TOL
+        tol = claims_mod.SKEW_TOL
+        m = (tol - sk[name]) / tol if expect == "equal" else (sk[name] - tol) / tol
+        points.append({"point": f"skew residual, {name} C", "robustness": m})
         rows.append(
-            [
-                f"skew residual max |N + Nᵀ|, N = Ṁ − 2C ({name} C)",
-                "0 (skew-symmetric)",
-                "kg m²/s",
-                _fmt(sk[name]),
-                "–",
-                f"≤ {claims_mod.SKEW_TOL:g}" if expect == "equal" else f"> {claims_mod.SKEW_TOL:g} (must differ)",
-                f'<span class="{"pass" if ok else "fail"}">{"pass" if ok else "FAIL"}</span>',
-            ]
+            [f"skew residual max |N + Nᵀ|, N = Ṁ − 2C ({name} C)", "0 (skew-symmetric)", "kg m²/s", _fmt(sk[name]), "–"]
+            + [f"≤ {tol:g}" if expect == "equal" else f"> {tol:g} (must differ)"]
+            + [f'<span class="{"pass" if m > 0 else "fail"}">{_fmt(m)}</span>']
         )
+    f = claims_mod.decide_claim("model-check", {"points": points})
     return (
         f'<section id="model-check"><h2>Model check ({d["n_states"]} random states, closed form '
         f"{_esc(d.get('closed_form', ''))})</h2><p>{_esc(d.get('error_definition', ''))}. Tolerances: the report's "
         f"choice (float64 round-off over the sample: relative {EQUAL_RTOL:g} for rows that must agree; "
-        f"{DIFFER_RTOL:g} for rows that must differ), unless the file gives one.</p>"
+        f"{DIFFER_RTOL:g} for rows that must differ), unless the file gives one. Margin: (tolerance − error) / "
+        "tolerance for a row that must agree, (error − tolerance) / tolerance for one that must differ (> 0: met).</p>"
+        f"<p>{_badge(f['verdict'])} {_esc(f['claim'])}: {_esc(f['number'])}</p>"
         + _table(
-            ["quantity", "reference", "unit", "max |error| [unit]", "max relative error [-]", "tolerance", "result"],
+            [
+                "quantity",
+                "reference",
+                "unit",
+                "max |error| [unit]",
+                "max relative error [-]",
+                "tolerance",
+                "margin [-]",
+            ],
             rows,
-            numeric={3, 4},
+            numeric={3, 4, 6},
         )
         + page.sources("model_check/consistency.csv", "model_check/consistency.json")
         + page.figure("model_check/model_check", "error distributions; printed minus Christoffel C over q2")

@@ -364,3 +364,14 @@ _claim(
     Flag("ok", "label uses eq. 35"),
     {"ok": True},
 )
+
+_claim(
+    "model-check",
+    "Pinocchio's M, C q', G equal the closed form (eq. 40) and its own identities, and the printed C differs",
+    "eq. 40, Section 2",
+    "at every sampled state, for every row of the check",
+    "random states of the bundled model (analyses/model_check.py)",
+    "model_check/consistency.json; each row's margin to its tolerance (analyses/_report_data.py)",
+    Every("points", "rows of the model check", "the check's rows"),
+    {"points": [{"point": "M vs eq. 40", "robustness": 0.9}]},
+)
