@@ -9,7 +9,8 @@ from audit_common import Context, fmt, item
 from audit_hypotheses import hypothesis_runs
 
 from toolkit.io import write_csv
-from toolkit.metrics import HF_WINDOW, JUMP_THRESHOLD, run_metrics
+from toolkit.metrics import HF_WINDOW, JUMP_THRESHOLD, rms_window, run_metrics
+from toolkit.stats import fraction
 
 MEASURES = ("chatter_tv_u", "chatter_hf_rms_u", "chatter_jump_fraction")
 UNITS = {"chatter_tv_u": "N m", "chatter_hf_rms_u": "N m", "chatter_jump_fraction": "1"}
@@ -23,12 +24,16 @@ def item_chattering(ctx: Context) -> dict:
         for name, rec in rr.items():
             m = run_metrics(rec)
             table[h][name] = {k: [x[k] for x in m] for k in MEASURES}
+            lo, hi = rms_window(rec)
+            tu = rec.t[: len(rec.u)]
+            n = max(int(((tu >= lo - 1e-12) & (tu <= hi + 1e-12)).sum()) - 1, 0)  # steps of du in the window
             for j in range(2):
-                rows.append([h, name, j + 1, rec.complete, *[m[j][k] for k in MEASURES]])
+                fr = fraction(round(m[j]["chatter_jump_fraction"] * n), n)
+                rows.append([h, name, j + 1, rec.complete, *[m[j][k] for k in MEASURES], fr.k, fr.n, fr.lo, fr.hi])
     write_csv(
         ctx.out / "chattering.csv",
         ["hypothesis", "run", "joint", "complete", "tv_u_2_10s_N_m", f"hf_rms_u_{HF_WINDOW}ms_2_10s_N_m"]
-        + [f"jump_fraction_du_gt_{JUMP_THRESHOLD:g}_N_m_2_10s"],
+        + [f"jump_fraction_du_gt_{JUMP_THRESHOLD:g}_N_m_2_10s", "jump_steps_k", "steps_n", "jump_ci_lo", "jump_ci_hi"],
         rows,
     )
     cases = {
