@@ -1,6 +1,7 @@
 """Smoke tests of the analysis scripts on a short sample: they run and write what they promise."""
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -100,6 +101,17 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
     g = next(i for i in items if i["item"].startswith("10.2"))
     assert abs(g["measured"]["G1_at_q0_N_m"] - 60.6) < 0.05
     assert (out / "varsigma.png").is_file()
+    # every item decides registry claims; the page decides them again and shows a verdict for each
+    from toolkit.claims_registry import REGISTRY
+
+    keys = [c["key"] for i in items for c in i["claims"]]
+    assert keys and all(k in REGISTRY for k in keys), [k for k in keys if k not in REGISTRY]
+    import report
+
+    assert report.main(["--results", str(tmp_path)]) == 0
+    page = (tmp_path / "index.html").read_text()
+    shown = re.findall(r'<span class="verdict (\w+)">', page)
+    assert len(shown) >= len(set(keys)), f"{len(shown)} verdicts on the page for {len(set(keys))} claims"
 
 
 def test_csv_tables_parse_with_the_header_width(tmp_path):
