@@ -25,3 +25,18 @@ def test_random_search_budget_and_first_counterexample():
     k = res.first_counterexample
     bad = np.nonzero(res.r <= 0)[0]
     assert (k is None and len(bad) == 0) or (k == bad[0] + 1 and np.all(res.r[: k - 1] > 0)), (k, res.r[:10])
+
+
+def test_cli_falsify_stores_and_decides(tmp_path, capsys):
+    import json
+
+    from toolkit.cli import main
+
+    assert main(["falsify", "bsmc-every-start-search", "--budget", "8", "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["runs"] == 8 and out["verdict"] in ("holds", "does not hold"), out
+    bad = out["runs_to_first_counterexample"]
+    assert (out["verdict"] == "does not hold") == (bad is not None), "the verdict follows the counterexamples"
+    sc = (tmp_path / "bsmc-every-start-search" / "worst.json").read_text()
+    assert abs(falsify.replay(sc) - out["replay_max_abs_xi"]) <= 1e-12, "worst.json does not replay"
+    assert main(["falsify", "bsmc-every-start-search", "--budget", "0", "--out", str(tmp_path)]) == 2

@@ -214,6 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .commands_study import add_study_parser
 
     add_study_parser(sub, _Parser)
+    from .commands_claims import add_claims_parser
+
+    add_claims_parser(sub, _Parser)
     return p
 
 

@@ -20,7 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Dim", "Problem", "PROBLEMS", "Result", "robustness", "search", "random_search", "replay"]
+__all__ = ["Dim", "Problem", "PROBLEMS", "Result", "robustness", "search", "random_search", "replay", "falsify"]
+
+REPLAY_TOL = 1e-9  # 1: a stored worst case must replay to the same max |xi| within this (relative, floor 1)
 
 
 @dataclass(frozen=True)
@@ -228,3 +230,37 @@ def replay(scenario_json: str) -> float:
 
     row = run_scenarios([Scenario.from_json(scenario_json)])[0]
     return float(max(np.inf if v is None else v for v in row[4]["max_abs_xi"]))
+
+
+def falsify(key: str, out, budget: int = 200, seed: int = 0) -> dict:
+    """Search claim ``key``'s worst case (:func:`search`) and store it in ``out/key/``: search.json
+    (every point and its robustness, in order; runs to the first counterexample), worst.json (the
+    worst case as a scenario), worst.npz (its record, batch engine), replay.json (worst.json run
+    again: the same max |ξ| within REPLAY_TOL, else an error). Returns search.json's content."""
+    from pathlib import Path
+
+    from .errors import InputError, ToolkitError
+    from .io import write_json, write_text
+    from .runner import run as run_scenario
+
+    probs = problems()
+    if key not in probs:
+        raise InputError(f"no search for claim {key!r}; searchable: {', '.join(probs)}")
+    if budget < 1:
+        raise InputError(f"the budget must be at least 1 run, got {budget}")
+    p = probs[key]
+    res = search(p, budget=budget, seed=seed)
+    sc = p.scenario(res.points[res.worst])
+    text = sc.to_json()
+    folder = Path(out) / key
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text(folder / "worst.json", text)
+    run_scenario(sc, engine="kernels").save(folder / "worst.npz")
+    again = replay(text)
+    found = 1.0 - float(res.r[res.worst])
+    write_json(folder / "replay.json", {"max_abs_xi_search": found, "max_abs_xi_replay": again, "tol": REPLAY_TOL})
+    if not abs(again - found) <= REPLAY_TOL * max(1.0, abs(found)):
+        raise ToolkitError(f"{key}: the worst case replays to max |xi| {again}, the search found {found}")
+    d = res.as_dict() | {"worst_scenario": f"falsify/{key}/worst.json", "replay_max_abs_xi": again}
+    write_json(folder / "search.json", d)
+    return d
