@@ -21,6 +21,7 @@ import numpy as np
 from toolkit.claims import FAILS, HOLDS, UNDECIDED
 from toolkit.claims import verdict_class as _vclass
 from toolkit.claims_registry import REGISTRY, SKEW_TOL, decide_key
+from toolkit.stats import fraction
 
 __all__ = ["VERDICTS", "SKEW_TOL", "verdict_class", "reproduction_claims", "audit_claims", "robustness_claims"]
 
@@ -161,6 +162,15 @@ def robustness_claims(maps: dict, src: str = "robustness/maps.json") -> list[dic
                     cases[f"{m['label']} = {v:g}"] = {"draws": {"k": fr["k"], "n": fr["n"]}}
         if cases:
             out.append(_finding(f"{law}-mismatch", {"cases": cases}, "study-robustness", src))
+            nom = fraction(draws["k"], draws["n"])
+            gaps = {}
+            for c, d in cases.items():
+                f = fraction(d["draws"]["k"], d["draws"]["n"])
+                gaps[c] = max(f.lo - nom.hi, nom.lo - f.hi)
+            where = max(gaps, key=gaps.get)
+            out.append(
+                _finding(f"{law}-mismatch-matters", {"gap": gaps[where], "where": where}, "study-robustness", src)
+            )
     return out
 
 

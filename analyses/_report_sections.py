@@ -308,3 +308,39 @@ def audit_section(page: Page, audit: dict, claims: list[dict]) -> str:
         fig = page.figure(stem, f"max |ξ| against ς ({stem}.svg)")
         parts.append(f'<div class="figrow" id="varsigma">{fig}<div class="note">{note}</div></div>')
     return "\n".join(parts) + "</section>"
+
+
+def robustness_table(maps: dict, claims: list[dict]) -> str:
+    """P(leave the funnel) per law and point of every map, as k/n = p [95 % Wilson], the nominal
+    points pooled, and the robustness claims' verdicts (the maps of analyses/robustness.py)."""
+    from toolkit.stats import fraction
+
+    laws = [k for k in ("smc", "ftsmc", "bsmc", "logblf") if any(k in m for m in maps.values() if isinstance(m, dict))]
+    rows = []
+    for m in maps.values():
+        if not (isinstance(m, dict) and "values" in m):
+            continue
+        for k, v in enumerate(m["values"]):
+            cells = [fraction(m[law]["leave"][k]["k"], m[law]["leave"][k]["n"]).text() for law in laws if law in m]
+            mark = " (nominal)" if v == m.get("nominal_value") else ""
+            kind = "mismatch" if m.get("mismatch") else "operating condition"
+            rows.append([_esc(f"{m['label']} = {v:g} {m['unit']}{mark}"), _esc(kind)] + [_esc(c) for c in cells])
+    pooled = maps.get("nominal", {})
+    rows.append(
+        ["<b>nominal, pooled over the mismatch axes</b>", ""]
+        + [_esc(fraction(pooled[law]["k"], pooled[law]["n"]).text()) if law in pooled else "–" for law in laws]
+    )
+    verdicts = "".join(
+        f"<p>{_badge(c['verdict'])} {_esc(c['claim'])}: {_esc(c['number'][:400])}</p>"
+        for c in claims
+        if c.get("source", "").startswith("robustness")
+    )
+    M_n = maps.get("controller_M_n_kg_m2")
+    return (
+        f"<p>P(leave the funnel) = k/n [95 % Wilson] per point; controller M_n pinned at {_esc(M_n)} kg m² (the "
+        "nominal model's M_ii(q = 0)), so a mass axis is a plant-model mismatch; e(0) uniform inside 0.95 ρ(0).</p>"
+        + '<div class="wide">'
+        + _table(["point", "axis kind", *[f"P(leave) {law}" for law in laws]], rows)
+        + "</div>"
+        + verdicts
+    )

@@ -162,7 +162,10 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
     for folder in extra:  # studies and any other analysis output added later: drawn from their files
         anchor = "study-" + claims_mod.slug(folder.name)
         kind = "Study" if folder.name.startswith(("robustness", "study", "studies")) else "More results"
-        sections.append((anchor, folder.name, data_mod.folder_section(page, folder, f"{kind}: {folder.name}", anchor)))
+        body = data_mod.folder_section(page, folder, f"{kind}: {folder.name}", anchor)
+        if folder.name == "robustness" and maps and body:  # the maps' probabilities first, with their intervals
+            body = body.replace("</h2>", "</h2>" + sections_mod.robustness_table(maps, claims), 1)
+        sections.append((anchor, folder.name, body))
     sections += [
         ("bench", "Benchmarks", data_mod.bench_section(page)),
         ("files", "Files", data_mod.files_section(page)),

@@ -92,6 +92,17 @@ for _law, _name in (("bsmc", "BSMC"), ("logblf", "The log-type BLF (Remark 1)"))
         {"draws": {"k": 0, "n": 200}},
     )
     _claim(
+        f"{_law}-mismatch-matters",
+        f"{_name}'s P(leave) changes along the plant-model mismatch axes",
+        "toolkit finding",
+        "at some mismatch point: its 95 % interval disjoint from the nominal's (pooled)",
+        "plant link masses x0.7-1.3 and friction x0.5-2, controller at the nominal model M_n (pinned)",
+        "robustness/maps.json (axes mass_upper, mass_forearm, friction; nominal pooled)",
+        Bound("gap", ">", 0.0, "largest gap between a point's interval and the nominal's", why="> 0: disjoint"),
+        {"gap": 0.05},
+        show=(("where", "at", ""),),
+    )
+    _claim(
         f"{_law}-mismatch",
         f"{_name} leaves the funnel from at most {P_TOL:.0%} of the starts under plant-model mismatch",
         "toolkit finding (the paper claims robustness to uncertainty, Section 3)",

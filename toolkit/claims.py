@@ -84,6 +84,8 @@ def g(x, digits: int = 3) -> str:
         return "–"
     if isinstance(x, bool):
         return "yes" if x else "no"
+    if isinstance(x, str):
+        return x
     if isinstance(x, (list, tuple)):
         return " / ".join(g(v, digits) for v in x)
     x = float(x)
@@ -153,7 +155,7 @@ class Bound:
 
     def text(self) -> str:
         thr = g(self.threshold * self.scale)
-        return f"{self.label} ({self.agg} over joints) {_SYM[self.op]} {thr} {self.unit}".strip()
+        return f"{self.label} {_SYM[self.op]} {thr} {self.unit} (a list: its {self.agg})".strip()
 
 
 @dataclass(frozen=True)
