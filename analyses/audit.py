@@ -1,5 +1,6 @@
-"""Audit of the paper (toolkit/PAPER.md §10, issue 12 and earlier findings): each item a function of the
-audit context that returns its verdict, computed from the numbers beside it. Reads the
+"""Audit of the paper (toolkit/PAPER.md §10 and earlier findings): each item a function of the audit
+context that returns its numbers and the registry claims they decide (toolkit.claims_registry);
+the verdicts and sentences are computed by toolkit.claims. Reads the
 reproduction's run records (run ``reproduce_paper.py`` first; they are made here if missing) and
 runs only the variants it needs (cached, so that items share runs).
 
@@ -19,8 +20,11 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
 * ``audit_readings``: eq. 41's clauses, equation numbering, provenance, figure files, the
   readings section (toolkit/PAPER.md §13).
 
-Writes ``results/audit/``: audit.json (every item: claim, measured, verdict), audit.csv (item,
-claim, verdict), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
+Writes ``results/audit/``: audit.json (every item: what it checks, measured, the registry claims
+it decides with their evidence numbers, and the computed sentences), audit.csv (item, claim,
+sentences), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
+figure_calibration.csv (Fig. 6's gear ratio), figure_calibration_search.csv (every hypothesis'
+family searched),
 gain_readings.csv, varsigma.csv/json (+ varsigma.png/svg), chattering.csv, network_fit.csv,
 theory_known_model.json, READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and
 corrections"). The variant runs (about 30) last ``--duration`` (default the paper's 10 s; about
