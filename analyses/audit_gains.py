@@ -1,5 +1,5 @@
 """The gain readings of Section 4 side by side, the SMC/FTSMC gain rules, and the boundary layer
-varsigma of eq. 27 chosen by a stated criterion (issue 12).
+varsigma of eq. 27 chosen by a stated criterion.
 
 Readings of the garbled list "c11 = 70, c12 = 2, c21 = 50, c22 = 2" (c: surface slope of eq. 9,
 k: gain of the -k rho s term of eq. 27, per joint):

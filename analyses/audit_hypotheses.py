@@ -1,4 +1,4 @@
-"""Plant hypotheses against the paper's Figs. 3-6 (issue 12), and the FTSMC droop.
+"""Plant hypotheses against the paper's Figs. 3-6, and the FTSMC droop.
 
 Hypotheses (each run with every law: smc, ftsmc, bsmc in both readings, logblf):
 

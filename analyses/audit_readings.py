@@ -1,4 +1,4 @@
-"""Every reading stated (issue 12): eq. 41's clauses on the sign of e(0), the equation numbering
+"""Every reading stated: eq. 41's clauses on the sign of e(0), the equation numbering
 of the comparison laws, provenance of q'(0), z(0) and F_d in the records, the figure files, and
 the section of toolkit/PAPER.md that lists every reading and correction (§13)."""
 

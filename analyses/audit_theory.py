@@ -1,4 +1,4 @@
-"""The theory along the runs (issue 12): V of eq. 24 with the known model against the bound of
+"""The theory along the runs: V of eq. 24 with the known model against the bound of
 eqs. 30-34, eq. 32 for Section 4's gains, and the network's best weights W* for F_Lambda along
 the reference with their residual (eqs. 13-15), against the adapted W^."""
 
