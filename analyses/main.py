@@ -28,7 +28,7 @@ STEPS = [
     ("audit of the paper (reads the reproduction's records)", lambda: audit.main([])),
     (
         "robustness maps, controller at the nominal model (10 s runs, 100 draws per mismatch point, 50 on period "
-        "and disturbance; 10x more: analyses/robustness.py --full, about 9 min)",
+        "and disturbance; 10x more: analyses/robustness.py --full, 440 s measured)",
         lambda: robustness.main([]),
     ),
     (

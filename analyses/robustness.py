@@ -18,8 +18,8 @@ already in its store is not run again (delete the folder to rerun). Writes ``--o
 
     python analyses/robustness.py          # make run: 100 draws per mismatch point, 50 on period and
                                            # disturbance, 10 s runs: 8 060 runs, 54 s measured on 2 cores
-    python analyses/robustness.py --full   # 1000 / 500 draws: 80 060 runs, about 9 min on 2 cores
-                                           # (10x the measured 54 s; not measured itself)
+    python analyses/robustness.py --full   # 1000 / 500 draws: 80 060 runs, 440 s measured on 2 cores
+                                           # shared with other jobs (load average about 5)
 """
 
 from __future__ import annotations
