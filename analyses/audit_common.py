@@ -41,10 +41,9 @@ class Run:
 
 
 def _simulate(sc, robot) -> Run:
-    b = build(sc, robot)
-    rec = run_built(b)
-    ad = getattr(b.controller, "adaptive", None)
-    return Run(rec, None if ad is None else ad.state.W.copy())
+    rec = run_built(build(sc, robot))
+    est = rec.meta["controller"].get("final_estimates")
+    return Run(rec, None if est is None else np.array(est["W_hat"]))
 
 
 def _worker(sc_json: str) -> Run:

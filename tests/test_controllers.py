@@ -1,5 +1,6 @@
-"""The paper's controllers: eqs. 16-21 as oracles, BSMC's guarantee on the paper's scenario,
-and the faults of issue 5."""
+"""The paper's controllers: eqs. 16-21 as oracles, BSMC's guarantee on the paper's scenario, and
+faults. The error transformation of eqs. 7, 9, 17, 18 is written out here (:func:`transform`), apart
+from the laws' compiled steps, as the reference they are checked against."""
 
 import numpy as np
 import pinocchio as pin
@@ -7,18 +8,43 @@ import pytest
 from numpy.testing import assert_allclose
 
 from toolkit import InputError
-from toolkit.controllers import BSMC, FTSMC, PAPER_BSMC, PAPER_FTSMC, PAPER_SMC, SMC, KnownModel
-from toolkit.controllers.known_model import KnownModelParams
+from toolkit.controllers import BSMC, FTSMC, LAWS, PAPER_BSMC, PAPER_FTSMC, PAPER_SMC, SMC
+from toolkit.controllers.base import leaf_names, pack_params
 from toolkit.decentralized import Split, decentralize
-from toolkit.friction import LuGre
-from toolkit.funnel import PAPER_FUNNEL, transform
-from toolkit.plant import Plant
+from toolkit.funnel import PAPER_FUNNEL
 from toolkit.rbf import RBFDesign, RBFNetwork
+from toolkit.runner import build, run
 from toolkit.sampling import random_states
-from toolkit.simulate import simulate
+from toolkit.scenario import paper_scenario
 from toolkit.spec import set_key
 
 C = np.array([70.0, 50.0])
+
+
+def transform(e, de, rho, drho, ddrho, c):
+    """(xi, xi', s, Theta, Lambda) of eqs. 7, 9, 17, 18, element-wise."""
+    xi = e / rho
+    dxi = (de - xi * drho) / rho
+    s = c * xi + dxi
+    theta = c * (de - xi * drho)
+    lam = -(dxi * drho + xi * ddrho) - (de * drho - xi * drho * drho) / rho
+    return xi, dxi, s, theta, lam
+
+
+def call_step(name, variant, t, q, dq, qd, dqd, ddqd, M_n):
+    """The law's compiled step at one sample, from its first (state at t = 0): (kind, u (2,))."""
+    law = LAWS[name]
+    params = law.params()
+    p = pack_params(params, 2)
+    for k, v in law.derived(params, np.asarray(M_n)).items():
+        j = leaf_names(law.params).index(k)
+        p[2 * j : 2 * j + 2] = v
+    st = law.init(law.initial_state(params, 2), 2) if law.init is not None else law.initial_state(params, 2)
+    rho, drho, ddrho = (np.ascontiguousarray(x) for x in PAPER_FUNNEL(t))
+    u, sig, stop = np.zeros(2), np.full((len(law.signals), 2), np.nan), np.zeros(2)
+    args = (q, dq, q - qd, dq - dqd, qd, dqd, ddqd, rho, drho, ddrho)
+    kind = law.step(p, law.variant_index(variant), t, *args, st, u, sig, True, stop)
+    return kind, u
 
 
 def _e(t):
@@ -64,8 +90,8 @@ def test_eq5_F_u_from_the_split(dyn, scorbot):
 def test_known_model_law_gives_eq21_at_every_sample(scorbot):
     """Eq. 20 with the exact model (frictionless plant): right after each sample the simulated
     s' equals -k s - g sgn(s) (eq. 21), s' from the plant's actual acceleration through eq. 16."""
-    oracle = KnownModel(scorbot, set_key(KnownModelParams(), "g", 0.5))
-    rec = simulate(Plant(scorbot, None), oracle, duration=1.0)
+    sc = paper_scenario("known_model").with_changes(["controller.g=0.5", "plant.friction.model=none", "duration=1"])
+    rec = run(sc)
     m = scorbot.model
     d = m.createData()
     ddq = np.array([pin.aba(m, d, rec.q[k], rec.dq[k], rec.u[k]) for k in range(rec.steps)])
@@ -85,12 +111,10 @@ def test_known_model_s_follows_eq21_between_samples(scorbot):
     g = np.array([20.0, 20.0])
 
     def residual(T):
-        rec = simulate(
-            Plant(scorbot, None),
-            KnownModel(scorbot, set_key(KnownModelParams(), "g", list(g))),
-            duration=0.1,
-            sample_period=T,
+        sc = paper_scenario("known_model").with_changes(
+            [f"controller.g={g.tolist()}", "plant.friction.model=none", "duration=0.1", f"period={T}"]
         )
+        rec = run(sc)
         s = rec.signals["s"]
         step = T * (-C * s[:-1] - g * np.sign(s[:-1]))
         moving = np.abs(s[:-1]) > 5 * g * T  # the reaching phase
@@ -120,7 +144,7 @@ def test_rbf_network():
 def test_bsmc_keeps_errors_inside_the_funnel(scorbot, reading):
     """What must hold (issue 5): on the paper's scenario BSMC keeps |xi_i| < 1 for the whole 10 s,
     with every signal bounded."""
-    rec = simulate(Plant(scorbot, LuGre()), BSMC(scorbot, reading=reading), duration=10.0)
+    rec = run(paper_scenario("bsmc").set("controller.reading", reading))
     assert rec.complete, rec.meta["stop_reason"]
     rho = PAPER_FUNNEL(rec.t)[0]
     xi = np.abs(rec.q - rec.q_des) / rho
@@ -131,9 +155,10 @@ def test_bsmc_keeps_errors_inside_the_funnel(scorbot, reading):
     assert np.abs(rec.signals["W_norm"]).max() < 100 and np.abs(rec.signals["sigma_hat"]).max() < 100
 
 
-def test_bsmc_refuses_a_start_outside_the_funnel(scorbot):
-    with pytest.raises(InputError, match="not inside the funnel"):
-        simulate(Plant(scorbot, LuGre()), BSMC(scorbot), q0=[-0.25, 0.05])
+@pytest.mark.parametrize("engine", ["pinocchio", "kernels"])
+def test_bsmc_refuses_a_start_outside_the_funnel(engine):
+    with pytest.raises(InputError, match=r"the start is outside the funnel: \|e_1\(0\)\| / rho_1\(0\) = 1.25 >= 1"):
+        run(paper_scenario("bsmc").set("initial.q", [-0.25, 0.05]), engine=engine)
 
 
 def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
@@ -141,9 +166,10 @@ def test_bsmc_stops_cleanly_when_the_funnel_is_left(scorbot):
     once rho has narrowed (toolkit/PAPER.md §9; results/audit/): the run stops at the sample where
     |xi| >= 1, the torques recorded so far are finite, the record says when and why.
     (A 40 N m step disturbance, by contrast, does not push the default BSMC out.)"""
-    thin = set_key(PAPER_BSMC, "varsigma", 1.0, "test")
-    rec = simulate(Plant(scorbot, LuGre()), BSMC(scorbot, thin), duration=3.0)
-    assert not rec.complete and "reached 1" in rec.meta["stop_reason"], rec.meta["stop_reason"]
+    rec = run(paper_scenario("bsmc").with_changes(["controller.varsigma=1.0", "duration=3"]))
+    assert not rec.complete and "the error left the funnel" in rec.meta["stop_reason"], rec.meta["stop_reason"]
+    stop = rec.meta["stop"]
+    assert stop["reason"] == "left the funnel" and stop["value"] >= 1.0 and stop["joint"] in (1, 2), stop
     assert 1.0 <= rec.meta["stop_time"] < 3.0
     assert np.isfinite(rec.u).all() and np.isfinite(rec.signals["xi"]).all()
     assert np.abs(rec.signals["xi"]).max() < 1.0, "recorded samples are those before the violation"
@@ -166,15 +192,31 @@ def test_bad_gains_refused(scorbot, make):
 
 
 def test_printed_and_consistent_forms_differ_as_documented(scorbot):
-    """Guards the form switches at the first sample (W^ = 0): FTSMC printed - consistent = -2 M_n q_d''
-    (the feedback terms are identical); SMC consistent - printed = -M_n c e'."""
+    """Guards the form switches at the first sample (W^ = 0), through the laws' compiled steps: FTSMC
+    printed - consistent = -2 M_n q_d'' (the feedback terms are identical); SMC consistent - printed =
+    -M_n c e'."""
     q, dq = np.array([0.01, -0.02]), np.array([0.1, 0.05])
     qd, dqd, ddqd = np.array([0.0, 0.0]), np.array([0.2, 0.2]), np.array([-0.5, 0.3])
-    a, b = FTSMC(scorbot), FTSMC(scorbot, form="printed")
-    ua, _ = a.control(0.0, q, dq, qd, dqd, ddqd)
-    ub, _ = b.control(0.0, q, dq, qd, dqd, ddqd)
-    assert_allclose(ub - ua, -2 * a.M_n * ddqd, rtol=1e-12, err_msg="W^ = 0 at the first sample")
-    s1, s2 = SMC(scorbot), SMC(scorbot, form="printed")
-    u1, _ = s1.control(0.0, q, dq, qd, dqd, ddqd)
-    u2, _ = s2.control(0.0, q, dq, qd, dqd, ddqd)
-    assert_allclose(u1 - u2, -s1.M_n * s1.c * (dq - dqd), rtol=1e-12)
+    M_n = build(paper_scenario("ftsmc")).controller.M_n
+    _, ua = call_step("ftsmc", "consistent", 0.0, q, dq, qd, dqd, ddqd, M_n)
+    _, ub = call_step("ftsmc", "printed", 0.0, q, dq, qd, dqd, ddqd, M_n)
+    assert_allclose(ub - ua, -2 * M_n * ddqd, rtol=1e-12, err_msg="W^ = 0 at the first sample")
+    _, u1 = call_step("smc", "consistent", 0.0, q, dq, qd, dqd, ddqd, M_n)
+    _, u2 = call_step("smc", "printed", 0.0, q, dq, qd, dqd, ddqd, M_n)
+    assert_allclose(u1 - u2, -M_n * C * (dq - dqd), rtol=1e-12)
+
+
+def test_bsmc_step_is_eq27_at_the_first_sample(scorbot):
+    """BSMC's compiled step at t = 0 (W^ = 0, sigma^ = 0) against eq. 27 written out with the
+    transformation of eqs. 7, 9, 17: u = M^ [-k rho s + q_d'' - Theta - b rho s xi xi' / (1 - xi^2)],
+    b = 2 printed, 1 consistent."""
+    q, dq = np.array([0.03, -0.02]), np.array([0.1, 0.05])
+    qd, dqd, ddqd = np.array([0.0, 0.0]), np.array([0.25, 0.25]), np.array([0.0, 0.0])
+    M_n = build(paper_scenario("bsmc")).controller.M_n
+    rho, drho, ddrho = PAPER_FUNNEL(0.0)
+    xi, dxi, s, theta, _ = transform(q - qd, dq - dqd, rho, drho, ddrho, C)
+    for variant, b in (("printed", 2.0), ("consistent", 1.0)):
+        kind, u = call_step("bsmc", variant, 0.0, q, dq, qd, dqd, ddqd, M_n)
+        want = M_n * (-2.0 * rho * s + ddqd - theta - b * rho * s * xi * dxi / (1 - xi * xi))
+        assert kind == 0, f"{variant}: a torque, not a stop or a model request"
+        assert_allclose(u, want, rtol=1e-13, atol=0, err_msg=f"eq. 27 at t = 0 ({variant})")

@@ -14,7 +14,8 @@ from numpy.testing import assert_allclose
 
 from toolkit import theory
 from toolkit.closed_form import eq40_gravity
-from toolkit.metrics import HF_WINDOW, JUMP_THRESHOLD, chatter, moving_average, run_metrics
+from toolkit.metric_defs import metrics_of_arrays
+from toolkit.metrics import HF_WINDOW, JUMP_THRESHOLD, METRIC_UNITS, record_funnel, run_metrics
 from toolkit.rbf import RBFDesign, RBFNetwork
 from toolkit.runner import run
 from toolkit.scenario import paper_scenario
@@ -22,32 +23,54 @@ from toolkit.scenario import paper_scenario
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analyses"))
 
 
+def _chatter(u, lo_k=0, hw=51, threshold=1.0):
+    """The chattering measures of toolkit.metric_defs written out with numpy, over the steps k >= lo_k
+    of u (K,): TV and the jump share over pairs (k - 1, k) both in the window, the RMS about the
+    centred moving average over the window's centres whose whole window lies in the run."""
+    du = np.abs(u[lo_k + 1 :] - u[lo_k:-1])
+    h = hw // 2
+    centres = [j for j in range(max(lo_k, h), len(u) - h)]
+    dev = np.array([u[j] - u[j - h : j + h + 1].mean() for j in centres])
+    return {
+        "chatter_tv_u": float(du.sum()),
+        "chatter_hf_rms_u": float(np.sqrt(np.mean(dev**2))),
+        "chatter_jump_fraction": float(np.mean(du > threshold)),
+    }
+
+
+def _compiled(u, period=1e-3, lo=0.0, threshold=1.0):
+    """The run loop's accumulation on u (K, 1), with e = 0 and rho = 1, window [lo, end]."""
+    K = len(u)
+    t = np.arange(K + 1) * period
+    M = metrics_of_arrays(t, np.zeros((K + 1, 1)), np.ones((K + 1, 1)), u.reshape(K, 1), lo, t[-1], 51, threshold)
+    names = list(METRIC_UNITS)
+    return {k: float(M[names.index(k), 0]) for k in ("chatter_tv_u", "chatter_hf_rms_u", "chatter_jump_fraction")}
+
+
 def test_chatter_measures_on_a_hand_made_signal():
-    """u = 2 + 0.5 (-1)^k on 1001 samples: TV = 1000 steps x 1 N m; about a 51-sample moving
-    average (which is 2 +- 0.5/51 away from the ends) the RMS is ~0.5 N m; every step jumps by
-    1 N m, which is not above the 1 N m threshold, so the fraction is 0, and 1 at 1.5 N m."""
+    """u = 2 + 0.5 (-1)^k on 1001 steps: TV = 1000 steps x 1 N m; about its 51-sample centred moving
+    average the RMS is ~0.5 N m; every step jumps by 1 N m, not above the 1 N m threshold (fraction 0),
+    and by 1.5 N m at amplitude 0.75 (fraction 1). The compiled accumulation of the run loop against
+    the numpy form of the same definitions."""
     k = np.arange(1001)
     u = 2.0 + 0.5 * (-1.0) ** k
-    m = chatter(u)
+    m, ref = _compiled(u), _chatter(u)
     assert m["chatter_tv_u"] == pytest.approx(1000.0, rel=1e-12)
-    hf = u - np.array([u[max(0, i - 25) : i + 26].mean() for i in range(len(u))])  # independent loop
-    assert m["chatter_hf_rms_u"] == pytest.approx(np.sqrt(np.mean(hf**2)), rel=1e-12)
+    for name in ref:
+        assert m[name] == pytest.approx(ref[name], rel=1e-12, abs=1e-15), name
     assert m["chatter_hf_rms_u"] == pytest.approx(0.5, abs=0.01)
     assert m["chatter_jump_fraction"] == 0.0 and JUMP_THRESHOLD == 1.0
-    m2 = chatter(2.0 + 0.75 * (-1.0) ** k)
-    assert m2["chatter_jump_fraction"] == 1.0
+    assert _compiled(2.0 + 0.75 * (-1.0) ** k)["chatter_jump_fraction"] == 1.0
     assert HF_WINDOW == 51
 
 
 def test_chatter_of_a_smooth_signal_is_small():
     """A 0.4 Hz sine of 1 N m sampled at 1 kHz: TV = 4 x amplitude x cycles, tiny HF RMS, no jumps."""
     t = np.arange(0, 10.0, 1e-3)
-    u = np.sin(2 * np.pi * 0.4 * t)
-    m = chatter(u)
+    m = _compiled(np.sin(2 * np.pi * 0.4 * t))
     assert m["chatter_tv_u"] == pytest.approx(4 * 4.0, rel=2e-3)
     assert m["chatter_hf_rms_u"] < 1e-2
     assert m["chatter_jump_fraction"] == 0.0
-    assert_allclose(moving_average(np.ones(7), 5), np.ones(7), rtol=0, atol=1e-15)
 
 
 def test_bsmc_records_V_of_eq24_from_its_s_and_xi():
@@ -168,14 +191,17 @@ def test_varsigma_criterion_on_a_hand_made_study():
 
 
 def test_metrics_report_chatter_over_the_window():
-    """run_metrics' chatter measures are chatter() of u over [0.2 T, T] (0.3 s BSMC run)."""
+    """A record's metrics (the run loop's, in its meta) are the numpy definitions over [0.2 T, T]
+    (0.3 s SMC run: window from step 60), and the same as its arrays replayed (toolkit.metrics)."""
     rec = run(paper_scenario("smc").with_changes(["duration=0.3"]))
     m = run_metrics(rec)
-    w = rec.t[: len(rec.u)] >= 0.06 - 1e-12
+    replay = run_metrics(rec, funnel=record_funnel(rec))
     for j in range(2):
-        ref = chatter(rec.u[w, j])
+        ref = _chatter(rec.u[:, j], lo_k=60)
         for k, v in ref.items():
             assert m[j][k] == pytest.approx(v, rel=1e-12), k
+        for k in m[j]:
+            assert (m[j][k] is None and replay[j][k] is None) or m[j][k] == pytest.approx(replay[j][k], rel=1e-14), k
 
 
 def test_audit_prefetch_in_forked_workers_equals_in_process(tmp_path):

@@ -54,6 +54,20 @@ def test_every_law_refuses_an_option_it_does_not_take(name):
         paper_scenario(name).set(f"controller.{other}", "printed")
 
 
+def _terms(ctrl, t, e, de):
+    """The derivation's (rho, D, alpha, alpha', z2, kappa, r) at t [s] for e [rad], e' [rad/s]
+    (toolkit/controllers/logblf.py, written out here from its docstring, apart from the law's step)."""
+    rho, drho, ddrho = ctrl.funnel(t)
+    D = rho * rho - e * e
+    r = drho / rho
+    dr = (ddrho * rho - drho * drho) / (rho * rho)
+    kappa = np.sqrt(r * r + ctrl.beta)
+    dkappa = r * dr / kappa
+    alpha = -(ctrl.k1 + kappa) * e
+    dalpha = -dkappa * e - (ctrl.k1 + kappa) * de
+    return rho, D, alpha, dalpha, de - alpha, kappa, r
+
+
 def test_logblf_oracle_keeps_the_funnel_and_its_derived_bound():
     """Known model (estimate = exact), frictionless plant: |e| < rho throughout, and at every
     sample V' <= -k1 e^2 / D - k2 z2^2 (derivation in toolkit/controllers/logblf.py), with V' computed
@@ -75,10 +89,10 @@ def test_logblf_oracle_keeps_the_funnel_and_its_derived_bound():
         ddq = pin.aba(m, d, rec.q[k], rec.dq[k], rec.u[k])
         dde = ddq - rec.ddq_des[k]
         h = 1e-6  # alpha' along the actual motion, by central differences (independent of the law's formula)
-        a_plus = ctrl.terms(tk + h, ek + h * dek, dek + h * dde)[2]
-        a_minus = ctrl.terms(tk - h, ek - h * dek, dek - h * dde)[2]
+        a_plus = _terms(ctrl, tk + h, ek + h * dek, dek + h * dde)[2]
+        a_minus = _terms(ctrl, tk - h, ek - h * dek, dek - h * dde)[2]
         dalpha = (a_plus - a_minus) / (2 * h)
-        r_k, D, alpha, _, z2, _, r = ctrl.terms(tk, ek, dek)
+        r_k, D, alpha, _, z2, _, r = _terms(ctrl, tk, ek, dek)
         dz2 = dde - dalpha
         Vdot = ek * (dek - r * ek) / D + z2 * dz2
         bound = -k1 * ek**2 / D - k2 * z2**2

@@ -8,16 +8,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from toolkit.controllers import PDGravity
-from toolkit.friction import LuGre
-from toolkit.plant import Plant
 from toolkit.record import RecordError, load_record
-from toolkit.simulate import simulate
+from toolkit.runner import run
+from toolkit.scenario import paper_scenario
 
 
 @pytest.fixture(scope="module")
 def record(scorbot):
-    return simulate(Plant(scorbot, LuGre()), PDGravity(scorbot), duration=0.2)
+    return run(paper_scenario("pd").set("duration", 0.2))
 
 
 def test_round_trip(record, tmp_path):

@@ -288,8 +288,8 @@ def test_an_overflowing_disturbance_phase_stops_both_engines_alike():
 @pytest.mark.parametrize(
     "name,changes,needle",
     [
-        ("bsmc", ["initial.q=[0.3,0.05]"], "not inside the funnel"),
-        ("logblf", ["initial.q=[0.3,0.05]"], "not inside the funnel"),
+        ("bsmc", ["initial.q=[0.3,0.05]"], "the start is outside the funnel: |e_1(0)| / rho_1(0) = 1.5 >= 1"),
+        ("logblf", ["initial.q=[0.3,0.05]"], "the start is outside the funnel: |e_1(0)| / rho_1(0) = 1.5 >= 1"),
         ("bsmc", ["duration=1", "period=0.4"], "sample period"),
         ("bsmc", ["duration=0.0005"], "sample period"),
     ],

@@ -8,7 +8,8 @@ from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
 from toolkit import InputError
-from toolkit.controllers import PDGravity, ZeroTorque
+import pinocchio as pin
+
 from toolkit.dynamics import Dynamics
 from toolkit.friction import PAPER_LUGRE, LuGre
 from toolkit.params import Param
@@ -38,6 +39,36 @@ class Law:
 
     def describe(self):
         return {"name": self.name, "parameters": {}}
+
+
+class ZeroTorque(Law):
+    def __init__(self):
+        super().__init__(lambda t, q, dq: [0.0, 0.0])
+
+
+class PDGravity:
+    """A PD plus gravity law written in Python (what the driver runs): u = G(q) - Kp e - Kd e',
+    Kp = M_ii(0) 20^2, Kd = 2 M_ii(0) 20 (the pd law's rule)."""
+
+    name = "pd-python"
+    signal_names = ("e",)
+
+    def __init__(self, robot):
+        self.m = robot.model
+        self.d = self.m.createData()
+        M0 = np.diag(pin.crba(self.m, self.d, pin.neutral(self.m)))
+        self.kp, self.kd = M0 * 400.0, 2 * M0 * 20.0
+
+    def reset(self):
+        pass
+
+    def control(self, t, q, dq, qd, dqd, ddqd):
+        e = q - qd
+        return pin.computeGeneralizedGravity(self.m, self.d, q) - self.kp * e - self.kd * (dq - dqd), {"e": e}
+
+    def describe(self):
+        src = "choice: critically damped, omega_n = 20 rad/s on M_ii(0)"
+        return {"name": self.name, "parameters": {"kp": {"value": self.kp.tolist(), "unit": "N m/rad", "source": src}}}
 
 
 def test_replay_through_radau_reproduces_q(scorbot):

@@ -20,7 +20,7 @@ from .errors import InputError
 from .params import Param
 from .spec import leaf, to_dict
 
-__all__ = ["Funnel", "PAPER_FUNNEL", "transform", "check_start_inside"]
+__all__ = ["Funnel", "PAPER_FUNNEL"]
 
 
 _EQ41 = "paper: eq. 41, rho(t) = (0.2 - 0.005) exp(-4 t) + 0.005 on both joints"
@@ -72,30 +72,3 @@ class Funnel:
 
 
 PAPER_FUNNEL = Funnel()
-
-
-def transform(e, de, rho, drho, ddrho, c, lam: bool = True):
-    """(xi, xi', s, Theta, Lambda) of eqs. 7, 9, 17, 18 (element-wise; any matching shapes);
-    lam=False: Lambda is None (a law that does not use it saves its arithmetic)."""
-    xi = e / rho
-    dxi = (de - xi * drho) / rho
-    s = c * xi + dxi
-    theta = c * (de - xi * drho)
-    if not lam:
-        return xi, dxi, s, theta, None
-    lam = -(dxi * drho + xi * ddrho) - (de * drho - xi * drho * drho) / rho
-    return xi, dxi, s, theta, lam
-
-
-def check_start_inside(funnel: Funnel, t0: float, q, q_des, why: str = "eq. 8 needs |e(0)| < rho(0)") -> None:
-    """Refuse (InputError) a start outside the funnel: |e_i(t0)| < rho_i(t0) for every joint
-    (q, q_des [rad])."""
-    rho = funnel(t0)[0]
-    e = np.asarray(q) - np.asarray(q_des)
-    bad = np.abs(e) >= rho
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        raise InputError(
-            f"initial error |e_{i + 1}(0)| = {abs(e[i]):.4g} rad is not inside the funnel "
-            f"rho_{i + 1}(0) = {rho[i]:.4g} rad ({why})"
-        )

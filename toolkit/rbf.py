@@ -1,4 +1,6 @@
-"""Gaussian RBF networks (paper: eqs. 11-15) and the adaptive laws (28)-(29), per joint.
+"""Gaussian RBF networks (paper: eqs. 11-15), per joint: the design (:class:`RBFDesign`) and
+:class:`RBFNetwork`, the Gaussians written out (the reference of the tests and of the network
+residual of toolkit.theory; the laws' compiled form is toolkit.controllers._adaptive).
 
     phi_j(X) = exp(-||X - m_j||^2 / (2 sigma_j^2)),   y = W^T Phi(X)        (eqs. 11-12)
     W'       = Gamma (r_W Phi - eta' W)                                    (eq. 28 form)
@@ -21,7 +23,7 @@ from .spec import leaf, to_dict
 
 MAX_GRID = 30  # choice: 900 units per joint; a larger lattice costs minutes per run
 
-__all__ = ["RBFDesign", "RBFNetwork", "AdaptiveState"]
+__all__ = ["RBFDesign", "RBFNetwork"]
 
 
 _RBF = "choice: not in the paper; "
@@ -94,28 +96,3 @@ class RBFNetwork:
         b = np.asarray(dq) / self._scale[1]
         d2 = (a[:, None] - self._c_q) ** 2 + (b[:, None] - self._c_dq) ** 2
         return np.exp(-d2 * self._inv2s2)
-
-
-class AdaptiveState:
-    """W^ (n, units) and sigma^ (n,), advanced by explicit Euler at the control period (the laws
-    are implemented as a digital controller would)."""
-
-    def __init__(self, n: int, units: int, eta_f, eta_f_leak, eta_s, eta_s_leak):
-        self.n, self.units = n, units
-        self.eta_f, self.eta_f_leak = np.asarray(eta_f, float), np.asarray(eta_f_leak, float)
-        self.eta_s, self.eta_s_leak = np.asarray(eta_s, float), np.asarray(eta_s_leak, float)
-        self._ef, self._efl = self.eta_f[:, None], self.eta_f_leak[:, None]  # (n, 1) views for step
-        self.reset()
-
-    def reset(self):
-        self.W = np.zeros((self.n, self.units))  # choice: W^(0) = 0 (not in the paper)
-        self.sigma = np.zeros(self.n)  # choice: sigma^(0) = 0 (not in the paper)
-
-    def output(self, phi: np.ndarray) -> np.ndarray:
-        """W^_i^T Phi_i per joint (n,)."""
-        return np.einsum("iu,iu->i", self.W, phi)
-
-    def step(self, phi: np.ndarray, r_W: np.ndarray, r_s: np.ndarray, dt: float) -> None:
-        """W^ += dt Gamma (r_W Phi - eta' W^); sigma^ += dt eta_s (r_s - eta_s' sigma^)."""
-        self.W += dt * self._ef * (r_W[:, None] * phi - self._efl * self.W)
-        self.sigma += dt * self.eta_s * (r_s - self.eta_s_leak * self.sigma)

@@ -346,6 +346,11 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
         "words": words,
     }
     meta["metrics"] = _metrics_meta(res)
+    law_decl = b.scenario.law
+    fs = res.traces.final_state if res.traces is not None else None
+    if law_decl.unpack is not None and fs is not None and np.isfinite(fs[0]).all():
+        est = law_decl.unpack(fs[0], b.q0.shape[0])  # the estimates at the end of the run
+        meta["controller"]["final_estimates"] = {k: np.asarray(v).tolist() for k, v in est.items()}
     _attach_scenario(meta, b)
     return RunRecord(**arrays, meta=meta)
 

@@ -144,11 +144,14 @@ def plant_step(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, period, substeps, r
 
 
 @njit(cache=True)
-def run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_row, poll):
+def run_one(
+    r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_row, poll
+):
     """Run row r for K[r] periods. Writes outf[r] (per-joint metrics NMET + finals, joint-major
     blocks of NJ, then stop_time [s] and stop_value) and outi[r] (:data:`OUT_INT`); traces every
-    every-th sample into row tr_row (if >= 0) of trx (states) and trs (per-step values); polls for
-    Ctrl-C / SIGTERM every ``poll`` steps (0: never)."""
+    every-th sample into row tr_row (if >= 0) of trx (states) and trs (per-step values), and the law's
+    final working state into stf[tr_row] (when stf has its width); polls for Ctrl-C / SIGTERM every
+    ``poll`` steps (0: never)."""
     n = NJ
     if tr_row < 0:
         every = 0
@@ -273,6 +276,8 @@ def run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, 
             trx[tr_row, j, 3 * n + i], trx[tr_row, j, 4 * n + i], trx[tr_row, j, 5 * n + i] = qd[i], dqd[i], ddqd[i]
     if cut > 0:
         law_final(st, n, sig)  # the signals of the last control step that need the law's state
+    if tr_row >= 0 and stf.shape[1] == st.shape[0]:
+        stf[tr_row, :] = st
     met = np.empty(NMET * n)
     acc_finish(acc, n, hw, cut, met)
     for i in range(n):
@@ -286,26 +291,50 @@ def run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, 
 
 
 @njit(cache=True)
-def run_serial(P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx, poll):
+def run_serial(
+    P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx, poll
+):
     """Every run in turn, on the calling thread (no threading layer: safe inside Dask workers)."""
     for r in range(P.shape[0]):
         run_one(
-            r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx[r], poll
+            r,
+            P,
+            PM,
+            CM,
+            L,
+            variant,
+            K,
+            st0,
+            nsig,
+            fin_idx,
+            check_start,
+            outf,
+            outi,
+            every,
+            trx,
+            trs,
+            stf,
+            tr_idx[r],
+            poll,
         )
 
 
 @njit(cache=True, parallel=True)
-def run_parallel(P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx, order):
+def run_parallel(
+    P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx, order
+):
     """Every run, one per iteration of a prange over a shuffled order (balances early stops across
     the static chunks of the threading layer); NUMBA_NUM_THREADS / numba.set_num_threads apply."""
     for j in prange(order.shape[0]):
         r = order[j]
-        run_one(r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, tr_idx[r], 0)
+        run_one(
+            r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx[r], 0
+        )
 
 
 @njit(cache=True)
 def step_once(pm, fp, fr, q, v, z, u, d, period, substeps, refine, v_small, dv_rel, gcomp):
-    """One period of the plant for a Python caller (toolkit.plant.Plant.step): (q, v, z) (2,) [rad,
+    """One period of the plant for a Python caller (toolkit.simulate.step_plant): (q, v, z) (2,) [rad,
     rad/s, rad] advanced in place with u, d [N m] held (and G(q_k) of the plant's model added if
     gcomp); returns the number of refined substeps."""
     ud0, ud1 = u[0] - d[0], u[1] - d[1]

@@ -130,7 +130,7 @@ def loop_module(law, plant: str = "cf"):
 def _is_cached(dispatcher) -> bool:
     """Whether numba's cache index of ``dispatcher`` exists (its first call loads, not compiles)."""
     try:
-        return os.path.exists(dispatcher._cache._index_path)
+        return os.path.exists(dispatcher._cache._cache_file._index_path)
     except AttributeError:  # another numba's internals: say nothing rather than guess
         return True
 

@@ -316,7 +316,8 @@ def simulate_batch(
     P = _pack_common(full, N)
     L = _pack_law(law, full, N)
     K = full["K"]
-    args = (vi, K, st0, nsig, fin, 1 if law.start_inside else 0, outf, outi, every, trx, trs)
+    stf = np.full((max(R, 1), st0.shape[0] if law.init is not None else 0), np.nan)  # the laws' final states
+    args = (vi, K, st0, nsig, fin, 1 if law.start_inside else 0, outf, outi, every, trx, trs, stf)
     t0 = time.perf_counter()
     if engine == "pinocchio":
         mod = loop_module(law, "pin")
@@ -342,7 +343,10 @@ def simulate_batch(
             finally:
                 numba.set_num_threads(before)
     wall = time.perf_counter() - t0
-    return _result(law, v, engine, outf, outi, wall, used, _traces(law, every, tidx, trx, trs, full, outi[:, 0]), full)
+    traces = _traces(law, every, tidx, trx, trs, full, outi[:, 0])
+    if traces is not None and law.init is not None:
+        traces = dataclasses.replace(traces, final_state=stf[: traces.runs.size].copy())
+    return _result(law, v, engine, outf, outi, wall, used, traces, full)
 
 
 def _pin_models(structure, full, i):

@@ -49,7 +49,8 @@ class BatchTraces:
     NaN where a run has no such sample. t: (R, J) [s]. States at t_j (R, J, n): q [rad], dq
     [rad/s], z [rad], the reference q_des [rad], dq_des [rad/s], ddq_des [rad/s^2]. Held on
     [t_j, t_j + T): u, tau_dist [N m], rho [rad] (eq. 8 at t_j), and the law's signals
-    {name: (R, J, n)} (units: ``Law.signal_units``)."""
+    {name: (R, J, n)} (units: ``Law.signal_units``); final_state: the law's working state at the
+    end of each traced run (R, width) or None (``Law.unpack`` reads it)."""
 
     every: int
     runs: np.ndarray
@@ -64,6 +65,7 @@ class BatchTraces:
     tau_dist: np.ndarray
     rho: np.ndarray
     signals: dict = field(default_factory=dict)
+    final_state: np.ndarray | None = None
 
     @property
     def nbytes(self) -> int:

@@ -16,11 +16,10 @@ from numba import njit
 
 from ..errors import InputError
 from ..model import RobotModel
-from ..rbf import AdaptiveState, RBFDesign, RBFNetwork
+from ..rbf import RBFDesign
 from ..spec import joint, leaf, plain, to_dict
 
 __all__ = [
-    "AdaptiveRBF",
     "RBFParams",
     "SigmaParams",
     "RBFSlidingMode",
@@ -90,53 +89,14 @@ class SigmaParams(RBFParams):
     )
 
 
-class AdaptiveRBF:
-    """Per-joint RBF networks plus the W^, sigma^ estimates, advanced by explicit Euler between
-    samples: the regressors computed at sample k move the estimates to sample k+1."""
-
-    def __init__(self, params: RBFParams, n: int = 2):
-        self.net = RBFNetwork(params.rbf, n)
-        self.has_sigma = isinstance(params, SigmaParams)
-        zero = [0.0] * n
-        self.state = AdaptiveState(
-            n,
-            self.net.units,
-            plain(params.eta_f),
-            plain(params.eta_f_leak),
-            plain(params.eta_s) if self.has_sigma else zero,
-            plain(params.eta_s_leak) if self.has_sigma else zero,
-        )
-        self._pending = None
-
-    def reset(self):
-        self.state.reset()
-        self._pending = None
-
-    def advance(self, t: float) -> None:
-        """Apply the laws with the regressors of the previous sample over dt = t - t_prev."""
-        if self._pending is not None:
-            t_prev, phi, r_W, r_s = self._pending
-            self.state.step(phi, r_W, r_s, t - t_prev)
-
-    def estimate(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
-        """(Phi (n, units), W^T Phi (n,)) at the current sample."""
-        phi = self.net.phi(q, dq)
-        return phi, self.state.output(phi)
-
-    def remember(self, t, phi, r_W, r_s) -> None:
-        self._pending = (t, phi, r_W, r_s)
-
-    def signals(self) -> dict:
-        W = self.state.W
-        out = {"W_norm": np.sqrt(np.add.reduce(W * W, axis=1))}  # what np.linalg.norm(W, axis=1) computes
-        if self.has_sigma:
-            out["sigma_hat"] = self.state.sigma.copy()
-        return out
+def params_grid(params) -> int:
+    """The lattice points per input axis of an RBF law's parameters."""
+    return int(params.rbf.grid.value)
 
 
 class RBFSlidingMode:
-    """What the RBF-adaptive laws share: the adaptive RBF part, the nominal inertia M_n (the
-    paper's M^_i / M_ni, a choice unless given), ``reset`` and ``describe``. A subclass sets
+    """What the RBF-adaptive laws share for the record: the nominal inertia M_n (the paper's M^_i /
+    M_ni, a choice unless given, from the controller's model) and ``describe``. A subclass sets
     ``name``, ``variant_key`` (None, "reading" or "form"), ``signal_names`` and ``law``."""
 
     name = "rbf-smc"
@@ -147,7 +107,6 @@ class RBFSlidingMode:
         self.params = params
         if self.variant_key is not None:
             self.variant = check_choice(f"{self.name} {self.variant_key}", variant, variants)
-        self.adaptive = AdaptiveRBF(params)
         if params.M_n is None:
             self.M_n, self._M_src = nominal_inertia(robot)
         else:
@@ -155,15 +114,13 @@ class RBFSlidingMode:
         if self.M_n.shape != (2,) or not np.all(np.isfinite(self.M_n)) or np.any(self.M_n <= 0):
             raise InputError(f"M_n must be 2 positive inertias [kg m^2], got {self.M_n}")
 
-    def reset(self) -> None:
-        self.adaptive.reset()
-
     def describe(self) -> dict:
         inertia = {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}
         out = {"name": self.name, "law": self.law, "parameters": to_dict(self.params) | {"M_n": inertia}}
         if self.variant_key is not None:
             out[self.variant_key] = self.variant
-        out["adaptive"] = {"units_per_joint": self.adaptive.net.units, "initial": "choice: W^(0) = 0, sigma^(0) = 0"}
+        units = int(params_grid(self.params)) ** 2
+        out["adaptive"] = {"units_per_joint": units, "initial": "choice: W^(0) = 0, sigma^(0) = 0"}
         return out
 
 
@@ -288,6 +245,16 @@ def rbf_final_w(st, n, sig):
     """||W^_i|| [1] into sig[0] (a law without sigma^)."""
     for i in range(n):
         sig[0, i] = rbf_wnorm(st, n, i)
+
+
+def rbf_unpack(st, n: int) -> dict:
+    """The estimates of a final working state: {"W_hat": (n, U) [1], "sigma_hat": (n,)}."""
+    st = np.asarray(st, dtype=float)
+    G = int(st[0])
+    U = G * G
+    b = 2 + G
+    W = b + 2 + 3 * n
+    return {"W_hat": st[W : W + n * U].reshape(n, U).copy(), "sigma_hat": st[b + 2 : b + 2 + n].copy()}
 
 
 def nominal_M_n(params, M0):

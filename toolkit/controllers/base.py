@@ -94,6 +94,7 @@ class Law:
     start_inside: bool = False
     init: Callable | None = None
     final: Callable | None = None
+    unpack: Callable | None = None
 
     def initial_state(self, params, n: int) -> np.ndarray:
         """The law's state vector at t = 0 (``state(params, n)``; empty for a law without state)."""
@@ -129,19 +130,13 @@ class Law:
 
 @runtime_checkable
 class Controller(Protocol):
-    """name: short identifier (recorded); signal_names: keys of the signals dict it returns."""
+    """A law resolved for a run (what ``Law.build`` returns): its parameters with the derived ones
+    (M_n from the controller's model, PD gains by their rule) for the record. The control step
+    itself is the law's compiled ``step``, run by the engines' loop. name: the law's name;
+    signal_names: the signals the run records (a subset of ``Law.signals``)."""
 
     name: str
     signal_names: tuple[str, ...]
-
-    def reset(self) -> None:
-        """Forget any internal state (adaptive estimates) before a run."""
-
-    def control(
-        self, t: float, q: np.ndarray, dq: np.ndarray, q_des: np.ndarray, dq_des: np.ndarray, ddq_des: np.ndarray
-    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Torque u (n,) [N m] at time t [s] from q [rad], dq [rad/s] and the reference;
-        and {signal: (n,) or (m,) array}."""
 
     def describe(self) -> dict:
         """{"name", "parameters": {name: {"value", "unit", "source"}}} for the record's meta."""
@@ -160,9 +155,6 @@ class ZeroTorque:
 
     def __init__(self, n: int = 2):
         self._u = np.zeros(n)
-
-    def reset(self) -> None:
-        pass
 
     def describe(self) -> dict:
         return {"name": self.name, "parameters": {}}

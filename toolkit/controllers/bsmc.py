@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside
+from ..funnel import PAPER_FUNNEL, Funnel
 from ..model import RobotModel
 from ..spec import joint, leaf, plain
 from ._adaptive import (
@@ -43,6 +43,7 @@ from ._adaptive import (
     rbf_remember,
     rbf_sigma,
     rbf_state,
+    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -105,10 +106,6 @@ class BSMC(RBFSlidingMode):
         self.funnel = funnel
         self.b = 2.0 if reading == "printed" else 1.0
 
-    def check_initial(self, t0, q, q_des):
-        """Refuse a start outside the funnel: |e_i(0)| < rho_i(0) is required (eq. 8)."""
-        check_start_inside(self.funnel, t0, q, q_des)
-
 
 _EF, _EFL, _ES, _ESL = (col(BSMCParams, k) for k in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak"))
 _QS, _DQS, _MN = (col(BSMCParams, k) for k in ("rbf.q_scale", "rbf.dq_scale", "M_n"))
@@ -161,6 +158,7 @@ LAW = Law(
     step=bsmc_step,
     state=rbf_state,
     init=rbf_init,
+    unpack=rbf_unpack,
     final=rbf_final,
     derive=nominal_M_n,
 )

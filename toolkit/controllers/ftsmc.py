@@ -33,6 +33,7 @@ from ._adaptive import (
     rbf_init,
     rbf_remember,
     rbf_state,
+    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -153,6 +154,7 @@ LAW = Law(
     step=ftsmc_step,
     state=rbf_state,
     init=rbf_init,
+    unpack=rbf_unpack,
     final=rbf_final_w,
     derive=nominal_M_n,
 )

@@ -49,9 +49,6 @@ class KnownModel:
         self.c, self.k, self.g = (np.array(plain(x), dtype=float) for x in (params.c, params.k, params.g))
         self.funnel = funnel
 
-    def reset(self):
-        pass
-
     def describe(self) -> dict:
         from ..spec import to_dict
 

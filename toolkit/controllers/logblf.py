@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..funnel import PAPER_FUNNEL, Funnel, check_start_inside
+from ..funnel import PAPER_FUNNEL, Funnel
 from ..model import RobotModel
 from ..params import Param
 from ..spec import joint, leaf, plain
@@ -61,6 +61,7 @@ from ._adaptive import (
     rbf_remember,
     rbf_sigma,
     rbf_state,
+    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -170,28 +171,9 @@ class LogBLF(RBFSlidingMode):
         self.beta = float(params.beta)
         self.funnel = funnel
         self.exact = estimate == "exact"
-        if self.exact:
-            self.model = robot.model
-            self.data = self.model.createData()
         self.signal_names = tuple(
             n for n in self.signal_names if not (self.exact and n in ("W_norm", "sigma_hat", "F_hat"))
         )
-
-    def check_initial(self, t0, q, q_des):
-        """|e_i(0)| < rho_i(0) is required (the barrier is undefined outside)."""
-        check_start_inside(self.funnel, t0, q, q_des, "the log barrier needs |e(0)| < rho(0)")
-
-    def terms(self, t, e, de):
-        """(rho, D, alpha, alpha', z2, kappa, r) at time t [s] for errors e [rad], e' [rad/s]."""
-        rho, drho, ddrho = self.funnel(t)
-        D = rho * rho - e * e
-        r = drho / rho
-        dr = (ddrho * rho - drho * drho) / (rho * rho)
-        kappa = np.sqrt(r * r + self.beta)
-        dkappa = r * dr / kappa
-        alpha = -(self.k1 + kappa) * e
-        dalpha = -dkappa * e - (self.k1 + kappa) * de
-        return rho, D, alpha, dalpha, de - alpha, kappa, r
 
 
 LAW = Law(
@@ -206,6 +188,7 @@ LAW = Law(
     step=logblf_step,
     state=rbf_state,
     init=rbf_init,
+    unpack=rbf_unpack,
     final=rbf_final,
     derive=nominal_M_n,
     start_inside=True,

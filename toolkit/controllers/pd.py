@@ -54,9 +54,6 @@ class PDGravity:
         )
         self.omega_n = omega_n
 
-    def reset(self) -> None:
-        pass
-
     def describe(self) -> dict:
         return {
             "name": self.name,

@@ -30,6 +30,7 @@ from ._adaptive import (
     rbf_remember,
     rbf_sigma,
     rbf_state,
+    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -128,6 +129,7 @@ LAW = Law(
     step=smc_step,
     state=rbf_state,
     init=rbf_init,
+    unpack=rbf_unpack,
     final=rbf_final,
     derive=nominal_M_n,
 )

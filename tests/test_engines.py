@@ -1,21 +1,19 @@
-"""The batch engine (toolkit.batch) against the toolkit's single-run path.
-
-Reference: ``simulate(Plant(robot, LuGre(...)), law)`` with Pinocchio's ABA (the "python" engine
-builds exactly these objects per run; one test builds them by hand). Tolerances: trajectories
-max |q - q_run| <= 1e-12 rad and the same stop step; metrics rtol 1e-9 (sums over thousands of
-samples accumulated in another order). Short horizons (0.4-1 s) except one 10 s BSMC run.
+"""The two engines of toolkit.batch against each other: the compiled loop with the planar closed form
+("numba") and with Pinocchio's ABA as the rigid-body solve ("pinocchio", the reference path). They
+share the law's step, the physics and the metrics, so what differs, and is measured here, is the
+rigid-body solve. Tolerances: trajectories max |q - q_run| <= 1e-12 rad and the same stop step;
+metrics rtol 1e-9. Short horizons (0.4-1 s) except the 10 s BSMC and FTSMC runs. An independent
+Python PD law on the Python driver is the reference of the non-planar case.
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 import pytest
 
 from toolkit import load_model
 from toolkit.batch import STOP_REASONS, batch_structure, check_closed_form, simulate_batch
-from toolkit.batch.reference import model_variant
+from toolkit.batch.structure import model_variant
 from toolkit.closed_form import planar2r_from_model
 from toolkit.errors import InputError, ModelStructureError
 
@@ -87,44 +85,19 @@ def _compare(a, b, what):
 
 
 @pytest.mark.parametrize("law,variant", CASES, ids=[f"{law}-{v}" for law, v in CASES])
-def test_batch_equals_single_run(st, law, variant):
+def test_engines_agree(st, law, variant):
     params = dict(VARIED, **LAW_VARIED.get(law.split("_")[0] if law != "known_model" else law, {}))
     a = simulate_batch(st, params, law, variant, traces=1, threads=1)
-    b = simulate_batch(st, params, law, variant, traces=1, engine="python")
-    assert a.engine == "numba" and b.engine == "python"
+    b = simulate_batch(st, params, law, variant, traces=1, engine="pinocchio")
+    assert a.engine == "numba" and b.engine == "pinocchio"
     _compare(a, b, f"{law} {variant}")
     assert a.completed.all(), [a.stop_reason(i) for i in range(a.n)]
-
-
-def test_hand_built_reference_bsmc(st, scorbot):
-    """The python engine's objects are those of the toolkit: one BSMC run built by hand."""
-    from toolkit.controllers.bsmc import BSMC, BSMCParams
-    from toolkit.friction import PAPER_LUGRE, LuGre
-    from toolkit.plant import Plant
-    from toolkit.simulate import simulate
-    from toolkit.spec import joint
-
-    params = dataclasses.replace(BSMCParams(), varsigma=joint(3.0, "1/s", "test"))
-    lugre = dataclasses.replace(PAPER_LUGRE, sigma1=joint((4.0, 5.0), "N m s/rad", "test"))
-    rec = simulate(Plant(scorbot, LuGre(lugre)), BSMC(scorbot, params, "consistent"), duration=1.0, q0=[0.02, -0.03])
-    a = simulate_batch(
-        st, {"varsigma": 3.0, "sigma1": [4.0, 5.0], "duration": 1.0, "q0": [0.02, -0.03]}, "bsmc", "consistent",
-        traces=1, threads=1,
-    )  # fmt: skip
-    np.testing.assert_allclose(a.traces.q[0], rec.q, rtol=0, atol=Q_TOL, err_msg="batch BSMC vs hand-built simulate")
-    np.testing.assert_allclose(a.traces.u[0, : len(rec.u)], rec.u, rtol=1e-12, atol=1e-12, err_msg="torques")
-    arr = a.record_arrays(0)  # what run(scenario) on the kernel would record
-    for k in ("t", "q", "dq", "z", "q_des", "dq_des", "ddq_des", "u", "tau_dist"):
-        np.testing.assert_allclose(arr[k], getattr(rec, k), rtol=1e-12, atol=1e-12, err_msg=f"record {k}")
-    assert set(arr["signals"]) == set(rec.signals), (set(arr["signals"]), set(rec.signals))
-    for k, v in rec.signals.items():
-        np.testing.assert_allclose(arr["signals"][k], v, rtol=1e-10, atol=1e-12, err_msg=f"signal {k}")
 
 
 def test_bsmc_10s(st):
     """The paper's 10 s BSMC run (both readings' default, printed) agrees over its whole length."""
     a = simulate_batch(st, {}, "bsmc", "printed", traces=1, threads=1)
-    b = simulate_batch(st, {}, "bsmc", "printed", traces=1, engine="python")
+    b = simulate_batch(st, {}, "bsmc", "printed", traces=1, engine="pinocchio")
     assert a.steps[0] == 10_000 and a.completed[0]
     _compare(a, b, "bsmc 10 s")
 
@@ -136,13 +109,14 @@ def test_runs_that_leave_the_funnel(st):
     p = {"period": 5e-3, "m2": [3.59, 5.5, 6.0], "duration": 1.0}
     for law, variant in (("bsmc", "printed"), ("logblf", "rbf")):
         a = simulate_batch(st, p, law, variant, traces=1, threads=1)
-        b = simulate_batch(st, p, law, variant, traces=1, engine="python")
+        b = simulate_batch(st, p, law, variant, traces=1, engine="pinocchio")
         assert (a.stop_code == 1).all(), f"{law}: expected every run to leave the funnel, got {a.stop_code}"
-        assert STOP_REASONS[1].startswith("the error left the funnel")
+        assert STOP_REASONS[1] == "left the funnel"
+        assert a.stop_words(0).startswith("the error left the funnel: |e_"), a.stop_words(0)
         _compare(a, b, f"{law} leaving the funnel")
     p = {"dist_constant": [[0.0, 2.0], [0.0, 6.0]], "duration": 0.5}
     a = simulate_batch(st, p, "smc", "printed", traces=1, threads=1)
-    b = simulate_batch(st, p, "smc", "printed", traces=1, engine="python")
+    b = simulate_batch(st, p, "smc", "printed", traces=1, engine="pinocchio")
     assert np.all(a.metrics["violation_fraction"] > 0), "printed SMC should leave the funnel"
     _compare(a, b, "smc printed leaving the funnel")
 
@@ -153,14 +127,14 @@ def test_gravity_compensation(st):
     p = {"gravity_compensation": [1.0, 0.0], "duration": 0.5, "m2": [3.59, 4.5]}
     for law in ("zero", "bsmc"):
         a = simulate_batch(st, p, law, traces=1, threads=1)
-        b = simulate_batch(st, p, law, traces=1, engine="python")
+        b = simulate_batch(st, p, law, traces=1, engine="pinocchio")
         _compare(a, b, f"{law} with gravity compensation")
     assert np.abs(a.traces.q[0] - a.traces.q[1]).max() > 1e-6, "the flag must change the run"
 
 
 def test_initial_error_outside_the_funnel(st):
     a = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", threads=1)
-    b = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", engine="python")
+    b = simulate_batch(st, {"q0": [[0.3, 0.0], [-0.05, 0.05]], "duration": 0.1}, "bsmc", engine="pinocchio")
     np.testing.assert_array_equal(a.stop_code, [4, 0], err_msg="refused start")
     np.testing.assert_array_equal(b.stop_code, [4, 0], err_msg="refused start (python)")
 
@@ -211,26 +185,45 @@ def test_non_planar_model_runs_through_pinocchio(tmp_path):
     assert st.planar is None and "parallel" in st.reason
     p = {"duration": 0.2, "friction": 0.0, "kp": [[50.0, 20.0], [80.0, 30.0]]}
     res = simulate_batch(st, p, "pd", traces=1)
-    assert res.engine == "python" and res.completed.all()
-    from toolkit.controllers.pd import PDGravity, PDParams
-    from toolkit.plant import Plant
-    from toolkit.simulate import simulate
-    from toolkit.spec import joint as jp
+    assert res.engine == "pinocchio" and res.completed.all()
+    import pinocchio as pin
 
-    rec = simulate(Plant(robot), PDGravity(robot, PDParams(kp=jp((80.0, 30.0), "N m/rad", "t"))), duration=0.2)
-    np.testing.assert_allclose(res.traces.q[1], rec.q, rtol=0, atol=0, err_msg="fallback = simulate")
+    from toolkit.plant import Plant
+    from toolkit.reference import PAPER_REFERENCE
+    from toolkit.simulate import simulate
+
+    m = robot.model
+    d = m.createData()
+    kd = res.params["kd"][1]
+
+    class PythonPD:  # the same law written independently in Python: u = G(q) - kp e - kd e'
+        name, signal_names = "pd-python", ()
+
+        def reset(self):
+            pass
+
+        def control(self, t, q, dq, qd, dqd, ddqd):
+            return pin.computeGeneralizedGravity(m, d, q) - np.array([80.0, 30.0]) * (q - qd) - kd * (dq - dqd), {}
+
+        def describe(self):
+            return {"name": self.name, "parameters": {}}
+
+    rec = simulate(Plant(robot), PythonPD(), duration=0.2, reference=PAPER_REFERENCE)
+    np.testing.assert_allclose(res.traces.q[1], rec.q, rtol=0, atol=1e-14, err_msg="compiled PD = a Python PD")
     with pytest.raises(InputError, match="planar 2R"):
         simulate_batch(st, {"m2": 2.0, "duration": 0.1}, "pd")
 
 
 def test_bad_parameters(st):
-    with pytest.raises(InputError, match="unknown batch parameter"):
+    with pytest.raises(InputError, match="bsmc takes no batch parameter 'varsgima'"):
         simulate_batch(st, {"varsgima": 1.0}, "bsmc")
-    with pytest.raises(InputError, match="takes no parameter"):
+    with pytest.raises(InputError, match="bsmc takes no batch parameter 'kp'"):
         simulate_batch(st, {"kp": 1.0}, "bsmc")
+    with pytest.raises(InputError, match="unknown law 'satpd'"):
+        simulate_batch(st, {}, "satpd")
     with pytest.raises(InputError, match="whole number of periods"):
         simulate_batch(st, {"duration": 0.0105}, "bsmc")
-    with pytest.raises(InputError, match="variant"):
+    with pytest.raises(InputError, match="bsmc reading must be one of printed, consistent"):
         simulate_batch(st, {}, "bsmc", "sideways")
 
 
@@ -240,12 +233,14 @@ def test_runaway_run_same_stop_step(st):
     closed form and Pinocchio's ABA just as fast, so no two implementations can agree to 1e-12 in its
     last steps (measured: 1.4e-12 rad two steps before the stop, and the state at the stop sample,
     ~1e60 rad, differs entirely). What holds, and is checked: the same stop step and code, and
-    1e-12 rad until 5 steps before the stop."""
+    1e-12 rad until 5 steps before the stop. (The controller's model is given the plant's masses:
+    the run that was measured, with M_n of the heavier arm.)"""
     p = {"period": 2e-3, "varsigma": 3.0, "k": [3.0, 1.0], "m2": 4.6, "m1": 11.0, "sigma1": [4.0, 5.0],
          "Fc": [0.08, 0.05], "q0": [0.02, -0.03], "dq0": [0.1, -0.2], "dist_constant": [0.5, -0.3],
-         "dist_amplitude": [0.3, 0.2], "dist_frequency": [2.0, 3.0], "duration": 0.8}  # fmt: skip
+         "dist_amplitude": [0.3, 0.2], "dist_frequency": [2.0, 3.0], "duration": 0.8,
+         "model_m2": 4.6, "model_m1": 11.0}  # fmt: skip
     a = simulate_batch(st, p, "bsmc", "printed", traces=1, threads=1)
-    b = simulate_batch(st, p, "bsmc", "printed", traces=1, engine="python")
+    b = simulate_batch(st, p, "bsmc", "printed", traces=1, engine="pinocchio")
     assert a.stop_code[0] == 1 and b.stop_code[0] == 1
     assert a.stop_step[0] == b.stop_step[0], (a.stop_step, b.stop_step)
     k = int(a.stop_step[0])
@@ -262,7 +257,9 @@ def test_cache_dir_fallback(monkeypatch, tmp_path):
 
     import toolkit.batch as tb
 
-    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    # setenv first, so that monkeypatch restores the variable (or its absence) for every later test
+    monkeypatch.setenv("NUMBA_CACHE_DIR", os.environ.get("NUMBA_CACHE_DIR", ""))
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
     real_access = os.access
@@ -290,7 +287,7 @@ def test_threads_setting(st):
 @pytest.fixture(scope="module")
 def ftsmc_10s(st):
     a = simulate_batch(st, {}, "ftsmc", "consistent", traces=1, threads=1)
-    b = simulate_batch(st, {}, "ftsmc", "consistent", traces=1, engine="python")
+    b = simulate_batch(st, {}, "ftsmc", "consistent", traces=1, engine="pinocchio")
     return np.nanmax(np.abs(a.traces.q - b.traces.q), axis=2)[0], a, b
 
 
@@ -298,7 +295,7 @@ def ftsmc_10s(st):
     strict=True,
     reason="FTSMC's sig(e')^(2 - gamma) = |e'|^0.5 sign(e') has an unbounded derivative at e' = 0, which "
     "amplifies the few-ulp difference of the closed form and Pinocchio's ABA: measured 8e-8 to 1.5e-6 rad "
-    "over 10 s (crossing 1e-12 after ~1 s), both forms; 1e-12 holds over 0.8 s (test_batch_equals_single_run)",
+    "over 10 s (crossing 1e-12 after ~1 s), both forms; 1e-12 holds over 0.8 s (test_engines_agree)",
 )
 def test_ftsmc_10s_to_1e12(ftsmc_10s):
     d, _, _ = ftsmc_10s
@@ -315,13 +312,13 @@ def test_ftsmc_10s_bounded_divergence(ftsmc_10s):
 
 
 def test_stage_angles_by_angle_addition_equal_libm():
-    """The plant kernel's RK4 stages 2-4 take cos, sin of q + d from those of q (_kernels._turn): the
+    """The closed form's RK4 stages 2-4 take cos, sin of q + d from those of q (_plant_cf._turn): the
     Taylor branch (|d| <= 0.1 rad) and the libm branch against cos, sin of q + d in extended
     precision (numpy longdouble: q + d rounded to 64 bits, not 53), to 4e-16 (two roundings of the
     inputs cos q, sin q and of the products)."""
     import math
 
-    from toolkit.batch._kernels import _turn
+    from toolkit.batch._plant_cf import _turn
 
     rng = np.random.default_rng(5)
     qs = rng.uniform(-7, 7, 4000)
@@ -333,30 +330,74 @@ def test_stage_angles_by_angle_addition_equal_libm():
     assert worst <= 4e-16, f"cos/sin of q + d by angle addition: worst {worst:.3g}"
 
 
-def test_every_jitted_function_of_the_kernels_is_defined_in_their_file():
-    """numba's cache is keyed by the stamp of the compiled function's file, and a compiled function
-    carries the code of the jitted functions it calls: a jitted callee from another module would be
-    run stale from the cache after that module changed. So every dispatcher in toolkit.batch._kernels
-    must be defined there, and no other module of toolkit.batch may define one."""
+@pytest.mark.parametrize("plant", ["cf", "pin"])
+def test_the_loop_cache_key_covers_every_source_it_compiles(plant):
+    """numba keys a cached function by its own file's stamp, and a compiled loop carries the code of
+    everything it calls. So the generated loop's name carries a hash of the sources it compiles: every
+    toolkit module the generated module imports, and every toolkit module those import, must be in
+    the hash (an edit of any of them is then a new module, never a stale cache entry)."""
+    import ast
     import importlib
-    import pkgutil
+    import inspect
+    from pathlib import Path
 
-    from numba.core.registry import CPUDispatcher
+    from toolkit.batch import compile as cp
+    from toolkit.controllers import LAWS
 
-    import toolkit.batch as pkg
+    root = Path(cp.__file__).resolve().parents[1]
 
-    foreign, elsewhere = [], []
-    for info in pkgutil.iter_modules(pkg.__path__):
-        mod = importlib.import_module(f"toolkit.batch.{info.name}")
-        for name, obj in vars(mod).items():
-            if isinstance(obj, CPUDispatcher):
-                home = obj.py_func.__module__
-                if info.name == "_kernels" and home != mod.__name__:
-                    foreign.append(f"{name} (from {home})")
-                if info.name != "_kernels" and home == mod.__name__:
-                    elsewhere.append(f"{info.name}.{name}")
-    assert not foreign, f"jitted functions imported into the kernels' file: {foreign}"
-    assert not elsewhere, f"jitted functions defined outside toolkit.batch._kernels: {elsewhere}"
+    def toolkit_imports(path: Path) -> set[Path]:
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module is not None:
+                base = node.module if node.level == 0 else None
+                if node.level:
+                    pkg = path.relative_to(root.parent).with_suffix("").parts[: -node.level]
+                    base = ".".join((*pkg, node.module))
+                if base.startswith("toolkit"):
+                    mod = importlib.import_module(base)
+                    names = [a.name for a in node.names]
+                    for n in names:
+                        sub = getattr(mod, n, None)
+                        if inspect.ismodule(sub):
+                            out.add(Path(sub.__file__).resolve())
+                    out.add(Path(mod.__file__).resolve())
+        return out
+
+    for law in LAWS.values():
+        mod = cp.loop_module(law, plant)
+        seen, todo = set(), {Path(mod.__file__).resolve()}
+        while todo:
+            f = todo.pop()
+            seen.add(f)
+            todo |= {g for g in toolkit_imports(f) if g not in seen and g.name not in ("__init__.py",)}
+        compiled = {f for f in seen if f != Path(mod.__file__).resolve()}
+        # only the modules that define compiled code matter; pure-Python ones (errors, params, spec) do not
+        jitted = {f for f in compiled if "njit" in f.read_text() or "@step" in f.read_text()}
+        hashed = {Path(p).resolve() for p in cp._SHARED} | {
+            (Path(cp.__file__).parent / f"{cp.PLANTS[plant]}.py").resolve(),
+            Path(inspect.getfile(law.step.py_func)).resolve(),
+        }
+        missing = sorted(str(f.relative_to(root)) for f in jitted - hashed)
+        assert not missing, f"{law.name} on {plant}: compiled sources outside the cache key: {missing}"
+
+
+def test_the_first_use_of_a_law_says_it_compiles(tmp_path):
+    """A fresh kernel folder: the first run of a law says on stderr that it compiles, the second not."""
+    import subprocess
+    import sys
+
+    code = (
+        "from toolkit.batch import batch_structure, simulate_batch; "
+        "simulate_batch(batch_structure(), {'duration': 0.01}, 'pd', threads=1)"
+    )
+    env = {**__import__("os").environ, "SCORBOT_KERNEL_DIR": str(tmp_path)}
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+    second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+    assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
+    assert "compiling the kernels of pd on the closed form (first use)" in first.stderr, first.stderr
+    assert "compiling" not in second.stderr, second.stderr
+    assert len(list(tmp_path.glob("loop_pd_cf_*.py"))) == 1, "one generated module, for the one law used"
 
 
 def test_traces_of_refused_and_stopped_runs_are_the_same_on_both_engines(st):
@@ -369,7 +410,7 @@ def test_traces_of_refused_and_stopped_runs_are_the_same_on_both_engines(st):
     )
     for law, variant, p, stops, code in cases:
         a = simulate_batch(st, p, law, variant, traces=1, threads=1)
-        b = simulate_batch(st, p, law, variant, traces=1, engine="python")
+        b = simulate_batch(st, p, law, variant, traces=1, engine="pinocchio")
         assert a.stop_step.tolist() == b.stop_step.tolist() == stops, f"{law}: stop steps {a.stop_step}, {b.stop_step}"
         assert a.stop_code[0] == b.stop_code[0] == code, f"{law}: stop codes {a.stop_code}, {b.stop_code}"
         for i, last in enumerate(stops):
