@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 
 from .errors import InputError
@@ -31,7 +30,11 @@ def add_study_parser(sub, parser_class) -> None:
     s.add_argument(
         "--scenario", action="store_true", help="with --run: print its scenario (what simulate --scenario reads)"
     )
-    s.add_argument("--json", action="store_true")
+    s.add_argument(
+        "--threshold", type=float, metavar="P",
+        help="decide 'P(leave the funnel) <= P' per grid point from its 95 %% interval (and how many more runs would)",
+    )  # fmt: skip
+    s.add_argument("--json", action="store_true", help="print one JSON object (the same figures)")
     s.set_defaults(func=cmd_study_show)
 
 
@@ -43,14 +46,19 @@ def cmd_study_example(args) -> dict:
 
 
 def cmd_study_run(args) -> dict:
-    from .study import StudySpec, run_study
+    from .study import StudySpec
+    from .study_run import parse_scheduler, run_study
 
     if args.workers is not None and not (1 <= args.workers <= 512):
         raise InputError(f"--workers must be between 1 and 512, got {args.workers}")
     if args.chunk_size is not None and not (1 <= args.chunk_size <= 100_000):
         raise InputError(f"--chunk-size must be between 1 and 100000, got {args.chunk_size}")
-    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise InputError(f"--scheduler must be an address like tcp://HOST:PORT, got {args.scheduler!r}")
+    if args.scheduler is not None:
+        parse_scheduler(args.scheduler)
+        if args.workers is not None:
+            raise InputError(
+                "--workers is for the local cluster; with --scheduler the scheduler's workers run the study"
+            )
     if not args.out.strip():
         raise InputError("--out needs a folder name")
     import logging
@@ -79,20 +87,43 @@ def cmd_study_run(args) -> dict:
             bar.close()
     out = res.as_dict()
     out["complete"] = not res.interrupted and res.runs_done == res.runs_total
+    if res.interrupted:
+        out["resume"] = _resume_command(args)
     if not args.json:
+        head = f"{st.name}: interrupted; " if res.interrupted else f"{st.name}: "
         print(
-            f"{st.name}: {res.runs_done}/{res.runs_total} runs in the store {res.out} ({res.runs_new} new, "
-            f"{res.runs_failed} not completed), {res.sim_seconds:.1f} simulated s in {res.wall_time:.1f} s wall; "
-            f"engine {res.engine}; scheduler {res.scheduler}"
+            f"{head}{res.runs_done}/{res.runs_total} runs in the store {res.out} ({res.runs_new} new): "
+            f"{res.runs_left_funnel} left the funnel, {res.runs_failed} failed (an error; reasons in the 'error' "
+            f"column); {res.sim_seconds:.1f} simulated s in {res.wall_time:.1f} s wall; engine {res.engine}; "
+            f"scheduler {res.scheduler}"
         )
+        if res.interrupted:
+            print(f"to resume (only the missing runs run): {out['resume']}")
     return out
+
+
+def _resume_command(args) -> str:
+    import shlex
+
+    cmd = ["scorbot", "study", "run", args.spec, "--out", args.out]
+    if args.runs is not None:
+        cmd += ["--runs", str(args.runs)]
+    for s_ in args.set:
+        cmd += ["--set", s_]
+    for opt, v in (("--scheduler", args.scheduler), ("--workers", args.workers), ("--chunk-size", args.chunk_size)):
+        if v is not None:
+            cmd += [opt, str(v)]
+    return shlex.join(cmd)
 
 
 def cmd_study_show(args) -> dict:
     import numpy as np
 
+    from .stats import fraction, runs_to_decide
     from .study import read_store
 
+    if args.threshold is not None and not (0.0 <= args.threshold <= 1.0):
+        raise InputError(f"--threshold must be a probability in [0, 1], got {args.threshold}")
     st, info, table = read_store(args.store)
     if args.run is not None:
         sc = st.scenario(args.run)
@@ -103,32 +134,87 @@ def cmd_study_show(args) -> dict:
         rows = table.filter(np.asarray(table.column("run")) == args.run).to_pylist() if table.num_rows else []
         out = {"run": args.run, "axes": st.axis_values(args.run), "result": rows[0] if rows else None}
         if not args.json:
-            print(json.dumps(out, indent=2, default=str))
+            r = out["result"]
+            state = "not run yet" if r is None else ("failed: " + r["error"]) if r["failed"] else (
+                "left the funnel" if r["left_funnel"] else "stayed inside the funnel")  # fmt: skip
+            print(f"run {args.run} of {st.name}: {state}")
+            for k, v in out["axes"].items():
+                print(f"  {k} = {v}")
+            for k, v in (r or {}).items():
+                if k.startswith(("max_abs_xi_", "rms_error_", "stop_")):
+                    print(f"  {k} = {v}")
         return out
     if args.scenario:
         raise InputError("--scenario needs --run K")
+    g = np.asarray(table.column("grid_point"))
+    failed = np.asarray(table.column("failed"), dtype=bool)
+    left = np.asarray(table.column("left_funnel"), dtype=bool)
+    points = []
+    for p in range(st.grid_points):
+        m = g == p
+        n_done, n_failed, k = int(m.sum()), int(failed[m].sum()), int(left[m].sum())
+        fr = fraction(k, n_done - n_failed)
+        pt = {"grid_point": p, "axes": dict(zip([k_ for k_, _ in st.grid], _grid_values(st, p), strict=True)),
+              "runs": st.runs, "runs_done": n_done, "runs_failed": n_failed, "left_funnel": fr.as_dict()}  # fmt: skip
+        if args.threshold is not None:
+            more = runs_to_decide(fr, args.threshold)
+            pt["decision"] = {"claim": f"P(leave the funnel) <= {args.threshold:g}",
+                              "verdict": _verdict(fr, args.threshold), "more_runs_to_decide": more}  # fmt: skip
+        points.append(pt)
     done = table.num_rows
-    completed = int(np.sum(np.asarray(table.column("completed")))) if done else 0
     out = {
         "store": str(args.store),
         "name": st.name,
         "runs_total": st.total,
         "runs_done": done,
-        "runs_completed": completed,
+        "runs_failed": int(failed.sum()),
+        "runs_left_funnel": int(left.sum()),
+        "left_funnel": fraction(int(left.sum()), done - int(failed.sum())).as_dict(),
         "grid": {k: list(v) for k, v in st.grid},
         "random": {k: {d: list(p)} for k, d, p in st.random},
+        "grid_points": points,
         "toolkit_version": info.get("toolkit_version"),
         "columns": table.column_names,
     }
-    if done and "max_abs_xi_1" in table.column_names:
-        xi = np.maximum(np.asarray(table.column("max_abs_xi_1")), np.asarray(table.column("max_abs_xi_2")))
-        out["fraction_leaving_funnel"] = float(np.mean(~np.asarray(table.column("completed")) | (xi >= 1)))
     if not args.json:
-        print(f"{st.name}: {done}/{st.total} runs done, {completed} completed; store {args.store}")
-        for k, v in out["grid"].items():
-            print(f"  grid   {k} = {v}")
-        for k, v in out["random"].items():
-            print(f"  random {k} ~ {v}")
-        if "fraction_leaving_funnel" in out:
-            print(f"  fraction of runs leaving the funnel (|xi| >= 1 or stopped): {out['fraction_leaving_funnel']:.3f}")
+        _print_show(st, out, args)
     return out
+
+
+def _grid_values(st, p):
+    from .study import _unravel
+
+    return [v[j] for (_, v), j in zip(st.grid, _unravel(p, [len(v) for _, v in st.grid]), strict=True)]
+
+
+def _verdict(fr, threshold) -> str:
+    from .stats import decide_probability
+
+    return decide_probability(fr, threshold) or "undecided"
+
+
+def _print_show(st, out, args, limit: int = 40) -> None:
+    from .stats import fraction
+
+    total = fraction(out["runs_left_funnel"], out["runs_done"] - out["runs_failed"])
+    print(f"{st.name}: {out['runs_done']}/{st.total} runs done, {out['runs_failed']} failed (an error), "
+          f"left the funnel {total.text()} (95 % interval); store {args.store}")  # fmt: skip
+    for k, v in out["grid"].items():
+        print(f"  grid   {k} = {v}")
+    for k, v in out["random"].items():
+        print(f"  random {k} ~ {v}")
+    print("  per grid point: runs done, failed, left the funnel k/n = p [95 % interval]")
+    for pt in out["grid_points"][:limit]:
+        fr = pt["left_funnel"]
+        axes = ", ".join(f"{k}={v}" for k, v in pt["axes"].items() if k in out["grid"]) or "the base"
+        line = f"  {pt['grid_point']:>4} {axes}: {pt['runs_done']}/{pt['runs']} done, {pt['runs_failed']} failed, "
+        line += fraction(fr["k"], fr["n"]).text()
+        if "decision" in pt:
+            d = pt["decision"]
+            more = ""
+            if d["verdict"] == "undecided" and d["more_runs_to_decide"]:
+                more = f" (about {d['more_runs_to_decide']} more runs would decide it)"
+            line += f"; {d['claim']}: {d['verdict']}{more}"
+        print(line)
+    if len(out["grid_points"]) > limit:
+        print(f"  ... {len(out['grid_points']) - limit} more grid points (--json lists every one)")

@@ -31,26 +31,21 @@ missing ones. A lock file (``fcntl.flock``) keeps two studies from writing one s
 from __future__ import annotations
 
 import dataclasses
-import fcntl
 import json
-import logging
 import math
-import os
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import tomllib
 
-from . import __version__
 from .errors import InputError, ToolkitError
 
-__all__ = ["StudySpec", "StudyStore", "run_chunk", "run_study", "EXAMPLE_SPEC", "StudyResult", "MAX_RUNS"]
+__all__ = ["StudySpec", "run_chunk", "row_columns", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, from toolkit.store and
+# toolkit.study_run (module __getattr__): StudyStore, read_store, run_study, StudyResult
 
 MAX_RUNS = 10_000_000  # choice: a store of 10^7 rows (~2 GB of Parquet); beyond it, split the study
 DISTS = ("uniform", "normal", "loguniform")
-STORE_VERSION = 1
+MAX_CHECKED_POINTS = 2000  # choice: grid points checked one by one before a study; past it, every value of each axis
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,7 +63,8 @@ class StudySpec:
 
     # -- parsing ------------------------------------------------------------------------------------
     @classmethod
-    def from_toml(cls, text: str, where: str = "study spec") -> StudySpec:
+    def from_toml(cls, text: str, where: str = "study spec", check: bool = True) -> StudySpec:
+        """The spec of a TOML text; check: every run checked (:meth:`check`) before it is returned."""
         try:
             d = tomllib.loads(text)
         except (tomllib.TOMLDecodeError, RecursionError) as exc:
@@ -118,7 +114,8 @@ class StudySpec:
         out = cls(name, runs, seed, base, tuple(grid), tuple(rnd), text)
         if out.total > MAX_RUNS:
             raise InputError(f"{where}: {out.total} runs exceed the limit of {MAX_RUNS:.0e} per study")
-        out.check()
+        if check:
+            out.check()
         return out
 
     @classmethod
@@ -135,10 +132,14 @@ class StudySpec:
     def with_changes(self, runs: int | None = None, sets=()) -> StudySpec:
         """A copy with ``runs`` draws per grid point and extra base keys ("KEY=VALUE")."""
         base = list(self.base)
+        axes = {k for k, _ in self.grid} | {k for k, _, _ in self.random}
         for c in sets:
             k, sep, v = c.partition("=")
             if not sep:
                 raise InputError(f"--set needs KEY=VALUE, got {c!r}")
+            if k.strip() in axes:
+                kind = "grid" if k.strip() in dict(self.grid) else "random"
+                raise InputError(f"--set {k.strip()}: that key is a {kind} axis of the study; change it in the spec")
             base.append((k.strip(), _parse(v.strip())))
         if runs is not None and (isinstance(runs, bool) or runs < 1):
             raise InputError(f"--runs must be a positive integer, got {runs}")
@@ -160,28 +161,65 @@ class StudySpec:
             if isinstance(v, (int, float)):
                 return repr(float(v)) if isinstance(v, float) else str(v)
             if isinstance(v, str):
-                return json.dumps(v)
+                return _toml_str(v)
             if isinstance(v, (list, tuple)):
                 return "[" + ", ".join(val(x) for x in v) + "]"
             raise InputError(f"cannot write {v!r} into a study spec")
 
-        lines = ["[study]", f"name = {json.dumps(self.name)}", f"runs = {self.runs}", f"seed = {self.seed}", "[base]"]
-        lines += [f"{json.dumps(k)} = {val(v)}" for k, v in self.base]
+        lines = ["[study]", f"name = {_toml_str(self.name)}", f"runs = {self.runs}", f"seed = {self.seed}", "[base]"]
+        lines += [f"{_toml_str(k)} = {val(v)}" for k, v in self.base]
         lines.append("[grid]")
-        lines += [f"{json.dumps(k)} = {val(list(v))}" for k, v in self.grid]
+        lines += [f"{_toml_str(k)} = {val(list(v))}" for k, v in self.grid]
         lines.append("[random]")
-        lines += [f"{json.dumps(k)} = {{ {d} = {val(list(p))} }}" for k, d, p in self.random]
-        return "\n".join(lines) + "\n"
+        lines += [f"{_toml_str(k)} = {{ {d} = {val(list(p))} }}" for k, d, p in self.random]
+        text = "\n".join(lines) + "\n"
+        try:  # what is stored must read back as this spec
+            again = StudySpec.from_toml(text, check=False)
+        except InputError as exc:
+            raise InputError(f"the changed spec cannot be written as TOML ({exc})") from None
+        if (again.name, again.base, again.grid, again.random) != (self.name, self.base, self.grid, self.random):
+            raise InputError("the changed spec does not read back as itself from TOML; refused")
+        return text
 
     def check(self) -> None:
-        """Build the scenario of the first draw of every grid point (up to 1000 of them) and of the
-        last run: every key checked (existence, shape, unit, sign, and that each law on a grid takes
-        the base's law parameters) before any work starts."""
+        """Check the study's runs before any work starts, as the batch engine would take them
+        (:func:`toolkit.study_engine.batch_inputs`: every key's existence, shape, unit and sign, the
+        files, the steps and substeps limits, and that each law on a grid takes the base's law
+        parameters): the first draw of every grid point (past MAX_CHECKED_POINTS points: every value
+        of each grid axis, the other axes at their first value), and each uniform or loguniform random
+        axis at both ends of its range. What only a run finds is stored as a failed row."""
         n = self.grid_points
-        for g in range(min(n, 1000)):
-            self.scenario(g * self.runs)
+        sizes = [len(v) for _, v in self.grid]
+        if n <= MAX_CHECKED_POINTS:
+            points = range(n)
+        else:
+            points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
+                             for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
+        for g in points:
+            self._check_run(self.scenario(g * self.runs), f"grid point {g} ({self._point_text(g)})")
         if self.total > 1:
             self.scenario(self.total - 1)
+        sc0 = self.scenario(0)
+        kinds = _kinds(self._base_scenario())
+        for k, dist, (a, b) in self.random:
+            if dist == "normal":
+                continue  # unbounded: a draw the run refuses is a failed row
+            for x in (a, b):
+                v = [x, x] if kinds.get(k) == "joint" else x
+                where = f"random axis {k} at {x:g} (an end of its {dist} range)"
+                self._check_run(sc0.set(k, v, f"study '{self.name}': {where}"), where)
+
+    def _check_run(self, sc, where: str) -> None:
+        from .study_engine import batch_inputs
+
+        try:
+            batch_inputs([sc])
+        except ToolkitError as exc:
+            raise InputError(f"study '{self.name}': {where}: {exc}") from None
+
+    def _point_text(self, g: int) -> str:
+        js = _unravel(g, [len(v) for _, v in self.grid])
+        return ", ".join(f"{k}={v[j]}" for (k, v), j in zip(self.grid, js, strict=True)) or "the base"
 
     # -- the runs -----------------------------------------------------------------------------------
     @property
@@ -283,6 +321,23 @@ def _flatten(table, where, name, prefix="", leaf_tables=False):
             yield key, v
 
 
+def _toml_str(s: str) -> str:
+    """A TOML basic string: JSON's escapes (TOML shares them), characters outside the Basic
+    Multilingual Plane as themselves (JSON's surrogate pairs are not TOML), DEL escaped."""
+    try:
+        s.encode("utf-8")
+    except UnicodeEncodeError:
+        raise InputError(f"{s!r} holds a lone surrogate, which no TOML or UTF-8 file can hold") from None
+    return json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _ravel(js, sizes) -> int:
+    g = 0
+    for j, n in zip(js, sizes, strict=True):
+        g = g * n + j
+    return g
+
+
 def _unravel(g, sizes):
     out = []
     for n in reversed(sizes):
@@ -292,22 +347,45 @@ def _unravel(g, sizes):
 
 
 # -- one chunk of runs (what a Dask task does) -------------------------------------------------------
-def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1) -> list[dict]:
-    """Rows (one per run) of the runs ``indices`` of the study: its axis values, completion, stop
-    time and reason, and the run's metrics per joint, from the batch engine (compiled kernels on
-    the planar closed form; Pinocchio's ABA for another 2-DoF model, or with engine="python").
-    Pure: the same indices give the same rows. threads: numba threads (1 inside a Dask worker)."""
+# The engine's per-run result, read here and nowhere else: run_scenarios gives (completed, stop
+# time [s], stop reason, simulated s, {metric: [joint 1, joint 2]}, engine); the funnel verdict
+# reads the metric below.
+XI_METRIC = "max_abs_xi"
+
+
+def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1, files=None):
+    """Rows (one per run) of the runs ``indices`` of the study: its axis values, whether it left the
+    funnel or failed (an error: the run could not be made, with the reason), stop time and reason,
+    and the run's metrics per joint, from the batch engine. Pure: the same indices give the same
+    rows. threads: numba threads (1 inside a Dask worker). files: {path: sha256} of the files the
+    runs read (the study's identity): a file that changed since the study started stops the chunk."""
     from .study_engine import run_scenarios
 
-    st = StudySpec.from_toml(spec_text)
+    if files:
+        from .store import file_sha256
+
+        for path, sha in files.items():
+            now = file_sha256(path)
+            if now != sha:
+                raise ToolkitError(f"{path} changed while the study ran (sha256 {sha[:12]}... -> {str(now)[:12]}...)")
+    st = StudySpec.from_toml(spec_text, check=False)
     scs, ok, rows = [], [], {}
     for k in indices:
         try:
             scs.append(st.scenario(k))
             ok.append(k)
-        except InputError as exc:  # e.g. a drawn value the scenario refuses: a failed run, kept
+        except ToolkitError as exc:  # e.g. a drawn value the scenario refuses: a failed run, kept
             rows[k] = _row(st, k, None, str(exc))
-    for k, res in zip(ok, run_scenarios(scs, threads=threads, engine=engine) if scs else [], strict=True):
+    try:
+        results = list(zip(ok, run_scenarios(scs, threads=threads, engine=engine), strict=True)) if scs else []
+    except ToolkitError:  # one run the batch refuses (e.g. a drawn value past a limit): run them one by one
+        results = []
+        for k, sc in zip(ok, scs, strict=True):
+            try:
+                results.append((k, run_scenarios([sc], threads=threads, engine=engine)[0]))
+            except ToolkitError as exc:
+                rows[k] = _row(st, k, None, str(exc))
+    for k, res in results:
         rows[k] = _row(st, k, res, None)
     return [rows[k] for k in indices]
 
@@ -315,289 +393,55 @@ def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads:
 def _row(st: StudySpec, k: int, res, error) -> dict:
     g, r = divmod(k, st.runs)
     row = {"run": k, "grid_point": g, "draw": r}
+    text_axes = {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
     for key, v in st.axis_values(k).items():
         if isinstance(v, list):
             for i, x in enumerate(v):
                 row[f"{key}[{i + 1}]"] = float(x)
         else:
-            row[key] = v if isinstance(v, str) else float(v)
+            row[key] = str(v) if key in text_axes else float(v)
     if res is None:
-        row.update(completed=False, failed=True, stop_time=0.0, stop_reason=error, sim_seconds=0.0, engine="")
+        row.update(completed=False, left_funnel=False, failed=True, error=error, stop_time=0.0, stop_reason="",
+                   sim_seconds=0.0, engine="")  # fmt: skip
         return row
     completed, stop_time, reason, sim, metrics, engine = res
-    row.update(
-        completed=completed, failed=False, stop_time=stop_time, stop_reason=reason, sim_seconds=sim, engine=engine
-    )
+    xi = [x for x in metrics.get(XI_METRIC, []) if x is not None]
+    left = (not completed) or any(x >= 1.0 for x in xi)
+    row.update(completed=completed, left_funnel=left, failed=False, error="", stop_time=stop_time,
+               stop_reason=reason, sim_seconds=sim, engine=engine)  # fmt: skip
     for name, per_joint in metrics.items():
         for i, v in enumerate(per_joint, 1):
             row[f"{name}_{i}"] = v
     return row
 
 
-# -- the store ------------------------------------------------------------------------------------------
-class StudyStore:
-    """A folder of Parquet chunks (see the module docstring). Use as a context manager: it holds
-    the store's lock while open."""
+def row_columns(st: StudySpec) -> list[tuple[str, str]]:
+    """(column, type) of every row of the study's store, in order: "int64", "float64", "bool", "string"."""
+    from .study_engine import METRIC_NAMES
 
-    def __init__(self, path, st: StudySpec, chunk_size: int):
-        self.path = Path(path)
-        self.spec = st
-        self.chunk_size = chunk_size
-        self._lock = None
-
-    def __enter__(self):
-        from .io import write_json, write_text
-
-        try:  # a folder of the user's that is not a store is never written into
-            foreign = self.path.is_dir() and not (self.path / "study.json").is_file() and any(self.path.iterdir())
-        except OSError as exc:
-            raise ToolkitError(f"cannot open the study store {self.path}: {exc.strerror}") from None
-        if foreign:
-            raise ToolkitError(f"{self.path} is not empty and not a study store: use a new or empty folder for --out")
-        try:
-            self.path.mkdir(parents=True, exist_ok=True)
-            (self.path / "chunks").mkdir(exist_ok=True)
-            self._lock = open(self.path / ".lock", "a")  # noqa: SIM115 (held while the store is open)
-        except OSError as exc:
-            raise ToolkitError(f"cannot open the study store {self.path}: {exc.strerror}") from None
-        try:
-            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._lock.close()
-            raise ToolkitError(
-                f"the study store {self.path} is in use by another study (lock {self.path / '.lock'})"
-            ) from None
-        info = self.path / "study.json"
-        mine = {
-            "store_version": STORE_VERSION,
-            "name": self.spec.name,
-            "runs_total": self.spec.total,
-            "chunk_size": self.chunk_size,
-        }
-        if info.is_file():
-            try:
-                old = json.loads(info.read_text(encoding="utf-8"))
-                old_spec = (self.path / "spec.toml").read_text(encoding="utf-8")
-            except (OSError, ValueError) as exc:
-                raise ToolkitError(f"{self.path} is not a readable study store ({exc})") from None
-            if old_spec != self.spec.text or {k: old.get(k) for k in mine} != mine:
-                raise ToolkitError(
-                    f"{self.path} holds another study ('{old.get('name')}', {old.get('runs_total')} runs, chunks of "
-                    f"{old.get('chunk_size')}); use another --out, or the same spec, --runs and --set"
-                )
+    text_axes = {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
+    cols = [("run", "int64"), ("grid_point", "int64"), ("draw", "int64")]
+    for key, v in st.axis_values(0).items():
+        if isinstance(v, list):
+            cols += [(f"{key}[{i + 1}]", "float64") for i in range(len(v))]
         else:
-            write_text(self.path / "spec.toml", self.spec.text)
-            write_json(info, mine | {"toolkit_version": __version__, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
-        return self
-
-    def __exit__(self, *exc):
-        if self._lock is not None:
-            fcntl.flock(self._lock, fcntl.LOCK_UN)
-            self._lock.close()
-
-    def chunks(self) -> list[list[int]]:
-        n = self.spec.total
-        return [list(range(a, min(a + self.chunk_size, n))) for a in range(0, n, self.chunk_size)]
-
-    def chunk_file(self, c: int) -> Path:
-        return self.path / "chunks" / f"chunk-{c:06d}.parquet"
-
-    def missing(self) -> list[int]:
-        """The chunks still to run; a chunk file that is there but unreadable is refused now, before
-        any work (delete it to have it run again)."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        out = []
-        for c in range(len(self.chunks())):
-            f = self.chunk_file(c)
-            if not f.is_file():
-                out.append(c)
-                continue
-            try:
-                pq.read_metadata(f)
-            except (OSError, pa.ArrowException) as exc:
-                raise ToolkitError(f"{f} is not a readable chunk ({exc}); delete it to run it again") from None
-        return out
-
-    def write_chunk(self, c: int, rows: list[dict]) -> None:
-        """Write chunk c atomically. Every chunk has the same columns and types (a metric that no run
-        of the chunk has, e.g. no first violation, is a float64 column of nulls, not a null-typed one),
-        so that any Parquet reader reads the folder as one table."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        from .io import atomic_write
-        from .study_engine import METRIC_NAMES
-
-        cols = [f"{m}_{i}" for m in METRIC_NAMES for i in (1, 2)]
-        rows = [{**dict.fromkeys(cols), **r} for r in rows]
-        table = pa.Table.from_pylist(rows)
-        for i, f in enumerate(table.schema):
-            if pa.types.is_null(f.type):
-                table = table.set_column(i, pa.field(f.name, pa.float64()), table.column(i).cast(pa.float64()))
-        atomic_write(self.chunk_file(c), lambda tmp: pq.write_table(table, tmp))
+            cols.append((key, "string" if key in text_axes else "float64"))
+    cols += [("completed", "bool"), ("left_funnel", "bool"), ("failed", "bool"), ("error", "string")]
+    cols += [("stop_time", "float64"), ("stop_reason", "string"), ("sim_seconds", "float64"), ("engine", "string")]
+    cols += [(f"{m}_{i}", "float64") for m in METRIC_NAMES for i in (1, 2)]
+    return cols
 
 
-def read_store(path):
-    """(spec, info, table) of a study store; table: a pyarrow Table of every finished run, sorted by run."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+def __getattr__(name):  # the store and the execution live in toolkit.store and toolkit.study_run
+    if name in ("StudyStore", "read_store"):
+        from . import store
 
-    path = Path(path)
-    try:
-        info = json.loads((path / "study.json").read_text(encoding="utf-8"))
-        st = StudySpec.from_toml((path / "spec.toml").read_text(encoding="utf-8"), str(path / "spec.toml"))
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{path} is not a study store ({getattr(exc, 'strerror', None) or exc})") from None
-    files = sorted((path / "chunks").glob("chunk-*.parquet"))
-    try:
-        tables = [pq.read_table(f) for f in files]
-    except (OSError, pa.ArrowException) as exc:
-        raise InputError(f"{path}: a chunk is unreadable ({exc})") from None
-    table = (
-        pa.concat_tables(tables, promote_options="default") if tables else pa.table({"run": pa.array([], pa.int64())})
-    )
-    if tables:
-        table = table.sort_by("run")
-    return st, info, table
+        return getattr(store, name)
+    if name in ("run_study", "StudyResult", "chunk_size_for", "work_estimate"):
+        from . import study_run
 
-
-# -- execution ------------------------------------------------------------------------------------------
-@dataclasses.dataclass
-class StudyResult:
-    """What ``scorbot study run --json`` prints."""
-
-    out: str
-    runs_total: int
-    runs_new: int
-    runs_done: int
-    runs_failed: int
-    sim_seconds: float
-    wall_time: float
-    engine: str
-    scheduler: str
-    workers: int
-    interrupted: bool = False
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self) | {"units": {"sim_seconds": "s (simulated run-seconds)", "wall_time": "s"}}
-
-
-KERNEL_STEP_COST = 5e-7  # s per step and run of the compiled kernels (BSMC, measured by analyses/bench_study.py)
-IN_PROCESS_BELOW = 3.0  # choice: s of estimated work under which a local cluster (~3 s to start) is not worth it
-
-
-def work_estimate(st: StudySpec) -> float:
-    """Estimated wall time [s] of the study's runs on one core of the compiled kernels."""
-    sc = st.scenario(0)
-    return st.total * float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
-
-
-def chunk_size_for(st: StudySpec) -> int:
-    """Runs per task: about 2 s of kernel work (Dask's ~1 ms per task is then negligible), and at
-    most 1/8 of the study, so that the chunks spread over the workers; between 1 and 10000."""
-    sc = st.scenario(0)
-    per_run = float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
-    return int(min(10_000, max(1, min(round(2.0 / per_run), math.ceil(st.total / 8)))))
-
-
-def run_study(
-    st: StudySpec,
-    out,
-    *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    chunk_size: int | None = None,
-) -> StudyResult:
-    """Run the missing chunks of the study into the store ``out``. scheduler: the address of an
-    existing Dask scheduler (tcp://HOST:PORT), else a local cluster of ``workers`` processes (one
-    per core by default), or the calling process for a study too small to be worth one."""
-    t0 = time.perf_counter()
-    chunk_size = chunk_size or chunk_size_for(st)
-    with StudyStore(out, st, chunk_size) as store:
-        chunks = store.chunks()
-        todo = store.missing()
-        n_new = sum(len(chunks[c]) for c in todo)
-        done0 = st.total - n_new
-        engine, sched, nw = (
-            "toolkit.batch (numba kernels on the planar closed form; Pinocchio ABA otherwise)",
-            "none",
-            1,
-        )
-        interrupted = False
-        finished = done0
-        try:
-            est = work_estimate(st) * n_new / max(st.total, 1)
-            if todo and scheduler is None and est < IN_PROCESS_BELOW and not workers:
-                sched = f"in-process (about {est:.2g} s of work: too small for a cluster)"
-                if progress:
-                    progress(finished, st.total)
-                for c in todo:
-                    store.write_chunk(c, run_chunk(st.text, chunks[c], threads=None))
-                    finished += len(chunks[c])
-                    if progress:
-                        progress(finished, st.total)
-            elif todo:
-                from distributed import Client, LocalCluster, as_completed
-
-                if scheduler is not None:
-                    client = Client(scheduler, timeout="10s")
-                    cluster = None
-                    sched = scheduler
-                else:
-                    nw = workers or os.cpu_count() or 1
-                    cluster = LocalCluster(
-                        n_workers=nw,
-                        threads_per_worker=1,
-                        processes=True,
-                        host="127.0.0.1",
-                        dashboard_address=None,
-                        scheduler_port=0,
-                        silence_logs=logging.ERROR,  # the workers' warnings on Ctrl-C are not the user's line
-                        env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
-                    )
-                    client = Client(cluster)
-                    sched = f"local Dask cluster {cluster.scheduler_address} ({nw} worker processes, 1 thread each)"
-                try:
-                    nw = len(client.scheduler_info()["workers"]) or nw
-                    if progress:  # the first report once the cluster answers (no bar before an error)
-                        progress(finished, st.total)
-                    futs = {
-                        client.submit(
-                            run_chunk, st.text, chunks[c], key=f"{st.name}-chunk-{c}", pure=False, retries=3
-                        ): c
-                        for c in todo
-                    }
-                    for fut in as_completed(futs):
-                        c = futs[fut]
-                        store.write_chunk(c, fut.result())
-                        finished += len(chunks[c])
-                        if progress:
-                            progress(finished, st.total)
-                finally:
-                    client.close()
-                    if cluster is not None:
-                        cluster.close()
-        except KeyboardInterrupt:
-            interrupted = True
-        _, _, table = read_store(out)
-        failed = int(np.sum(~np.asarray(table.column("completed"))) if table.num_rows else 0)
-        sim = float(np.sum(table.column("sim_seconds"))) if table.num_rows else 0.0
-    return StudyResult(
-        out=str(out),
-        runs_total=st.total,
-        runs_new=finished - done0,
-        runs_done=table.num_rows,
-        runs_failed=failed,
-        sim_seconds=sim,
-        wall_time=time.perf_counter() - t0,
-        engine=engine,
-        scheduler=sched,
-        workers=nw,
-        interrupted=interrupted,
-    )
+        return getattr(study_run, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 EXAMPLE_SPEC = """# A study: BSMC on the paper's scenario (Section 4) under forearm-mass mismatch, for two

@@ -1,0 +1,254 @@
+"""Running a study: its missing chunks on Dask (a local cluster, an existing scheduler, or the
+calling process for a small study) into its store (:mod:`toolkit.store`).
+
+Every task's Dask key carries the study's identity and a token of this invocation
+(``NAME-IDENTITY16-TOKEN-chunk-C``), so two studies on one scheduler, even of one name, never share
+a key. An address given with ``--scheduler`` is parsed first (:func:`parse_scheduler`) and
+probed (:func:`probe_scheduler`: a Dask ``identity`` handshake that must answer as a scheduler
+within 10 s) before the store is touched.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import ipaddress
+import logging
+import math
+import os
+import re
+import secrets
+import time
+from collections.abc import Callable
+
+from .errors import InputError, ToolkitError
+from .store import StudyStore, study_identity
+
+__all__ = ["run_study", "StudyResult", "parse_scheduler", "probe_scheduler", "chunk_size_for", "work_estimate"]
+
+CONNECT_TIMEOUT = 10.0  # s: a scheduler that does not answer its handshake in this time is refused
+KERNEL_STEP_COST = 5e-7  # s per step and run of the compiled kernels (BSMC, measured by analyses/bench_study.py)
+IN_PROCESS_BELOW = 3.0  # choice: s of estimated work under which a local cluster (~3 s to start) is not worth it
+_HOST_RE = re.compile(r"^[A-Za-z0-9]([A-Za-z0-9.-]{0,252})$")
+
+
+def parse_scheduler(address: str) -> str:
+    """The scheduler address ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` (HOST a name, an IPv4
+    address or a bracketed IPv6 one; PORT 1-65535), or InputError (one line)."""
+    what = f"--scheduler must be an address like tcp://HOST:PORT or tls://HOST:PORT, got {address!r}"
+    if not isinstance(address, str) or any(ord(ch) < 33 or ord(ch) == 127 for ch in address) or len(address) > 300:
+        raise InputError(what + " (spaces or control characters)" if isinstance(address, str) else what)
+    scheme, sep, rest = address.partition("://")
+    if not sep or scheme not in ("tcp", "tls"):
+        raise InputError(what + (" (inproc:// is only inside one process)" if scheme == "inproc" else ""))
+    m = re.fullmatch(r"(\[[^\]]*\]|[^:\[\]]*):([0-9]{1,5})", rest)
+    if not m:
+        raise InputError(what + " (HOST:PORT with a port)")
+    host, port = m.group(1), int(m.group(2))
+    if not 1 <= port <= 65535:
+        raise InputError(what + f" (port {port} is outside 1-65535)")
+    if host.startswith("["):
+        try:
+            ipaddress.IPv6Address(host[1:-1])
+        except ValueError:
+            raise InputError(what + f" ({host} is not an IPv6 address)") from None
+    elif not _HOST_RE.match(host):
+        raise InputError(what + f" ({host!r} is not a host name)")
+    return f"{scheme}://{host}:{port}"
+
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Refuse (ToolkitError, one line) an address where no Dask scheduler answers within
+    ``timeout`` [s]: nothing listening, a server of another protocol, a silent listener, or TLS
+    without the client's settings. Ctrl-C and SIGTERM pass through (KeyboardInterrupt)."""
+    import asyncio
+
+    from distributed.comm import connect
+    from distributed.security import Security
+
+    args = Security().get_connection_args("client")
+    if address.startswith("tls://") and args.get("ssl_context") is None:
+        raise ToolkitError(
+            f"--scheduler {address}: tls:// needs the client's certificate in Dask's settings "
+            "(DASK_DISTRIBUTED__COMM__TLS__CA_FILE, ...__CLIENT__CERT, ...__CLIENT__KEY; see the README)"
+        )
+
+    async def ask():
+        comm = await connect(address, timeout=timeout, deserialize=False, **args)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    async def bounded():
+        return await asyncio.wait_for(ask(), timeout)
+
+    try:
+        reply = asyncio.run(bounded())
+    except (TimeoutError, asyncio.TimeoutError):
+        raise ToolkitError(f"no Dask scheduler answered at {address} within {timeout:g} s") from None
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001 (whatever the other end does, the user gets one line)
+        why = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ToolkitError(f"cannot reach a Dask scheduler at {address}: {why}") from None
+    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        raise ToolkitError(f"{address} answered, but not as a Dask scheduler")
+
+
+@dataclasses.dataclass
+class StudyResult:
+    """What ``scorbot study run --json`` prints: counts [runs], times [s]. runs_failed: runs that
+    could not be made (an error, with its reason in the store's ``error`` column); runs_left_funnel:
+    runs that left the funnel (|xi| >= 1 or stopped early)."""
+
+    out: str
+    runs_total: int
+    runs_new: int
+    runs_done: int
+    runs_failed: int
+    runs_left_funnel: int
+    sim_seconds: float
+    wall_time: float
+    engine: str
+    scheduler: str
+    workers: int
+    interrupted: bool = False
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self) | {"units": {"sim_seconds": "s (simulated run-seconds)", "wall_time": "s"}}
+
+
+def work_estimate(st) -> float:
+    """Estimated wall time [s] of the study's runs on one core of the compiled kernels."""
+    sc = st.scenario(0)
+    return st.total * float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
+
+
+def chunk_size_for(st) -> int:
+    """Runs per task: about 2 s of kernel work (Dask's ~1 ms per task is then negligible), and at
+    most 1/8 of the study, so that the chunks spread over the workers; between 1 and 10000."""
+    sc = st.scenario(0)
+    per_run = float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
+    return int(min(10_000, max(1, min(round(2.0 / per_run), math.ceil(st.total / 8)))))
+
+
+def _quiet_dask() -> None:
+    """Dask's own warnings (a worker lost, "Couldn't gather keys" while a task is retried) are not
+    the user's line: every named distributed logger to ERROR (distributed.client has its own level)."""
+    for name in list(logging.root.manager.loggerDict):
+        if name == "distributed" or name.startswith("distributed."):
+            logging.getLogger(name).setLevel(logging.ERROR)
+
+
+def run_study(
+    st,
+    out,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    chunk_size: int | None = None,
+) -> StudyResult:
+    """Run the missing chunks of the study into the store ``out``. scheduler: the address of an
+    existing Dask scheduler (tcp://HOST:PORT), else a local cluster of ``workers`` processes (one
+    per core by default), or the calling process for a study too small to be worth one. A
+    KeyboardInterrupt (Ctrl-C, SIGTERM through the CLI) while connecting passes through; once
+    chunks run, it ends the study with ``interrupted`` (every finished chunk kept and counted)."""
+    t0 = time.perf_counter()
+    if scheduler is not None and workers is not None:
+        raise InputError("--workers is for the local cluster; with --scheduler the scheduler's workers run the study")
+    chunk_size = chunk_size or chunk_size_for(st)
+    ident = study_identity(st, chunk_size)
+    if scheduler is not None:
+        scheduler = parse_scheduler(scheduler)
+        probe_scheduler(scheduler)
+    with StudyStore(out, st, chunk_size, ident) as store:
+        chunks = store.chunks()
+        todo = store.missing()
+        done0 = store.totals.done
+        engine = "toolkit.batch (numba kernels on the planar closed form; Pinocchio ABA otherwise)"
+        # started: chunks are running; pending: the chunk being saved (a signal is held until the
+        # file is complete, then raised: the chunk is there and is counted)
+        state = {"sched": "none", "workers": 1, "started": False, "pending": None}
+        est = work_estimate(st) * sum(len(chunks[c]) for c in todo) / max(st.total, 1)
+        interrupted = False
+        try:
+            if todo and scheduler is None and est < IN_PROCESS_BELOW and not workers:
+                state.update(sched=f"in-process (about {est:.2g} s of work: too small for a cluster)", started=True)
+                if progress:
+                    progress(store.totals.done, st.total)
+                for c in todo:
+                    rows = _run_chunk(st.text, chunks[c], ident["files"])
+                    _save(store, c, rows, state, progress)
+            elif todo:
+                _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state)
+        except KeyboardInterrupt:
+            if not state["started"]:  # still connecting or starting the cluster: nothing ran
+                raise
+            interrupted = True
+            c = state["pending"]
+            if c is not None and c not in store.done and store.chunk_file(c).is_file():
+                from .store import _check_chunk
+
+                store.totals.add(_check_chunk(store.chunk_file(c), c, chunks[c], ident["id"], store.schema))
+                store.done.add(c)
+        tot = store.totals
+    return StudyResult(
+        out=str(out), runs_total=st.total, runs_new=tot.done - done0, runs_done=tot.done, runs_failed=tot.failed,
+        runs_left_funnel=tot.left_funnel, sim_seconds=tot.sim_seconds, wall_time=time.perf_counter() - t0,
+        engine=engine, scheduler=state["sched"], workers=state["workers"], interrupted=interrupted,
+    )  # fmt: skip
+
+
+def _save(store, c, rows, state, progress) -> None:
+    state["pending"] = c
+    store.write_chunk(c, rows)
+    state["pending"] = None
+    if progress:
+        progress(store.totals.done, store.spec.total)
+
+
+def _run_chunk(text, runs, files):
+    from .study import run_chunk
+
+    return run_chunk(text, list(runs), threads=None, files=files)
+
+
+def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) -> None:
+    from distributed import Client, LocalCluster, as_completed
+
+    from .study import run_chunk
+
+    _quiet_dask()
+    chunks = store.chunks()
+    if scheduler is not None:
+        client, cluster, nw = Client(scheduler, timeout=f"{CONNECT_TIMEOUT:g}s"), None, 1
+        sched = scheduler
+    else:
+        nw = workers or os.cpu_count() or 1
+        cluster = LocalCluster(
+            n_workers=nw, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+            scheduler_port=0, silence_logs=logging.ERROR, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        )  # fmt: skip
+        client = Client(cluster)
+        sched = f"local Dask cluster {cluster.scheduler_address} ({nw} worker processes, 1 thread each)"
+    _quiet_dask()
+    try:
+        nw = len(client.scheduler_info()["workers"]) or nw
+        state.update(sched=sched, workers=nw, started=True)
+        if progress:  # the first report once the cluster answers (no bar before an error)
+            progress(store.totals.done, st.total)
+        prefix = f"{st.name[:40]}-{ident['id'][:16]}-{secrets.token_hex(4)}"
+        futs = {
+            client.submit(run_chunk, st.text, list(chunks[c]), files=ident["files"], key=f"{prefix}-chunk-{c}",
+                          pure=False, retries=3): c
+            for c in todo
+        }  # fmt: skip
+        for fut in as_completed(futs):
+            c = futs[fut]
+            _save(store, c, fut.result(), state, progress)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
