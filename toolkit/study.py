@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -195,11 +196,7 @@ class StudySpec:
         else:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
-        for g in points:
-            self._check_run(self.scenario(g * self.runs), f"grid point {g} ({self._point_text(g)})")
-        if self.total > 1:
-            self.scenario(self.total - 1)
-        sc0 = self.scenario(0)
+        sc0 = self.scenario(0, draws=False)
         kinds = _kinds(self._base_scenario())
         for k, dist, (a, b) in self.random:
             if dist == "normal":
@@ -208,11 +205,18 @@ class StudySpec:
                 v = [x, x] if kinds.get(k) == "joint" else x
                 where = f"random axis {k} at {x:g} (an end of its {dist} range)"
                 self._check_run(sc0.set(k, v, f"study '{self.name}': {where}"), where)
+        for g in points:
+            where = f"grid point {g} ({self._point_text(g)})" + (", its first draw" if self.random else "")
+            self._check_run(self.scenario(g * self.runs), where)
+        if self.total > 1:
+            self.scenario(self.total - 1)
 
     def _check_run(self, sc, where: str) -> None:
+        from .simulate import steps_for
         from .study_engine import batch_inputs
 
         try:
+            steps_for(float(sc.duration), float(sc.period))
             batch_inputs([sc])
         except ToolkitError as exc:
             raise InputError(f"study '{self.name}': {where}: {exc}") from None
@@ -268,11 +272,14 @@ class StudySpec:
                 vals[k] = x.tolist() if n == 2 else float(x[0])
         return vals
 
-    def scenario(self, index: int):
-        """The scenario of run ``index``: the base, then its grid and random values. A law chosen on
-        an axis (``controller.name``) is set first and the base's law parameters applied to it after,
-        so that they are never dropped (a law that does not take one is refused)."""
+    def scenario(self, index: int, draws: bool = True):
+        """The scenario of run ``index``: the base, then its grid and random values (draws=False: its
+        grid values only). A law chosen on an axis (``controller.name``) is set first and the base's
+        law parameters applied to it after, so that they are never dropped (a law that does not take
+        one is refused)."""
         axes = self.axis_values(index)
+        if not draws:
+            axes = {k: v for k, v in axes.items() if k in dict(self.grid)}
         if "controller.name" in axes:
             from .scenario import paper_scenario
 
@@ -384,7 +391,7 @@ def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads:
             try:
                 results.append((k, run_scenarios([sc], threads=threads, engine=engine)[0]))
             except ToolkitError as exc:
-                rows[k] = _row(st, k, None, str(exc))
+                rows[k] = _row(st, k, None, re.sub(r"^run 0: ", "", str(exc)))  # the batch of one's index
     for k, res in results:
         rows[k] = _row(st, k, res, None)
     return [rows[k] for k in indices]

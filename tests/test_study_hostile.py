@@ -1,0 +1,361 @@
+"""Hostile cases of the study store: its identity (spec, chunk size, toolkit version, every file a
+run reads), chunks checked against their runs, symlinks, refusals before the store exists, failed
+rows, names and one-line errors. Each study case runs ``scorbot`` as a subprocess and asserts its
+exit status, exactly one stderr line and what is in the store afterwards."""
+
+import json
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from toolkit.model import bundled_urdf
+from toolkit.study import StudySpec, read_store, run_chunk, run_study
+
+SPEC = """
+[study]
+name = "hostile"
+runs = 2
+seed = 7
+[base]
+"controller.name" = "bsmc"
+duration = 0.2
+[grid]
+"controller.varsigma" = [3.0, 10.0]
+[random]
+"robot.link_mass.forearm" = { uniform = [1.795, 5.385] }
+"""
+
+
+def cli(*args, timeout=300, **kw):
+    return subprocess.run(
+        [sys.executable, "-m", "toolkit.cli", *map(str, args)], capture_output=True, text=True, timeout=timeout, **kw
+    )
+
+
+def one_error(res, status, needle):
+    """Exit status ``status`` and exactly one stderr line holding ``needle``, no traceback."""
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == status, f"exit {res.returncode}, stderr: {res.stderr}"
+    assert len(lines) == 1 and needle in lines[0], f"expected one line with {needle!r}, got: {res.stderr}"
+    assert "Traceback" not in res.stderr
+
+
+def listing(store: Path) -> dict:
+    """{relative path: bytes} of every file in a store (the store's state)."""
+    return {str(p.relative_to(store)): p.read_bytes() for p in sorted(store.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    """A finished store of SPEC in chunks of 1 (4 chunks), made through the CLI."""
+    d = tmp_path_factory.mktemp("hostile")
+    (d / "s.toml").write_text(SPEC)
+    res = cli("study", "run", d / "s.toml", "--out", d / "ref", "--chunk-size", "1", "--json")
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert json.loads(res.stdout)["runs_done"] == 4
+    return d
+
+
+@pytest.fixture
+def store(made, tmp_path):
+    shutil.copytree(made / "ref", tmp_path / "st")
+    shutil.copy(made / "s.toml", tmp_path / "s.toml")
+    return tmp_path
+
+
+def resume(d):
+    return cli("study", "run", d / "s.toml", "--out", d / "st", "--chunk-size", "1", "--json")
+
+
+def chunk(d, c):
+    return d / "st" / "chunks" / f"chunk-{c:06d}.parquet"
+
+
+def _flip_a_double(f: Path) -> None:
+    """Flip the lowest bit of one stored double of the chunk's rms_error_1 (found by its bytes)."""
+    value = pq.read_table(f).column("rms_error_1")[0].as_py()
+    data = bytearray(f.read_bytes())
+    at = data.find(struct.pack("<d", value))
+    assert at >= 0, "the double's 8 bytes are in the file (Parquet's PLAIN encoding, snappy literals)"
+    data[at] ^= 1
+    f.write_bytes(bytes(data))
+
+
+def _foreign_schema(f: Path) -> None:
+    pq.write_table(pa.table({"run": [0], "x": [1.0]}), f)
+
+
+def _dropped_column(f: Path) -> None:
+    t = pq.read_table(f)
+    pq.write_table(t.drop_columns(["rms_error_1"]).replace_schema_metadata(t.schema.metadata), f)
+
+
+def _relabelled_runs(f: Path) -> None:
+    """Runs renumbered and the checksum made to match: only the run check can tell."""
+    from toolkit.store import META_KEY, content_sha256
+
+    t = pq.read_table(f)
+    meta = json.loads(t.schema.metadata[META_KEY])
+    t = t.set_column(0, "run", pa.array([7], pa.int64())).replace_schema_metadata(None)
+    meta["sha256"] = content_sha256(t)
+    pq.write_table(t.replace_schema_metadata({META_KEY: json.dumps(meta).encode()}), f)
+
+
+CORRUPTIONS = {
+    "chunk 1 copied over chunk 0": (
+        lambda d: shutil.copy(chunk(d, 1), chunk(d, 0)),
+        "holds chunk 1's runs under chunk 0",
+    ),
+    "an extra chunk-000099": (lambda d: shutil.copy(chunk(d, 1), chunk(d, 99)), "is not a chunk of this study"),
+    "a Parquet of another schema": (lambda d: _foreign_schema(chunk(d, 0)), "no scorbot.chunk metadata"),
+    "a column dropped, metadata kept": (lambda d: _dropped_column(chunk(d, 2)), "columns are not the store's"),
+    "one bit of a double flipped": (lambda d: _flip_a_double(chunk(d, 3)), "chunk-000003.parquet"),
+    "runs renumbered, checksum redone": (lambda d: _relabelled_runs(chunk(d, 2)), "its runs are not chunk 2's"),
+    "a stray file in chunks/": (lambda d: (d / "st" / "chunks" / "notes.txt").write_text("x"), "is not a chunk of"),
+    "a truncated chunk": (lambda d: chunk(d, 1).write_bytes(chunk(d, 1).read_bytes()[:100]), "not a readable chunk"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPTIONS))
+def test_a_bad_chunk_is_refused_on_resume_and_on_show(store, case):
+    make, needle = CORRUPTIONS[case]
+    make(store)
+    before = listing(store / "st")
+    for res in (resume(store), cli("study", "show", store / "st"), cli("study", "show", store / "st", "--json")):
+        one_error(res, 2, needle)
+        assert res.stdout == "", f"{case}: nothing printed as if counted"
+    assert listing(store / "st") == before, f"{case}: the store is left as it was"
+
+
+def test_a_chunk_of_another_study_is_refused(store, tmp_path):
+    other = tmp_path / "o.toml"
+    other.write_text(SPEC.replace("seed = 7", "seed = 8"))
+    res = cli("study", "run", other, "--out", tmp_path / "other", "--chunk-size", "1", "--json")
+    assert res.returncode == 0, res.stderr
+    shutil.copy(tmp_path / "other" / "chunks" / "chunk-000000.parquet", chunk(store, 0))
+    one_error(resume(store), 2, "is a chunk of another study")
+    one_error(cli("study", "show", store / "st"), 2, "is a chunk of another study")
+
+
+def test_a_deleted_chunk_is_run_again_to_the_same_rows(store, made):
+    os.unlink(chunk(store, 2))
+    res = resume(store)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    out = json.loads(res.stdout)
+    assert (out["runs_new"], out["runs_done"], out["runs_total"]) == (1, 4, 4), out
+    assert read_store(store / "st")[2].equals(read_store(made / "ref")[2]), "the rerun chunk equals the original"
+
+
+def _urdf_with_mesh(d: Path) -> tuple[Path, Path]:
+    (d / "pkg" / "urdf").mkdir(parents=True)
+    (d / "pkg" / "meshes").mkdir()
+    text = bundled_urdf().read_text()
+    mesh = '<visual><geometry><mesh filename="package://pkg/meshes/m.stl"/></geometry></visual>'
+    text = text.replace('<link name="forearm">', f'<link name="forearm">{mesh}', 1)
+    (d / "pkg" / "urdf" / "arm.urdf").write_text(text)
+    (d / "pkg" / "meshes" / "m.stl").write_bytes(b"solid m\nendsolid m\n")
+    return d / "pkg" / "urdf" / "arm.urdf", d / "pkg" / "meshes" / "m.stl"
+
+
+@pytest.mark.parametrize("what", ["urdf", "mesh", "chunk size", "toolkit version", "spec"])
+def test_a_resume_after_a_change_is_refused_naming_it(tmp_path, what):
+    urdf, mesh = _urdf_with_mesh(tmp_path)
+    text = SPEC.replace("duration = 0.2", f'duration = 0.2\n"robot.urdf" = "{urdf}"\n"plant.friction.model" = "lugre"')
+    (tmp_path / "s.toml").write_text(text)
+    args = ["study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--json"]
+    res = cli(*args, "--chunk-size", "1")
+    assert res.returncode == 0, res.stderr
+    os.unlink(tmp_path / "st" / "chunks" / "chunk-000003.parquet")
+    size = "1"
+    if what == "urdf":
+        urdf.write_text(urdf.read_text().replace('<mass value="3.59"/>', '<mass value="4.59"/>'))
+        needle = f"{urdf} changed (sha256"
+    elif what == "mesh":
+        mesh.write_bytes(b"solid m2\nendsolid m2\n")
+        needle = f"{mesh} changed (sha256"
+    elif what == "chunk size":
+        size, needle = "2", "the chunk size changed (1 -> 2)"
+    elif what == "toolkit version":
+        info = json.loads((tmp_path / "st" / "study.json").read_text())
+        info["identity"]["toolkit_version"] = "0.0.1"
+        (tmp_path / "st" / "study.json").write_text(json.dumps(info))
+        needle = "the toolkit's version changed (0.0.1 ->"
+    else:
+        (tmp_path / "s.toml").write_text(text.replace("seed = 7", "seed = 9"))
+        needle = "the spec (with --runs and --set) is another"
+    before = listing(tmp_path / "st")
+    one_error(cli(*args, "--chunk-size", size), 2, needle)
+    assert listing(tmp_path / "st") == before, "nothing written"
+    assert sum(k.startswith("chunks/") for k in before) == 3, "the deleted chunk was not run from the changed study"
+
+
+@pytest.mark.parametrize(
+    "table,needle",
+    [
+        ("[grid]\nduration = [0.2, 0.0015]", "grid point 1 (duration=0.0015): duration 0.0015 s is not a whole number"),
+        ("[grid]\nduration = [0.2, 1e9]", "grid point 1 (duration=1000000000.0): 1e+09 s at 0.001 s is more than"),
+        ("[grid]\nperiod = [0.001, 1e-9]", "grid point 1 (period=1e-09): 0.2 s at 1e-09 s is more than the limit"),
+        ('[random]\n"plant.friction.scale" = { uniform = [0.5, 1e7] }', "an end of its uniform range): the friction"),
+        ('[grid]\n"robot.urdf" = ["bundled", "/nonexistent.urdf"]', "URDF file not found: /nonexistent.urdf"),
+        ('[grid]\n"robot.urdf" = ["bundled", "DOCTYPE"]', "declares a DOCTYPE or entities; refused"),
+    ],
+)
+def test_a_run_that_cannot_be_made_is_refused_before_the_store_exists(tmp_path, table, needle):
+    doctype = tmp_path / "d.urdf"
+    doctype.write_text(
+        '<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY x "1">]>\n<robot name="r"><link name="a"/></robot>\n'
+    )
+    (tmp_path / "s.toml").write_text(
+        '[study]\nname = "h"\nruns = 2\nseed = 1\n[base]\nduration = 0.2\n' + table.replace("DOCTYPE", str(doctype))
+    )
+    one_error(cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--json"), 2, needle)
+    assert not (tmp_path / "st").exists(), "no store is created for a study that cannot run"
+
+
+FAILING = """[study]
+name = "failing"
+runs = 6
+seed = 154
+[base]
+duration = 0.2
+[random]
+"plant.friction.scale" = { normal = [1.0, 2000.0] }
+"""
+
+
+def test_a_run_refused_at_run_time_is_a_failed_row_and_the_study_goes_on(tmp_path):
+    """Draws 1 and 2 of seed 154 are negative friction scales (refused by the scenario), the others
+    positive: the study completes with two failed rows holding the reason."""
+    st = StudySpec.from_toml(FAILING)
+    draws = [st.axis_values(k)["plant.friction.scale"] for k in range(6)]
+    assert [k for k, x in enumerate(draws) if x <= 0] == [1, 2], f"the test's premise: {draws}"
+    (tmp_path / "s.toml").write_text(FAILING)
+    res = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--chunk-size", "2", "--json")
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    out = json.loads(res.stdout)
+    assert (out["runs_done"], out["runs_failed"], out["complete"]) == (6, 2, True), out
+    t = read_store(tmp_path / "st")[2]
+    assert t.column("failed").to_pylist() == [False, True, True, False, False, False]
+    errs = t.column("error").to_pylist()
+    assert errs[1].startswith("plant.friction.scale must be positive") and errs[0] == "", errs
+    text = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--chunk-size", "2")
+    assert "0 left the funnel, 2 failed (an error" in text.stdout, text.stdout
+    show = json.loads(cli("study", "show", tmp_path / "st", "--json").stdout)
+    assert (show["runs_failed"], show["left_funnel"]["n"]) == (2, 4), "failed runs are not counted in the fraction"
+
+
+def test_a_batch_refusal_at_run_time_fails_only_its_runs():
+    """A drawn friction scale past the 1000-substep cap (only the run finds it): the batch of the
+    chunk is refused, so its runs are run one by one and only those past the cap fail."""
+    text = FAILING.replace("normal = [1.0, 2000.0]", "loguniform = [0.5, 1e7]")
+    st = StudySpec.from_toml(text, check=False)
+    rows = run_chunk(st.text, list(range(6)))
+    scale = [st.axis_values(k)["plant.friction.scale"] for k in range(6)]
+    failed = [r["failed"] for r in rows]
+    assert any(failed) and not all(failed), f"the premise: some draws past the cap, some not ({scale})"
+    for r, x in zip(rows, scale, strict=True):
+        if r["failed"]:
+            assert "above the cap of 1000" in r["error"] and x > 1e3, (x, r["error"])
+        else:
+            assert r["completed"] and r["error"] == "", (x, r)
+
+
+@pytest.mark.parametrize("where", ["out", "chunks", "lock", "study.json", "a chunk"])
+def test_symlinks_at_or_in_the_store_are_refused(store, tmp_path, where):
+    target = tmp_path / "elsewhere"
+    st = store / "st"
+    if where == "out":
+        shutil.move(st, target)
+        st.symlink_to(target)
+        needle = "is a symbolic link; a study store is never followed"
+    elif where == "chunks":
+        shutil.move(st / "chunks", target)
+        (st / "chunks").symlink_to(target)
+        needle = "chunks is a symbolic link"
+    elif where == "lock":
+        os.unlink(st / ".lock")
+        (st / ".lock").symlink_to(target)  # dangling
+        needle = "it is a symbolic link, never followed"
+    elif where == "study.json":
+        shutil.move(st / "study.json", target)
+        (st / "study.json").symlink_to(target)
+        needle = "study.json is a symbolic link"
+    else:
+        shutil.move(chunk(store, 0), target)
+        chunk(store, 0).symlink_to(target)
+        needle = "is not a regular file"
+    before = sorted(p.name for p in tmp_path.iterdir())
+    one_error(resume(store), 2, needle)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before, "nothing created beside the store"
+    if where == "lock":
+        assert not target.exists(), "the dangling link's target is not created"
+
+
+def test_set_of_an_axis_key_is_refused(tmp_path):
+    (tmp_path / "s.toml").write_text(SPEC)
+    for key, kind in (("controller.varsigma=5.0", "grid"), ("robot.link_mass.forearm=3.0", "random")):
+        res = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--set", key, "--json")
+        one_error(res, 2, f"that key is a {kind} axis of the study")
+        assert not (tmp_path / "st").exists()
+
+
+def test_a_name_outside_the_basic_multilingual_plane_is_stored_as_valid_toml(tmp_path):
+    (tmp_path / "s.toml").write_text(SPEC.replace('name = "hostile"', 'name = "😀 study \\u007f"'))
+    res = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--runs", "1", "--set", "duration=0.1",
+              "--json")  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    stored = tomllib.loads((tmp_path / "st" / "spec.toml").read_text(encoding="utf-8"))
+    assert stored["study"]["name"] == "😀 study \x7f", stored["study"]
+    show = cli("study", "show", tmp_path / "st", "--json")
+    assert show.returncode == 0 and json.loads(show.stdout)["name"] == "😀 study \x7f", show.stderr
+
+
+def test_runs_new_counts_a_chunk_saved_while_a_signal_arrives(tmp_path, monkeypatch):
+    """A signal held by the atomic save is raised as the save ends: the chunk is in the store and
+    counted as new (runs_new = runs_done on an empty store)."""
+    import toolkit.io
+
+    st = StudySpec.from_toml(SPEC)
+    real, saves = toolkit.io.atomic_write, []
+
+    def write_then_signal(path, writer):
+        out = real(path, writer)
+        if Path(path).name.startswith("chunk-"):
+            saves.append(path)
+        if len(saves) == 2 and Path(path).name.startswith("chunk-"):
+            raise KeyboardInterrupt  # as _signals_deferred re-raises a held SIGINT/SIGTERM
+        return out
+
+    monkeypatch.setattr(toolkit.io, "atomic_write", write_then_signal)
+    res = run_study(st, tmp_path / "st", chunk_size=1)
+    files = sorted((tmp_path / "st" / "chunks").glob("chunk-*.parquet"))
+    assert res.interrupted and len(files) == 2, (res, files)
+    assert (res.runs_new, res.runs_done) == (2, 2), res
+
+
+def test_show_per_grid_point_with_intervals(made):
+    from toolkit.stats import fraction
+
+    res = cli("study", "show", made / "ref", "--json", "--threshold", "0.9")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    t = read_store(made / "ref")[2]
+    g, left = np.asarray(t.column("grid_point")), np.asarray(t.column("left_funnel"))
+    assert [p["axes"] for p in out["grid_points"]] == [{"controller.varsigma": 3.0}, {"controller.varsigma": 10.0}]
+    for p in out["grid_points"]:
+        k, n = int(left[g == p["grid_point"]].sum()), int((g == p["grid_point"]).sum())
+        want = fraction(k, n)
+        assert (p["left_funnel"]["k"], p["left_funnel"]["n"]) == (k, n)
+        assert p["left_funnel"]["ci"] == pytest.approx([want.lo, want.hi], abs=1e-15), "Wilson 95 % interval"
+        assert p["decision"]["verdict"] in ("holds", "does not hold", "undecided")
+    text = cli("study", "show", made / "ref").stdout
+    assert "controller.varsigma=3.0: 2/2 done, 0 failed, 0/2 = 0 [0, 0.658]" in text, text
