@@ -9,13 +9,13 @@ import shutil
 import struct
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import tomllib
 
 from toolkit.model import bundled_urdf
 from toolkit.study import StudySpec, read_store, run_chunk, run_study

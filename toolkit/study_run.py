@@ -62,7 +62,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
     without the client's settings. Ctrl-C and SIGTERM pass through (KeyboardInterrupt)."""
     import asyncio
 
-    from distributed.comm import connect
+    from distributed.comm import CommClosedError, connect
     from distributed.security import Security
 
     args = Security().get_connection_args("client")
@@ -89,9 +89,12 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         raise ToolkitError(f"no Dask scheduler answered at {address} within {timeout:g} s") from None
     except KeyboardInterrupt:
         raise
-    except Exception as exc:  # noqa: BLE001 (whatever the other end does, the user gets one line)
+    except (OSError, CommClosedError) as exc:
         why = " ".join(str(exc).split())[:200] or type(exc).__name__
         raise ToolkitError(f"cannot reach a Dask scheduler at {address}: {why}") from None
+    except Exception as exc:  # noqa: BLE001 (whatever the other end sends, the user gets one line)
+        why = " ".join(str(exc).split())[:160] or type(exc).__name__
+        raise ToolkitError(f"{address} answered, but not in Dask's protocol ({type(exc).__name__}: {why})") from None
     if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
         raise ToolkitError(f"{address} answered, but not as a Dask scheduler")
 
@@ -230,6 +233,9 @@ def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) ->
         cluster = LocalCluster(
             n_workers=nw, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
             scheduler_port=0, silence_logs=logging.ERROR, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+            # its HTTP server (health routes, no dashboard) on a free port of 127.0.0.1: never 8787 taken
+            # by another cluster, which Dask reports with a warning on stderr
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
         )  # fmt: skip
         client = Client(cluster)
         sched = f"local Dask cluster {cluster.scheduler_address} ({nw} worker processes, 1 thread each)"
