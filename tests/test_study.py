@@ -168,6 +168,7 @@ def test_cli_study_run_json_and_example(tmp_path):
         "runs_new",
         "runs_done",
         "runs_failed",
+        "runs_left_funnel",
         "sim_seconds",
         "wall_time",
         "engine",
@@ -193,17 +194,23 @@ def test_sigterm_keeps_finished_chunks_and_a_restart_completes(tmp_path):
     assert ref.runs_done == long_spec.total
     (tmp_path / "s.toml").write_text(text)
     cmd = [sys.executable, "-m", "toolkit.cli", "study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"),
-           "--chunk-size", "2", "--json"]  # fmt: skip
+           "--chunk-size", "2"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     chunks = tmp_path / "st" / "chunks"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (chunks.is_dir() and any(chunks.glob("chunk-*.parquet"))):
         time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
+    out, err = proc.communicate(timeout=120)
     done = len(list(chunks.glob("chunk-*.parquet")))
     assert proc.returncode == 3, err
     assert 1 <= done < n_chunks, f"{done} of {n_chunks} chunks done when the signal arrived"
+    lines = out.strip().splitlines()
+    assert lines[0].startswith(f"test-study: interrupted; {2 * done}/200 runs in the store") and (
+        f"({2 * done} new)" in lines[0]
+    ), f"the summary says it was interrupted and counts every saved chunk as new: {out}"
+    resume = f"scorbot study run {tmp_path / 's.toml'} --out {tmp_path / 'st'} --chunk-size 2"
+    assert lines[1] == f"to resume (only the missing runs run): {resume}", out
     assert not list((tmp_path / "st").rglob(".*.parquet*")), "no temporary file left behind"
     res = cli("study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"), "--chunk-size", "2", "--json")
     assert res.returncode == 0, res.stderr

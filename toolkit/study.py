@@ -20,12 +20,11 @@ from ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(k,)))``, one draw 
 the spec's order (two per axis for a per-joint key), so every run can be rebuilt alone
 (:meth:`StudySpec.scenario`) and ``scorbot simulate --scenario`` reproduces its metrics.
 
-The store (a folder) holds ``spec.toml`` (the spec as given), ``study.json`` (its name, size,
-toolkit version) and ``chunks/chunk-NNNNNN.parquet``: one Parquet file per finished chunk of runs,
-written atomically as the chunk finishes. Parquet through pyarrow was chosen for the per-run table:
-columnar, compressed, read by pandas, polars, DuckDB and Spark alike, and a chunk is one
-self-contained file, so a stopped study keeps every finished chunk and a restart runs only the
-missing ones. A lock file (``fcntl.flock``) keeps two studies from writing one store at once.
+The store (a folder of one Parquet file per finished chunk, with the study's identity and every
+chunk's runs and checksum) is :mod:`toolkit.store`; running the chunks on Dask is
+:mod:`toolkit.study_run`. Parquet through pyarrow was chosen for the per-run table: columnar,
+compressed, read by pandas, polars, DuckDB and Spark alike, and a chunk is one self-contained file,
+so a stopped study keeps every finished chunk and a restart runs only the missing ones.
 """
 
 from __future__ import annotations
