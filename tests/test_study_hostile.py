@@ -116,7 +116,7 @@ CORRUPTIONS = {
         "holds chunk 1's runs under chunk 0",
     ),
     "an extra chunk-000099": (lambda d: shutil.copy(chunk(d, 1), chunk(d, 99)), "is not a chunk of this study"),
-    "a Parquet of another schema": (lambda d: _foreign_schema(chunk(d, 0)), "no scorbot.chunk metadata"),
+    "a Parquet of another schema": (lambda d: _foreign_schema(chunk(d, 0)), "no readable scorbot.chunk metadata"),
     "a column dropped, metadata kept": (lambda d: _dropped_column(chunk(d, 2)), "columns are not the store's"),
     "one bit of a double flipped": (lambda d: _flip_a_double(chunk(d, 3)), "chunk-000003.parquet"),
     "runs renumbered, checksum redone": (lambda d: _relabelled_runs(chunk(d, 2)), "its runs are not chunk 2's"),
@@ -359,3 +359,112 @@ def test_show_per_grid_point_with_intervals(made):
         assert p["decision"]["verdict"] in ("holds", "does not hold", "undecided")
     text = cli("study", "show", made / "ref").stdout
     assert "controller.varsigma=3.0: 2/2 done, 0 failed, 0/2 = 0 [0, 0.658]" in text, text
+
+
+def _edit_info(d, change):
+    info = json.loads((d / "st" / "study.json").read_text())
+    change(info)
+    (d / "st" / "study.json").write_text(json.dumps(info))
+
+
+def _meta(d, c, change):
+    from toolkit.store import META_KEY
+
+    f = chunk(d, c)
+    t = pq.read_table(f)
+    meta = change(json.loads(t.schema.metadata[META_KEY]))
+    pq.write_table(
+        t.replace_schema_metadata({META_KEY: meta if isinstance(meta, bytes) else json.dumps(meta).encode()}), f
+    )
+
+
+MORE = {
+    "study.json holding [1, 2]": (lambda d: (d / "st" / "study.json").write_text("[1, 2]"), "store version None"),
+    "study.json of store version 1": (lambda d: _edit_info(d, lambda i: i.update(store_version=1)), "store version 1"),
+    "identity's files a list": (
+        lambda d: _edit_info(d, lambda i: i["identity"].update(files=[1])),
+        "study.json's identity is not one the toolkit writes",
+    ),
+    "spec.toml edited": (
+        lambda d: (d / "st" / "spec.toml").write_text((d / "st" / "spec.toml").read_text().replace("7", "8")),
+        "spec.toml is not the spec the store was made with",
+    ),
+    "spec.toml binary": (lambda d: (d / "st" / "spec.toml").write_bytes(b"\xe6\x00"), "is not a study store"),
+    "chunks/ a file": (lambda d: shutil.rmtree(d / "st" / "chunks") or (d / "st" / "chunks").write_text("x"), "chunks"),
+    "a chunk a folder": (lambda d: os.unlink(chunk(d, 0)) or chunk(d, 0).mkdir(), "is not a regular file"),
+    "chunk 1 again with 7 digits": (
+        lambda d: shutil.copy(chunk(d, 1), d / "st" / "chunks" / "chunk-0000001.parquet"),
+        "are both chunk 1",
+    ),
+    "chunk number 999999999999": (
+        lambda d: shutil.copy(chunk(d, 1), d / "st" / "chunks" / "chunk-999999999999.parquet"),
+        "it has chunks 0..3",
+    ),
+    "metadata's chunk a string": (lambda d: _meta(d, 1, lambda m: m | {"chunk": "1"}), "holds chunk '1''s runs"),
+    "metadata not JSON": (lambda d: _meta(d, 1, lambda m: b"{not json"), "no readable scorbot.chunk metadata"),
+    "an empty chunk file": (lambda d: chunk(d, 2).write_bytes(b""), "is not a readable chunk"),
+    ".lock a folder": (lambda d: os.unlink(d / "st" / ".lock") or (d / "st" / ".lock").mkdir(), "Is a directory"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MORE))
+def test_more_hostile_stores_are_one_line(store, case):
+    make, needle = MORE[case]
+    make(store)
+    before = listing(store / "st")
+    one_error(resume(store), 2, needle)
+    if case != ".lock a folder":  # show takes no lock
+        one_error(cli("study", "show", store / "st", "--json"), 2, needle)
+    assert listing(store / "st") == before, f"{case}: the store is left as it was"
+
+
+def test_a_stale_temporary_in_chunks_is_not_a_chunk(store, made):
+    """A temporary left by a killed save (a dead pid) is neither refused nor counted."""
+    shutil.copy(chunk(store, 1), store / "st" / "chunks" / ".chunk-000001.parquet.999999.deadbeef.scorbot-tmp")
+    res = resume(store)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert (json.loads(res.stdout)["runs_done"], json.loads(res.stdout)["runs_new"]) == (4, 0)
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--run", "99"], "run index 99 is outside the study's 0..3"),
+        (["--run", "-1"], "run index -1 is outside"),
+        (["--threshold", "2"], "--threshold must be a probability in [0, 1], got 2.0"),
+        (["--threshold", "nan"], "--threshold must be a probability in [0, 1], got nan"),
+    ],
+)
+def test_show_bad_options_are_one_line(made, args, needle):
+    one_error(cli("study", "show", made / "ref", *args), 2, needle)
+
+
+def test_show_needs_only_the_store_and_a_resume_needs_the_files(tmp_path):
+    """A store shows after its URDF is gone (its identity is in study.json); resuming it is refused."""
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(bundled_urdf(), urdf)
+    (tmp_path / "s.toml").write_text(SPEC.replace("duration = 0.2", f'duration = 0.2\n"robot.urdf" = "{urdf}"'))
+    args = ["study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--json"]
+    assert cli(*args).returncode == 0
+    urdf.unlink()
+    show = cli("study", "show", tmp_path / "st", "--json")
+    assert show.returncode == 0 and json.loads(show.stdout)["runs_done"] == 4, show.stderr
+    one_error(cli(*args), 2, f"grid point 0 (controller.varsigma=3.0): URDF file not found: {urdf}")
+
+
+def test_a_urdf_changed_while_the_study_runs_stops_it(tmp_path):
+    """The files are checked again as each chunk starts: the chunks saved before the change stay,
+    the study stops with one error naming the file."""
+    from toolkit import ToolkitError
+
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(bundled_urdf(), urdf)
+    st = StudySpec.from_toml(SPEC.replace("duration = 0.2", f'duration = 0.2\n"robot.urdf" = "{urdf}"'))
+
+    def progress(done, total):
+        if done == 1:
+            urdf.write_text(urdf.read_text().replace('<mass value="3.59"/>', '<mass value="4.59"/>'))
+
+    with pytest.raises(ToolkitError, match=f"{urdf} changed while the study ran"):
+        run_study(st, tmp_path / "st", chunk_size=1, progress=progress)
+    assert len(list((tmp_path / "st" / "chunks").glob("chunk-*.parquet"))) == 1, "the chunk before the change stays"

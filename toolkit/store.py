@@ -193,7 +193,18 @@ def _read_info(path: Path):
             f"{path} is not a study store of this toolkit (store version {version!r}, expected {STORE_VERSION}); "
             "run the study into a new --out"
         )
-    if info["identity"].get("spec_sha256") != hashlib.sha256(text.encode("utf-8")).hexdigest():
+    ident = info["identity"]
+    files = ident.get("files")
+    if not (
+        isinstance(ident.get("id"), str)
+        and isinstance(ident.get("chunk_size"), int)
+        and not isinstance(ident.get("chunk_size"), bool)
+        and ident["chunk_size"] >= 1
+        and isinstance(files, dict)
+        and all(isinstance(k, str) and isinstance(v, str) for k, v in files.items())
+    ):
+        raise InputError(f"{path}: study.json's identity is not one the toolkit writes (id, chunk_size, files)")
+    if ident.get("spec_sha256") != hashlib.sha256(text.encode("utf-8")).hexdigest():
         raise InputError(f"{path}: spec.toml is not the spec the store was made with (its SHA-256 differs)")
     return info, text
 
@@ -246,7 +257,7 @@ def _check_chunk(f: Path, c: int, runs: range, ident: str, schema):
     except ValueError:
         meta = None
     if not isinstance(meta, dict):
-        raise ToolkitError(f"{f} is not a chunk written by a study (no {META_KEY.decode()} metadata); {fix}")
+        raise ToolkitError(f"{f} is not a chunk written by a study (no readable {META_KEY.decode()} metadata); {fix}")
     if meta.get("study") != ident:
         raise ToolkitError(f"{f} is a chunk of another study (or of this one before a change); {fix}")
     if meta.get("chunk") != c:
@@ -292,6 +303,9 @@ class StudyStore:
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             (self.path / "chunks").mkdir(exist_ok=True)
+        except OSError as exc:
+            raise ToolkitError(f"cannot open the study store {self.path}: {exc.strerror} ({exc.filename})") from None
+        try:
             fd = os.open(self.path / ".lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
             self._lock = os.fdopen(fd, "a")
         except OSError as exc:
@@ -386,9 +400,7 @@ def read_store(path):
         raise InputError(f"{path} is not a study store (not a folder)")
     info, text = _read_info(path)
     st = StudySpec.from_toml(text, str(path / "spec.toml"), check=False)
-    size = info["identity"].get("chunk_size")
-    if not isinstance(size, int) or size < 1:
-        raise InputError(f"{path}: study.json has no valid chunk size")
+    size = info["identity"]["chunk_size"]
     schema = schema_of(st)
     chunks = [range(a, min(a + size, st.total)) for a in range(0, st.total, size)]
     tables = [

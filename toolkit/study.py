@@ -45,7 +45,7 @@ __all__ = ["StudySpec", "run_chunk", "row_columns", "EXAMPLE_SPEC", "MAX_RUNS"] 
 
 MAX_RUNS = 10_000_000  # choice: a store of 10^7 rows (~2 GB of Parquet); beyond it, split the study
 DISTS = ("uniform", "normal", "loguniform")
-MAX_CHECKED_POINTS = 2000  # choice: grid points checked one by one before a study; past it, every value of each axis
+MAX_CHECKED_POINTS = 10_000  # choice: grid points checked one by one (~0.5 ms each, ~5 s); past it, every axis value
 
 
 @dataclasses.dataclass(frozen=True)
@@ -196,6 +196,7 @@ class StudySpec:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
         sc0 = self.scenario(0, draws=False)
+        self._check_run(sc0, f"grid point 0 ({self._point_text(0)})")
         kinds = _kinds(self._base_scenario())
         for k, dist, (a, b) in self.random:
             if dist == "normal":
