@@ -133,7 +133,8 @@ def test_killed_worker_is_survived_with_the_same_result(tmp_path, reference_stor
     store equals the one made with no fault."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+                           scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})  # fmt: skip
     client = Client(cluster)
     pids = list(client.run(os.getpid).values())
     killed = []

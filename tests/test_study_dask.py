@@ -167,7 +167,8 @@ def cluster():
     from distributed import Client, LocalCluster
 
     c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-                     scheduler_port=0, env={"NUMBA_NUM_THREADS": "1"})  # fmt: skip
+                     scheduler_port=0, env={"NUMBA_NUM_THREADS": "1"},
+                     scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})  # fmt: skip
     client = Client(c)
     yield c, client
     client.close()
@@ -213,7 +214,8 @@ def test_a_lost_worker_leaves_stderr_empty(tmp_path):
     from distributed import Client, LocalCluster
 
     c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-                     scheduler_port=0, env={"NUMBA_NUM_THREADS": "1"})  # fmt: skip
+                     scheduler_port=0, env={"NUMBA_NUM_THREADS": "1"},
+                     scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})  # fmt: skip
     client = Client(c)
     try:
         pids = list(client.run(os.getpid).values())

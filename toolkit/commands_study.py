@@ -11,7 +11,10 @@ __all__ = ["cmd_study_run", "cmd_study_example", "cmd_study_show", "add_study_pa
 
 def add_study_parser(sub, parser_class) -> None:
     st = sub.add_parser("study", help="studies of many runs on Dask, into a resumable Parquet store")
-    ss = st.add_subparsers(dest="study_command", required=True, parser_class=parser_class)
+    ss = st.add_subparsers(
+        dest="study_command", required=True, parser_class=parser_class, metavar="{run,example,show}",
+        title="subcommands",
+    )  # fmt: skip
     r = ss.add_parser("run", help="run a study spec (TOML) into a store; a store that exists is resumed")
     r.add_argument("spec", metavar="SPEC.toml", help="the study spec (scorbot study example prints one)")
     r.add_argument("--out", required=True, metavar="DIR", help="the store (a folder; resumed when it holds this study)")
@@ -64,7 +67,8 @@ def cmd_study_run(args) -> dict:
     import logging
 
     logging.getLogger("distributed").setLevel(logging.ERROR)  # its warnings on Ctrl-C are not the user's line
-    st = StudySpec.from_file(args.spec).with_changes(args.runs, args.set)
+    changed = args.runs is not None or bool(args.set)  # then with_changes checks the changed spec's runs
+    st = StudySpec.from_file(args.spec, check=not changed).with_changes(args.runs, args.set)
     bar = None
 
     def progress(done, total):  # the bar starts at the first report: none is drawn before an early error

@@ -119,7 +119,7 @@ class StudySpec:
         return out
 
     @classmethod
-    def from_file(cls, path) -> StudySpec:
+    def from_file(cls, path, check: bool = True) -> StudySpec:
         path = Path(path)
         try:
             if path.stat().st_size > 1_000_000:
@@ -127,7 +127,7 @@ class StudySpec:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"cannot read study spec {path}: {getattr(exc, 'strerror', None) or exc}") from None
-        return cls.from_toml(text, str(path))
+        return cls.from_toml(text, str(path), check)
 
     def with_changes(self, runs: int | None = None, sets=()) -> StudySpec:
         """A copy with ``runs`` draws per grid point and extra base keys ("KEY=VALUE")."""

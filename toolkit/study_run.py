@@ -142,6 +142,8 @@ def _quiet_dask() -> None:
     for name in list(logging.root.manager.loggerDict):
         if name == "distributed" or name.startswith("distributed."):
             logging.getLogger(name).setLevel(logging.ERROR)
+    for name in ("distributed.client", "distributed.scheduler"):  # "Couldn't gather keys" (a lost worker, retried)
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def run_study(
