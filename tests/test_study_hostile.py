@@ -468,3 +468,23 @@ def test_a_urdf_changed_while_the_study_runs_stops_it(tmp_path):
     with pytest.raises(ToolkitError, match=f"{urdf} changed while the study ran"):
         run_study(st, tmp_path / "st", chunk_size=1, progress=progress)
     assert len(list((tmp_path / "st" / "chunks").glob("chunk-*.parquet"))) == 1, "the chunk before the change stays"
+
+
+def test_a_grid_point_whose_first_draw_is_refused_still_runs(tmp_path):
+    """Seed 154 draws a negative friction scale for run 6, grid point 1's first draw: only the
+    grid point (without draws) is checked up front, so the study runs and that draw is a failed row;
+    show --run 6 --scenario says why it cannot be made, in one line."""
+    text = FAILING.replace("[random]", '[grid]\n"controller.name" = ["bsmc", "zero"]\n[random]')
+    st = StudySpec.from_toml(text)
+    draws = [st.axis_values(k)["plant.friction.scale"] for k in range(st.total)]
+    negative = [k for k, x in enumerate(draws) if x <= 0]
+    assert 6 in negative, f"the test's premise: {draws}"
+    (tmp_path / "s.toml").write_text(text)
+    res = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--json")
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert json.loads(res.stdout)["runs_failed"] == len(negative)
+    failed = read_store(tmp_path / "st")[2].column("failed").to_pylist()
+    assert [k for k, f in enumerate(failed) if f] == negative
+    one_error(cli("study", "show", tmp_path / "st", "--run", "6", "--scenario"), 2, "run 6 of the study cannot be made")
+    text_show = cli("study", "show", tmp_path / "st", "--run", "6")
+    assert text_show.returncode == 0 and text_show.stdout.startswith("run 6 of failing: failed: plant.friction.scale")

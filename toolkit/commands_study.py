@@ -130,8 +130,12 @@ def cmd_study_show(args) -> dict:
         raise InputError(f"--threshold must be a probability in [0, 1], got {args.threshold}")
     st, info, table = read_store(args.store)
     if args.run is not None:
-        sc = st.scenario(args.run)
+        st.axis_values(args.run)  # refuses an index outside the study
         if args.scenario:
+            try:
+                sc = st.scenario(args.run)
+            except InputError as exc:
+                raise InputError(f"run {args.run} of the study cannot be made (a failed run): {exc}") from None
             if not args.json:
                 print(sc.to_json())
             return sc.to_dict()
@@ -145,7 +149,7 @@ def cmd_study_show(args) -> dict:
             for k, v in out["axes"].items():
                 print(f"  {k} = {v}")
             for k, v in (r or {}).items():
-                if k.startswith(("max_abs_xi_", "rms_error_", "stop_")):
+                if k.startswith(("max_abs_xi_", "rms_error_", "stop_")) and v not in ("", None):
                     print(f"  {k} = {v}")
         return out
     if args.scenario:

@@ -185,9 +185,10 @@ class StudySpec:
         """Check the study's runs before any work starts, as the batch engine would take them
         (:func:`toolkit.study_engine.batch_inputs`: every key's existence, shape, unit and sign, the
         files, the steps and substeps limits, and that each law on a grid takes the base's law
-        parameters): the first draw of every grid point (past MAX_CHECKED_POINTS points: every value
+        parameters): every grid point without its draws (past MAX_CHECKED_POINTS points: every value
         of each grid axis, the other axes at their first value), and each uniform or loguniform random
-        axis at both ends of its range. What only a run finds is stored as a failed row."""
+        axis at both ends of its range on grid point 0. What only a run finds (a drawn value refused)
+        is stored as a failed row."""
         n = self.grid_points
         sizes = [len(v) for _, v in self.grid]
         if n <= MAX_CHECKED_POINTS:
@@ -195,8 +196,7 @@ class StudySpec:
         else:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
-        sc0 = self.scenario(0, draws=False)
-        self._check_run(sc0, f"grid point 0 ({self._point_text(0)})")
+        sc0 = self._check_run(lambda: self.scenario(0, draws=False), f"grid point 0 ({self._point_text(0)})")
         kinds = _kinds(self._base_scenario())
         for k, dist, (a, b) in self.random:
             if dist == "normal":
@@ -204,22 +204,24 @@ class StudySpec:
             for x in (a, b):
                 v = [x, x] if kinds.get(k) == "joint" else x
                 where = f"random axis {k} at {x:g} (an end of its {dist} range)"
-                self._check_run(sc0.set(k, v, f"study '{self.name}': {where}"), where)
+                self._check_run(lambda v=v, k=k, where=where: sc0.set(k, v, f"study '{self.name}': {where}"), where)
         for g in points:
-            where = f"grid point {g} ({self._point_text(g)})" + (", its first draw" if self.random else "")
-            self._check_run(self.scenario(g * self.runs), where)
-        if self.total > 1:
-            self.scenario(self.total - 1)
+            self._check_run(
+                lambda g=g: self.scenario(g * self.runs, draws=False), f"grid point {g} ({self._point_text(g)})"
+            )
 
-    def _check_run(self, sc, where: str) -> None:
+    def _check_run(self, make, where: str):
+        """The scenario make() builds, checked as the batch engine takes it; InputError naming ``where``."""
         from .simulate import steps_for
         from .study_engine import batch_inputs
 
         try:
+            sc = make()
             steps_for(float(sc.duration), float(sc.period))
             batch_inputs([sc])
         except ToolkitError as exc:
             raise InputError(f"study '{self.name}': {where}: {exc}") from None
+        return sc
 
     def _point_text(self, g: int) -> str:
         js = _unravel(g, [len(v) for _, v in self.grid])

@@ -124,14 +124,14 @@ class StudyResult:
 
 def work_estimate(st) -> float:
     """Estimated wall time [s] of the study's runs on one core of the compiled kernels."""
-    sc = st.scenario(0)
+    sc = st.scenario(0, draws=False)
     return st.total * float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
 
 
 def chunk_size_for(st) -> int:
     """Runs per task: about 2 s of kernel work (Dask's ~1 ms per task is then negligible), and at
     most 1/8 of the study, so that the chunks spread over the workers; between 1 and 10000."""
-    sc = st.scenario(0)
+    sc = st.scenario(0, draws=False)
     per_run = float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
     return int(min(10_000, max(1, min(round(2.0 / per_run), math.ceil(st.total / 8)))))
 
