@@ -6,6 +6,7 @@ exit status, exactly one stderr line and what is in the store afterwards."""
 import json
 import os
 import shutil
+import signal
 import struct
 import subprocess
 import sys
@@ -320,8 +321,8 @@ def test_a_name_outside_the_basic_multilingual_plane_is_stored_as_valid_toml(tmp
 
 
 def test_runs_new_counts_a_chunk_saved_while_a_signal_arrives(tmp_path, monkeypatch):
-    """A signal held by the atomic save is raised as the save ends: the chunk is in the store and
-    counted as new (runs_new = runs_done on an empty store)."""
+    """A Ctrl-C right after a chunk's file lands (before it is counted): it is held until the chunk
+    is counted, so runs_new = runs_done on an empty store."""
     import toolkit.io
 
     st = StudySpec.from_toml(SPEC)
@@ -332,7 +333,7 @@ def test_runs_new_counts_a_chunk_saved_while_a_signal_arrives(tmp_path, monkeypa
         if Path(path).name.startswith("chunk-"):
             saves.append(path)
         if len(saves) == 2 and Path(path).name.startswith("chunk-"):
-            raise KeyboardInterrupt  # as _signals_deferred re-raises a held SIGINT/SIGTERM
+            signal.raise_signal(signal.SIGINT)  # a Ctrl-C as the file lands: held until it is counted
         return out
 
     monkeypatch.setattr(toolkit.io, "atomic_write", write_then_signal)

@@ -34,80 +34,13 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError, ToolkitError
+from .identity import _what_changed, study_identity
 
-__all__ = ["StudyStore", "Totals", "read_store", "study_identity", "file_sha256", "content_sha256", "STORE_VERSION"]
+__all__ = ["StudyStore", "Totals", "read_store", "content_sha256", "STORE_VERSION"]
 
 STORE_VERSION = 2
 META_KEY = b"scorbot.chunk"
 _CHUNK_RE = re.compile(r"^chunk-(\d{6,})\.parquet$")
-
-
-def file_sha256(path) -> str | None:
-    """SHA-256 (hex) of a file's bytes; None if it cannot be read."""
-    try:
-        with open(path, "rb") as f:
-            return hashlib.file_digest(f, "sha256").hexdigest()
-    except OSError:
-        return None
-
-
-def _run_files(st) -> list[Path]:
-    """The files the study's runs read: every URDF on its base or grid, and the meshes each names
-    (resolved as toolkit.model resolves them; a mesh it cannot resolve is not read by a run)."""
-    from .model import bundled_urdf
-
-    base = dict(st.base).get("robot.urdf", "bundled")
-    urdfs = list(dict(st.grid).get("robot.urdf", [base]))
-    out = []
-    for u in dict.fromkeys(str(x) for x in urdfs):
-        p = bundled_urdf() if u == "bundled" else Path(u)
-        out.append(p.resolve())
-        try:
-            from .model import _resolve_meshes, package_root, parse_urdf_xml
-
-            root, _ = parse_urdf_xml(p)
-            if root.find(".//mesh") is not None:
-                _resolve_meshes(root, package_root(p), p)
-                out += [Path(m.get("filename")) for m in root.iter("mesh")]
-        except (ToolkitError, OSError):
-            pass  # the URDF itself was checked by StudySpec.check; its meshes are not read by a run
-    return list(dict.fromkeys(out))
-
-
-def study_identity(st, chunk_size: int) -> dict:
-    """The identity of a study run in chunks of ``chunk_size``: {"id": SHA-256 of the rest,
-    "spec_sha256", "chunk_size", "toolkit_version", "files": {path: sha256}} (see the module docstring)."""
-    files = {}
-    for p in _run_files(st):
-        sha = file_sha256(p)
-        if sha is None:
-            raise InputError(f"study '{st.name}': cannot read {p}, a file its runs read")
-        files[str(p)] = sha
-    ident = {
-        "spec_sha256": hashlib.sha256(st.text.encode("utf-8")).hexdigest(),
-        "chunk_size": int(chunk_size),
-        "toolkit_version": __version__,
-        "files": files,
-    }
-    return {"id": hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()} | ident
-
-
-def _what_changed(old: dict, new: dict) -> str:
-    if old.get("spec_sha256") != new["spec_sha256"]:
-        return "the spec (with --runs and --set) is another"
-    if old.get("chunk_size") != new["chunk_size"]:
-        return f"the chunk size changed ({old.get('chunk_size')} -> {new['chunk_size']})"
-    if old.get("toolkit_version") != new["toolkit_version"]:
-        return f"the toolkit's version changed ({old.get('toolkit_version')} -> {new['toolkit_version']})"
-    of, nf = old.get("files") or {}, new["files"]
-    for p in sorted(set(of) | set(nf)):
-        if of.get(p) != nf.get(p):
-            if p not in nf:
-                return f"its runs no longer read {p}"
-            if p not in of:
-                return f"its runs now read {p}"
-            return f"{p} changed (sha256 {str(of[p])[:12]}... -> {nf[p][:12]}...)"
-    return "its identity differs"
 
 
 def content_sha256(table) -> str:
@@ -132,7 +65,7 @@ def content_sha256(table) -> str:
 def schema_of(st):
     import pyarrow as pa
 
-    from .study import row_columns
+    from .study_chunk import row_columns
 
     types = {"int64": pa.int64(), "float64": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
     return pa.schema([(name, types[t]) for name, t in row_columns(st)])
@@ -364,12 +297,12 @@ class StudyStore:
 
     def write_chunk(self, c: int, rows: list[dict]) -> None:
         """Write chunk c atomically, with the study's schema (a metric no run of the chunk has is a
-        float64 column of nulls) and its metadata (identity, chunk, runs, content checksum), then
-        count it in :attr:`totals`."""
+        float64 column of nulls) and its metadata (identity, chunk, runs, content checksum), and
+        count it in :attr:`totals`; a signal during both is raised once both are done."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        from .io import atomic_write
+        from .io import _signals_deferred, atomic_write
 
         names = set(self.schema.names)
         extra = sorted({k for r in rows for k in r} - names)
@@ -382,9 +315,10 @@ class StudyStore:
         meta = {"study": self.identity["id"], "chunk": c, "first_run": runs.start, "runs": len(runs),
                 "sha256": content_sha256(table)}  # fmt: skip
         out = table.replace_schema_metadata({META_KEY: json.dumps(meta).encode()})
-        atomic_write(self.chunk_file(c), lambda tmp: pq.write_table(out, tmp))
-        self.totals.add(table)
-        self.done.add(c)
+        with _signals_deferred():  # Ctrl-C/SIGTERM held until the chunk is both saved and counted
+            atomic_write(self.chunk_file(c), lambda tmp: pq.write_table(out, tmp))
+            self.totals.add(table)
+            self.done.add(c)
 
 
 def read_store(path):

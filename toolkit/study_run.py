@@ -21,7 +21,8 @@ import time
 from collections.abc import Callable
 
 from .errors import InputError, ToolkitError
-from .store import StudyStore, study_identity
+from .identity import study_identity
+from .store import StudyStore
 
 __all__ = ["run_study", "StudyResult", "parse_scheduler", "probe_scheduler", "chunk_size_for", "work_estimate"]
 
@@ -173,9 +174,9 @@ def run_study(
         todo = store.missing()
         done0 = store.totals.done
         engine = "toolkit.batch (numba kernels on the planar closed form; Pinocchio ABA otherwise)"
-        # started: chunks are running; pending: the chunk being saved (a signal is held until the
-        # file is complete, then raised: the chunk is there and is counted)
-        state = {"sched": "none", "workers": 1, "started": False, "pending": None}
+        # started: chunks are running (a signal during a chunk's save is held until it is saved and
+        # counted: StudyStore.write_chunk)
+        state = {"sched": "none", "workers": 1, "started": False}
         est = work_estimate(st) * sum(len(chunks[c]) for c in todo) / max(st.total, 1)
         interrupted = False
         try:
@@ -185,19 +186,13 @@ def run_study(
                     progress(store.totals.done, st.total)
                 for c in todo:
                     rows = _run_chunk(st.text, chunks[c], ident["files"])
-                    _save(store, c, rows, state, progress)
+                    _save(store, c, rows, progress)
             elif todo:
                 _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state)
         except KeyboardInterrupt:
             if not state["started"]:  # still connecting or starting the cluster: nothing ran
                 raise
             interrupted = True
-            c = state["pending"]
-            if c is not None and c not in store.done and store.chunk_file(c).is_file():
-                from .store import _check_chunk
-
-                store.totals.add(_check_chunk(store.chunk_file(c), c, chunks[c], ident["id"], store.schema))
-                store.done.add(c)
         tot = store.totals
     return StudyResult(
         out=str(out), runs_total=st.total, runs_new=tot.done - done0, runs_done=tot.done, runs_failed=tot.failed,
@@ -206,16 +201,14 @@ def run_study(
     )  # fmt: skip
 
 
-def _save(store, c, rows, state, progress) -> None:
-    state["pending"] = c
+def _save(store, c, rows, progress) -> None:
     store.write_chunk(c, rows)
-    state["pending"] = None
     if progress:
         progress(store.totals.done, store.spec.total)
 
 
 def _run_chunk(text, runs, files):
-    from .study import run_chunk
+    from .study_chunk import run_chunk
 
     return run_chunk(text, list(runs), threads=None, files=files)
 
@@ -223,7 +216,7 @@ def _run_chunk(text, runs, files):
 def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) -> None:
     from distributed import Client, LocalCluster, as_completed
 
-    from .study import run_chunk
+    from .study_chunk import run_chunk
 
     _quiet_dask()
     chunks = store.chunks()
@@ -255,7 +248,7 @@ def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) ->
         }  # fmt: skip
         for fut in as_completed(futs):
             c = futs[fut]
-            _save(store, c, fut.result(), state, progress)
+            _save(store, c, fut.result(), progress)
     finally:
         client.close()
         if cluster is not None:
