@@ -489,3 +489,12 @@ def test_a_grid_point_whose_first_draw_is_refused_still_runs(tmp_path):
     one_error(cli("study", "show", tmp_path / "st", "--run", "6", "--scenario"), 2, "run 6 of the study cannot be made")
     text_show = cli("study", "show", tmp_path / "st", "--run", "6")
     assert text_show.returncode == 0 and text_show.stdout.startswith("run 6 of failing: failed: plant.friction.scale")
+
+
+def test_the_bundled_urdf_is_named_by_its_name_not_its_path(made):
+    """A store of the bundled arm resumes wherever the toolkit is installed: its identity names the
+    file bundled:NAME, with the file's SHA-256."""
+    from toolkit.identity import file_sha256
+
+    files = json.loads((made / "ref" / "study.json").read_text())["identity"]["files"]
+    assert files == {f"bundled:{bundled_urdf().name}": file_sha256(bundled_urdf())}, files

@@ -14,10 +14,27 @@ from .errors import InputError, ToolkitError
 __all__ = ["study_identity", "file_sha256"]
 
 
+BUNDLED = "bundled:"  # the key of a file shipped with the toolkit: the same wherever the toolkit is installed
+
+
+def file_path(key: str) -> Path:
+    """The file an identity's key names (a path, or ``bundled:NAME`` beside the bundled URDF)."""
+    from .model import bundled_urdf
+
+    return bundled_urdf().parent / key[len(BUNDLED) :] if key.startswith(BUNDLED) else Path(key)
+
+
+def _key(p: Path) -> str:
+    from .model import bundled_urdf
+
+    home = bundled_urdf().parent.resolve()
+    return BUNDLED + str(p.relative_to(home)) if p.is_relative_to(home) else str(p)
+
+
 def file_sha256(path) -> str | None:
-    """SHA-256 (hex) of a file's bytes; None if it cannot be read."""
+    """SHA-256 (hex) of a file's bytes (``path`` a path or an identity's key); None if it cannot be read."""
     try:
-        with open(path, "rb") as f:
+        with open(file_path(str(path)), "rb") as f:
             return hashlib.file_digest(f, "sha256").hexdigest()
     except OSError:
         return None
@@ -48,13 +65,14 @@ def _run_files(st) -> list[Path]:
 
 def study_identity(st, chunk_size: int) -> dict:
     """The identity of a study run in chunks of ``chunk_size``: {"id": SHA-256 of the rest,
-    "spec_sha256", "chunk_size", "toolkit_version", "files": {path: sha256}} (see the module docstring)."""
+    "spec_sha256", "chunk_size", "toolkit_version", "files": {key: sha256}} (see the module docstring).
+    A key is the file's resolved path, or ``bundled:NAME`` for a file shipped with the toolkit."""
     files = {}
     for p in _run_files(st):
         sha = file_sha256(p)
         if sha is None:
             raise InputError(f"study '{st.name}': cannot read {p}, a file its runs read")
-        files[str(p)] = sha
+        files[_key(p)] = sha
     ident = {
         "spec_sha256": hashlib.sha256(st.text.encode("utf-8")).hexdigest(),
         "chunk_size": int(chunk_size),
