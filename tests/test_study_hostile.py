@@ -206,6 +206,10 @@ def test_a_resume_after_a_change_is_refused_naming_it(tmp_path, what):
         ("[grid]\nduration = [0.2, 1e9]", "grid point 1 (duration=1000000000.0): 1e+09 s at 0.001 s is more than"),
         ("[grid]\nperiod = [0.001, 1e-9]", "grid point 1 (period=1e-09): 0.2 s at 1e-09 s is more than the limit"),
         ('[random]\n"plant.friction.scale" = { uniform = [0.5, 1e7] }', "an end of its uniform range): the friction"),
+        (
+            '[grid]\nperiod = [0.0005, 0.002]\n[random]\n"plant.friction.scale" = { uniform = [0.5, 5000.0] }',
+            "grid point 1 (period=0.002), random axis plant.friction.scale at 5000 (an end of its uniform range)",
+        ),
         ('[grid]\n"robot.urdf" = ["bundled", "/nonexistent.urdf"]', "URDF file not found: /nonexistent.urdf"),
         ('[grid]\n"robot.urdf" = ["bundled", "DOCTYPE"]', "declares a DOCTYPE or entities; refused"),
     ],

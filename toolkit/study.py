@@ -44,7 +44,7 @@ __all__ = ["StudySpec", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, through the module's
 
 MAX_RUNS = 10_000_000  # choice: a store of 10^7 rows (~2 GB of Parquet); beyond it, split the study
 DISTS = ("uniform", "normal", "loguniform")
-MAX_CHECKED_POINTS = 10_000  # choice: grid points checked one by one (~0.5 ms each, ~5 s); past it, every axis value
+MAX_CHECKED_POINTS = 10_000  # choice: checks before a study (~0.4 ms each, ~4 s); past it, fewer points (check())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -186,8 +186,9 @@ class StudySpec:
         files, the steps and substeps limits, and that each law on a grid takes the base's law
         parameters): every grid point without its draws (past MAX_CHECKED_POINTS points: every value
         of each grid axis, the other axes at their first value), and each uniform or loguniform random
-        axis at both ends of its range on grid point 0. What only a run finds (a drawn value refused)
-        is stored as a failed row."""
+        axis at both ends of its range on every one of those points (on grid point 0 alone when that
+        would be more than MAX_CHECKED_POINTS checks). What only a run finds (a normal draw refused) is
+        stored as a failed row."""
         n = self.grid_points
         sizes = [len(v) for _, v in self.grid]
         if n <= MAX_CHECKED_POINTS:
@@ -195,19 +196,20 @@ class StudySpec:
         else:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
-        sc0 = self._check_run(lambda: self.scenario(0, draws=False), f"grid point 0 ({self._point_text(0)})")
         kinds = _kinds(self._base_scenario())
-        for k, dist, (a, b) in self.random:
-            if dist == "normal":
-                continue  # unbounded: a draw the run refuses is a failed row
-            for x in (a, b):
-                v = [x, x] if kinds.get(k) == "joint" else x
-                where = f"random axis {k} at {x:g} (an end of its {dist} range)"
-                self._check_run(lambda v=v, k=k, where=where: sc0.set(k, v, f"study '{self.name}': {where}"), where)
-        for g in points:
-            self._check_run(
+        ends = [(k, d, x) for k, d, (a, b) in self.random if d != "normal" for x in (a, b)]  # normal: unbounded
+        with_ends = set(points) if len(points) * (1 + len(ends)) <= MAX_CHECKED_POINTS else {0}
+        for g in [0, *points]:
+            sc = self._check_run(
                 lambda g=g: self.scenario(g * self.runs, draws=False), f"grid point {g} ({self._point_text(g)})"
             )
+            for k, dist, x in ends if g in with_ends else ():
+                v = [x, x] if kinds.get(k) == "joint" else x
+                where = f"grid point {g} ({self._point_text(g)}), random axis {k} at {x:g} (an end of its {dist} range)"
+                self._check_run(
+                    lambda v=v, k=k, sc=sc, where=where: sc.set(k, v, f"study '{self.name}': {where}"), where
+                )
+            with_ends.discard(g)
 
     def _check_run(self, make, where: str):
         """The scenario make() builds, checked as the batch engine takes it; InputError naming ``where``."""
