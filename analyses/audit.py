@@ -1,5 +1,6 @@
-"""Audit of the paper (toolkit/PAPER.md §10, issue 12 and earlier findings): each item a function of the
-audit context that returns its verdict, computed from the numbers beside it. Reads the
+"""Audit of the paper (toolkit/PAPER.md §10 and earlier findings): each item a function of the audit
+context that returns its numbers and the registry claims they decide (toolkit.claims_registry);
+the verdicts and sentences are computed by toolkit.claims. Reads the
 reproduction's run records (run ``reproduce_paper.py`` first; they are made here if missing) and
 runs only the variants it needs (cached, so that items share runs).
 
@@ -9,6 +10,8 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
   forms, objective (2), LuGre stick-slip, BSMC's bursts, the log-type BLF of Remark 1;
 * ``audit_hypotheses``: plant hypotheses (a) printed, (b) horizontal, (c) gravity compensated
   outside, (d) motor side, against Figs. 3-6; the FTSMC droop;
+* ``audit_calibrate``: the figure fits calibrated: each hypothesis' free parameters (adaptation
+  gain scales, a gear ratio) searched within declared ranges for the best fit of Figs. 3-6;
 * ``audit_gains``: the gain readings of Section 4, the SMC/FTSMC gain rules, varsigma chosen by a
   stated criterion;
 * ``audit_chatter``: three chattering measures, the "less chattering" claim per measure;
@@ -17,8 +20,11 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
 * ``audit_readings``: eq. 41's clauses, equation numbering, provenance, figure files, the
   readings section (toolkit/PAPER.md §13).
 
-Writes ``results/audit/``: audit.json (every item: claim, measured, verdict), audit.csv (item,
-claim, verdict), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
+Writes ``results/audit/``: audit.json (every item: what it checks, measured, the registry claims
+it decides with their evidence numbers, and the computed sentences), audit.csv (item, claim,
+sentences), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
+figure_calibration.csv (Fig. 6's gear ratio), figure_calibration_search.csv (every hypothesis'
+family searched),
 gain_readings.csv, varsigma.csv/json (+ varsigma.png/svg), chattering.csv, network_fit.csv,
 theory_known_model.json, READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and
 corrections"). The variant runs (about 30) last ``--duration`` (default the paper's 10 s; about
@@ -35,6 +41,7 @@ import argparse
 import sys
 from pathlib import Path
 
+import audit_calibrate
 import audit_chatter
 import audit_gains
 import audit_hypotheses
@@ -49,6 +56,7 @@ from toolkit.io import write_csv, write_json, write_text
 MODULES = {
     "audit_paper": audit_paper,
     "audit_hypotheses": audit_hypotheses,
+    "audit_calibrate": audit_calibrate,
     "audit_gains": audit_gains,
     "audit_chatter": audit_chatter,
     "audit_theory": audit_theory,

@@ -1,4 +1,4 @@
-"""Plant hypotheses against the paper's Figs. 3-6 (issue 12), and the FTSMC droop.
+"""Plant hypotheses against the paper's Figs. 3-6, and the FTSMC droop.
 
 Hypotheses (each run with every law: smc, ftsmc, bsmc in both readings, logblf):
 
@@ -13,8 +13,8 @@ Hypotheses (each run with every law: smc, ftsmc, bsmc in both readings, logblf):
 Each figure's printed axis (PAPER.md §11) is compared with the measured range; a hypothesis
 *fits* a figure when every measured range of the figure lies inside the printed axis (ratio
 <= 1, the ratio being the measured extent over the axis' extent on the same side). Input ranges
-are measured over t >= 2 s (after the initial transient, as Fig. 6's curves are read), the
-others over the whole run.
+are measured over t >= INPUT_WINDOW T = 2 s (after the initial transient; with the first 2 s
+Fig. 6's inputs peak at 68-73 N m, 24x the axis), the others over the whole run.
 """
 
 from __future__ import annotations
@@ -25,16 +25,19 @@ from audit_common import LAWS, Context, clean, fmt, item, late
 
 from toolkit.io import write_csv, write_json
 
+INPUT_WINDOW = 0.2  # 1: Fig. 6's inputs are read over t >= 0.2 T (2 s of the paper's 10 s; a reading, stated)
 HYPOTHESES = {
     "a printed (vertical plane)": (),
     "b horizontal plane": ("plant.gravity=0",),
     "c gravity compensated outside": ("plant.gravity_compensation=true",),
 }
 
-# Figure: (what, [(run, joint, quantity, (lo, hi))]); quantities of _measure
+# Figure: [(run, joint, quantity, (lo, hi))]: every curve the figure draws (q_d and +-rho too); quantities of _measure
 FIGURES = {
-    "Fig. 3 (a, b)": [(r, j, "q", (-0.15, 0.15)) for r in ("smc", "ftsmc") for j in (0, 1)],
-    "Fig. 4 (c, d)": [(r, j, "e", (-0.25, 0.25)) for r in ("smc", "ftsmc", "bsmc") for j in (0, 1)],
+    "Fig. 3 (a, b)": [(r, j, "q", (-0.15, 0.15)) for r in ("smc", "ftsmc") for j in (0, 1)]
+    + [("smc", j, "q_d", (-0.15, 0.15)) for j in (0, 1)],
+    "Fig. 4 (c, d)": [(r, j, "e", (-0.25, 0.25)) for r in ("smc", "ftsmc", "bsmc") for j in (0, 1)]
+    + [("bsmc", j, "rho", (-0.25, 0.25)) for j in (0, 1)],
     "Fig. 5 (b)": [("bsmc", j, "W", (0.0, 2.0)) for j in (0, 1)],
     "Fig. 5 (c)": [("bsmc", j, "sigma", (0.0, 1.0)) for j in (0, 1)],
     "Fig. 6 (a)": [(r, 0, "u", (-2.0, 3.0)) for r in ("smc", "ftsmc")],
@@ -68,6 +71,8 @@ def _measure(rec) -> dict:
             (float(rec.u[wu, j].min()), float(rec.u[wu, j].max())) if wu.any() else (np.nan, np.nan) for j in range(2)
         ],
         "u_whole": [(float(rec.u[:, j].min()), float(rec.u[:, j].max())) for j in range(2)],
+        "q_d": [(float(rec.q_des[:, j].min()), float(rec.q_des[:, j].max())) for j in range(2)],
+        "rho": [(-float(r), float(r)) for r in _rho(rec).max(axis=0)],
         "rms_e": np.sqrt(np.mean(e[w] ** 2, axis=0)).tolist(),
         "mean_e": e[w].mean(axis=0).tolist(),
         "complete": rec.complete,
@@ -185,34 +190,37 @@ def item_plant_hypotheses(ctx: Context) -> dict:
         }
         for h in runs
     }
+    cal = calibrate_fig6(fits)
+    write_csv(
+        ctx.out / "figure_calibration.csv",
+        ["figure", "hypothesis", "parameter", "range", "best_value", "worst_ratio_at_best", "fill_at_best"]
+        + [f"ratio_{f.split()[-1].strip('()')}" for f in FIG6],
+        [
+            ["Fig. 6 (a-c) at once", h, "gear ratio N (u / N)", f"{GEAR_RANGE[0]:g}-{GEAR_RANGE[1]:g}", c["N"]]
+            + [c["worst"], c["fill"], *c["ratios"]]
+            for h, c in cal.items()
+        ],
+    )
     write_json(
         ctx.out / "plant_hypotheses.json",
-        clean({"figures": fits, "fig3_ftsmc_better": claim3, "rms_e_2_10s_rad": rms3}),
-    )
-    lines = []
-    for fig, f in fits.items():
-        r = f["worst_ratio_per_hypothesis"]
-        got = ", ".join(f["fitting"]) if f["fitting"] else f"none (closest {f['closest']})"
-        lines.append(f"{fig}: fits {got} [worst ratio " + ", ".join(f"{h[0]} {v:.2g}" for h, v in r.items()) + "]")
-    better = [h[0] for h, v in claim3.items() if all(v)]
-    lines.append(
-        "Fig. 3's 'FTSMC slightly better': holds on both joints under "
-        + (", ".join(better) if better else "no hypothesis")
-        + " (RMS e 2-10 s SMC/FTSMC: "
-        + "; ".join(f"{h[0]} {fmt(v['smc'], 4)}/{fmt(v['ftsmc'], 4)} rad" for h, v in rms3.items())
-        + ")"
+        clean({"figures": fits, "fig6_calibration": cal, "fig3_ftsmc_better": claim3, "rms_e_2_10s_rad": rms3}),
     )
     rec = runs[next(iter(runs))]["bsmc"]
     s2 = np.array(rec.meta["scenario"]["plant"]["friction"]["sigma2"]["value"], dtype=float)
     floor = s2 * np.abs(rec.dq_des).max(axis=0)  # viscous torque at the reference's peak rate [N m]
-    friction = rec.meta["scenario"]["plant"]["friction"]["model"]["value"] == "lugre"
-    if friction:
-        lines.append(
-            f"Table 1's viscous friction alone needs sigma2 |q_d'|max = {fmt(floor, 2)} N m at the reference's "
-            "peak rate, "
-            + ("more than" if floor.max() > 1.5 else "within")
-            + " Fig. 6(c)'s +-1.5 N m under every hypothesis"
+    note = (
+        f"windows: inputs over t >= {INPUT_WINDOW * float(rec.t[-1]):g} s, "
+        "the other quantities over the whole run; Table 1's viscous "
+        f"friction alone needs sigma2 |q_d'|max = {fmt(floor, 2)} N m at the reference's peak rate (Fig. 6(c)'s "
+        "half-range: 1.5 N m)"
+    )
+    fit_claims = [
+        (
+            "fit-" + fig.lower().replace(" ", "").replace("(", "").replace(")", "").replace(",", ""),
+            {"cases": {h.split()[0]: {"ratio": v} for h, v in f["worst_ratio_per_hypothesis"].items()}},
         )
+        for fig, f in fits.items()
+    ]
     return item(
         "plant hypotheses vs Figs. 3-6",
         "the paper's axes (Fig. 3 +-0.15 rad, Fig. 5b 0-2, 5c 0-1, Fig. 6 about +-3 and +-1.5 N m) and claims "
@@ -223,9 +231,41 @@ def item_plant_hypotheses(ctx: Context) -> dict:
             "rms_e_2_10s_rad": rms3,
             "funnel_claims": funnel_claim,
         },
-        "; ".join(lines),
-        table="plant_hypotheses.csv, figure_fits.csv, figure_fit_summary.csv",
+        note,
+        claims=fit_claims
+        + [
+            ("funnel-claims-by-hypothesis", {"cases": {h.split()[0]: c for h, c in funnel_claim.items()}}),
+            (
+                "fit-fig6-gear",
+                {"cases": {f"{h.split()[0]} (best N = {c['N']:.3g})": c for h, c in cal.items()}},
+            ),
+            (
+                "ftsmc-better",
+                {"cases": {h.split()[0]: {"ftsmc": v["ftsmc"], "smc": v["smc"]} for h, v in rms3.items()}},
+            ),
+        ],
+        table="plant_hypotheses.csv, figure_fits.csv, figure_fit_summary.csv, figure_calibration.csv",
     )
+
+
+GEAR_RANGE = (1.0, 100.0)  # 1: the gear ratio N searched for Fig. 6 (choice: a plausible servo gear)
+FILL = 0.5  # 1: a printed axis "holds" a panel when its widest curve spans at least half of it (choice)
+FIG6 = ("Fig. 6 (a)", "Fig. 6 (b)", "Fig. 6 (c)")
+
+
+def calibrate_fig6(fits: dict) -> dict:
+    """Per hypothesis, the gear ratio N in GEAR_RANGE (inputs read as u / N) that puts Fig. 6 (a)-(c)
+    on their printed axes at once: N minimising the worst of max(R_p / N, FILL N / R_p) over the
+    panels (R_p: the panel's worst ratio at N = 1), on a log grid of 2001 points; returns
+    {hypothesis: {"N", "worst" (max_p R_p / N), "fill" (min_p R_p / N), "ratios"}}."""
+    grid = np.geomspace(*GEAR_RANGE, 2001)
+    out = {}
+    for h in next(iter(fits.values()))["worst_ratio_per_hypothesis"]:
+        R = np.array([fits[f]["worst_ratio_per_hypothesis"][h] for f in FIG6])
+        bad = np.max(np.maximum(R[None, :] / grid[:, None], FILL * grid[:, None] / R[None, :]), axis=1)
+        N = float(grid[int(np.argmin(bad))])
+        out[h] = {"N": N, "worst": float(np.max(R / N)), "fill": float(np.min(R / N)), "ratios": (R / N).tolist()}
+    return out
 
 
 def _rho(rec):
@@ -246,25 +286,20 @@ def item_motor_side(ctx: Context) -> dict:
         N[r] = (np.abs(u).max(axis=0) / np.array(ax)).tolist()
         signs[r] = {"u_min_2_10s_N_m": u.min(axis=0).tolist(), "u_max_2_10s_N_m": u.max(axis=0).tolist()}
         ripple[r] = (0.5 * np.ptp(u, axis=0) / np.maximum(np.abs(u.mean(axis=0)), 1e-12)).tolist()
-    u1_pos = all(signs[r]["u_min_2_10s_N_m"][0] > 0 for r in axes)
-    verdict = (
-        "cannot be stated from the paper: Fig. 2 names a DC motor drive, D/A and A/D converters and a rotary encoder "
-        "but no gear ratio, motor constant or amplifier gain. As a pure scale u / N (motor-side torque or "
-        f"command), the ratio that brings u1 onto Fig. 6 would be N = {fmt([N[r][0] for r in axes], 1)} "
-        "(SMC, FTSMC, BSMC), and a scale keeps the sign and the ripple-to-mean ratio: u1 stays "
-        + (
-            "positive over 2-10 s (min " + ", ".join(f"{signs[r]['u_min_2_10s_N_m'][0]:.1f}" for r in axes) + " N m)"
-            if u1_pos
-            else "of both signs"
-        )
-        + f" with half-range/|mean| {fmt([ripple[r][0] for r in axes], 2)}, so the scaled u1 would be a nearly "
-        "constant offset, not the two-sided axes of Fig. 6 (which (b) and (c) produce)"
-    )
+    two_sided = all(signs[r]["u_min_2_10s_N_m"][0] < 0 < signs[r]["u_max_2_10s_N_m"][0] for r in axes)
+    n1 = [N[r][0] for r in axes]
     return item(
         "(d) motor-side hypothesis",
         "Fig. 2: the controller drives DC servo motors through a servo drive (a gear and motor constants)",
-        {"scale_N_to_fit_axis": N, "ranges": signs, "u_half_range_over_abs_mean": ripple, "u1_positive": u1_pos},
-        verdict,
+        {"scale_N_to_fit_axis": N, "ranges": signs, "u_half_range_over_abs_mean": ripple, "u1_two_sided": two_sided},
+        "Fig. 2 names a DC motor drive, D/A and A/D converters and a rotary encoder but no gear ratio, motor "
+        f"constant or amplifier gain; as a pure scale u / N the ratio bringing u1 onto Fig. 6 is N = {fmt(n1, 1)} "
+        "(SMC, FTSMC, BSMC); a scale keeps the sign and the half-range/|mean| of u1: "
+        f"{fmt([ripple[r][0] for r in axes], 2)}",
+        claims=[
+            ("motor-one-ratio", {"spread": max(n1) / min(n1), "N": n1}),
+            ("motor-two-sided", {"two_sided": two_sided}),
+        ],
     )
 
 
@@ -312,11 +347,16 @@ def item_ftsmc_droop(ctx: Context) -> dict:
             "horizontal_rms_e_2_10s_rad": rms_flat,
             "smc_rms_e_2_10s_rad": rs,
         },
-        f"finding: FTSMC droops under gravity by a mean error {fmt(measured, 3)} rad over 2-10 s; the static "
-        f"balance of eq. 39 with W^ ~ 0 predicts {fmt(pred, 3)} rad (K1 alone: {fmt(pred_k1, 3)} rad = "
-        "-G/(M_n K1)); cause: eq. 39 has no sigma^ term and its W^ regressor S ~ e is about 1/c of SMC's s, so "
-        f"nothing integrates the gravity load. In a horizontal plane the mean error is {fmt(measured_flat, 4)} rad "
-        f"and the RMS error {fmt(rms_flat, 4)} rad (SMC vertical: {fmt(rs, 4)} rad)",
+        f"static balance of eq. 39 with W^ ~ 0: predicted mean e {fmt(pred, 3)} rad (K1 alone -G/(M_n K1) = "
+        f"{fmt(pred_k1, 3)} rad), measured {fmt(measured, 3)} rad over 2-10 s; horizontal plane: mean e "
+        f"{fmt(measured_flat, 4)} rad, RMS e {fmt(rms_flat, 4)} rad (SMC vertical: {fmt(rs, 4)} rad)",
+        claims=[
+            (
+                "ftsmc-droop-static",
+                {"gap": (np.abs(np.array(pred) - measured) / np.maximum(np.abs(measured), 1e-12)).tolist()},
+            ),
+            ("ftsmc-droop-gravity", {"ratio": (np.abs(measured_flat) / np.maximum(np.abs(measured), 1e-12)).tolist()}),
+        ],
     )
 
 
