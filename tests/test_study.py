@@ -133,7 +133,8 @@ def test_killed_worker_is_survived_with_the_same_result(tmp_path, reference_stor
     store equals the one made with no fault."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+                           scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})  # fmt: skip
     client = Client(cluster)
     pids = list(client.run(os.getpid).values())
     killed = []
@@ -168,6 +169,7 @@ def test_cli_study_run_json_and_example(tmp_path):
         "runs_new",
         "runs_done",
         "runs_failed",
+        "runs_left_funnel",
         "sim_seconds",
         "wall_time",
         "engine",
@@ -193,17 +195,23 @@ def test_sigterm_keeps_finished_chunks_and_a_restart_completes(tmp_path):
     assert ref.runs_done == long_spec.total
     (tmp_path / "s.toml").write_text(text)
     cmd = [sys.executable, "-m", "toolkit.cli", "study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"),
-           "--chunk-size", "2", "--json"]  # fmt: skip
+           "--chunk-size", "2"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     chunks = tmp_path / "st" / "chunks"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (chunks.is_dir() and any(chunks.glob("chunk-*.parquet"))):
         time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
+    out, err = proc.communicate(timeout=120)
     done = len(list(chunks.glob("chunk-*.parquet")))
     assert proc.returncode == 3, err
     assert 1 <= done < n_chunks, f"{done} of {n_chunks} chunks done when the signal arrived"
+    lines = out.strip().splitlines()
+    assert lines[0].startswith(f"test-study: interrupted; {2 * done}/200 runs in the store") and (
+        f"({2 * done} new)" in lines[0]
+    ), f"the summary says it was interrupted and counts every saved chunk as new: {out}"
+    resume = f"scorbot study run {tmp_path / 's.toml'} --out {tmp_path / 'st'} --chunk-size 2"
+    assert lines[1] == f"to resume (only the missing runs run): {resume}", out
     assert not list((tmp_path / "st").rglob(".*.parquet*")), "no temporary file left behind"
     res = cli("study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"), "--chunk-size", "2", "--json")
     assert res.returncode == 0, res.stderr
