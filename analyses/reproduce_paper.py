@@ -33,7 +33,6 @@ from toolkit.plotting import (
     tracking_figure,
     xi_figure,
 )
-from toolkit.progress import Progress
 from toolkit.runner import load_robot
 from toolkit.runner import run as run_scenario
 from toolkit.scenario import paper_scenario
@@ -60,7 +59,7 @@ def run(out="results/reproduction", duration=10.0, urdf=None) -> dict:
     runs, walls = {}, {}
     for name, sc in scs.items():
         t0 = time.perf_counter()
-        rec = run_scenario(sc, progress=Progress(name), robot=robot)
+        rec = run_scenario(sc, robot=robot)
         walls[name] = time.perf_counter() - t0
         rec.save(out / "runs" / f"{name}.npz")
         runs[name] = rec

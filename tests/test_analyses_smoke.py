@@ -79,6 +79,7 @@ def test_reproduction_and_audit_short_horizon(tmp_path):
         "chatter_jump_fraction",
         "final_W_norm",
         "final_sigma_hat",
+        "max_abs_xi_window",
     }
     for c in metrics["controllers"].values():
         assert len(c["joints"]) == 2 and all(set(j) == keys for j in c["joints"])
