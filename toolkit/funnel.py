@@ -20,7 +20,7 @@ from .errors import InputError
 from .params import Param
 from .spec import leaf, to_dict
 
-__all__ = ["Funnel", "PAPER_FUNNEL"]
+__all__ = ["Funnel", "PAPER_FUNNEL", "eq8", "rho_of"]
 
 
 _EQ41 = "paper: eq. 41, rho(t) = (0.2 - 0.005) exp(-4 t) + 0.005 on both joints"
@@ -38,10 +38,8 @@ class Funnel:
         arrays = tuple(np.array([float(p) for p in x]) for x in (self.rho_0, self.rho_ss, self.alpha))
         for x in arrays:
             x.setflags(write=False)
-        object.__setattr__(self, "_arrays", arrays)  # read once: __call__ runs at every control step
+        object.__setattr__(self, "_arrays", arrays)  # read once
         r0, rs, a = arrays
-        d = r0 - rs  # the factors of rho, rho', rho'' (evaluated left to right as written in __call__)
-        object.__setattr__(self, "_factors", (d, -a * d, a * a * d))
         if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(rs)) and np.all(np.isfinite(a))):
             raise InputError("funnel parameters must be finite")
         if np.any(rs <= 0) or np.any(r0 < rs) or np.any(a <= 0):
@@ -61,14 +59,74 @@ class Funnel:
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rho, rho', rho'') at t [s] (scalar -> (n,), array (K,) -> (K, n)) [rad, rad/s, rad/s^2]."""
-        _, rs, a = self._arrays
-        d, d1, d2 = self._factors  # r0 - rs, -a (r0 - rs), a^2 (r0 - rs)
-        t = np.asarray(t, dtype=float)[..., None]
-        ex = np.exp(-a * t)
-        return d * ex + rs, d1 * ex, d2 * ex
+        r0, rs, a = self._arrays
+        return eq8(r0, rs, a, np.asarray(t, dtype=float)[..., None])
 
     def as_dict(self) -> dict:
         return to_dict(self)
 
 
 PAPER_FUNNEL = Funnel()
+
+
+def eq8(r0, rs, a, t):
+    """(rho, rho', rho'') of eq. 8, rho(t) = (rho_0 - rho_ss) exp(-alpha t) + rho_ss [rad, rad/s,
+    rad/s^2], for per-joint (n,) r0, rs [rad], a [1/s] and t [s] broadcast against them (numpy; the
+    compiled loop's is toolkit.physics.funnel, the same expression)."""
+    d = np.asarray(r0) - rs
+    ex = np.exp(-np.asarray(a) * t)
+    return d * ex + rs, (-a * d) * ex, (a * a * d) * ex
+
+
+# -- the funnel of a run record's meta (plots, replay, summaries; records of any toolkit version) ------
+def _values(x, n: int):
+    """A per-joint (n,) array from a number, a list of numbers, {"value": ...} or a list of those."""
+    if isinstance(x, dict):
+        x = x.get("value")
+    if isinstance(x, list):
+        x = [v.get("value") if isinstance(v, dict) else v for v in x]
+    try:
+        a = np.asarray(x, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    if a.shape == (1,):
+        a = np.full(n, a[0])
+    return a if a.shape == (n,) and np.all(np.isfinite(a)) else None
+
+
+_FUNNEL_KEYS = {"rho_0": ("rho_0", "rho0"), "rho_ss": ("rho_ss", "rho_inf", "rho_infinity"), "alpha": ("alpha",)}
+
+
+def _funnel_in_meta(meta: dict, n: int):
+    """(rho_0, rho_ss, alpha) per joint from the record's meta: the scenario's funnel, else the
+    controller's parameters; None when neither gives all three."""
+    for path in (("scenario", "funnel"), ("controller", "parameters", "funnel"), ("funnel",)):
+        d = meta
+        for key in path:
+            d = d.get(key) if isinstance(d, dict) else None
+        if not isinstance(d, dict):
+            continue
+        found = {}
+        for name, keys in _FUNNEL_KEYS.items():
+            hit = next((d[k] for k in keys if k in d), None)
+            found[name] = None if hit is None else _values(hit, n)
+        if all(v is not None for v in found.values()) and np.all(found["rho_ss"] > 0):
+            return found["rho_0"], found["rho_ss"], found["alpha"]
+    return None
+
+
+def rho_of(rec) -> np.ndarray | None:
+    """rho_i(t) [rad] at the record's samples, (K+1, n): from the funnel in the record's meta
+    (eq. 8), else from a recorded signal ``rho`` (held over the last step if it has K rows);
+    None when the record says nothing about a funnel."""
+    n = rec.q.shape[1]
+    f = _funnel_in_meta(rec.meta, n)
+    if f is not None:
+        r0, rs, a = f  # eq. 8 at t - t_0, by the one vectorised form (Funnel.__call__'s)
+        return eq8(r0, rs, a, (np.asarray(rec.t, dtype=float) - rec.t[0])[:, None])[0]
+    sig = rec.signals.get("rho")
+    if sig is None or np.ndim(sig) != 2 or sig.shape[1] != n or len(sig) < len(rec.t) - 1 or len(sig) == 0:
+        return None
+    return np.asarray(sig if len(sig) == len(rec.t) else np.vstack([sig, sig[-1:]]), dtype=float)
+
+

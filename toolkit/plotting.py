@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .funnel import rho_of
 from .io import atomic_write  # noqa: E402
 
 __all__ = [
@@ -59,57 +60,6 @@ def colour_of(name: str) -> str:
     if name not in _SEEN:
         _SEEN[name] = PALETTE[len(_SEEN) % len(PALETTE)]
     return _SEEN[name]
-
-
-def _values(x, n: int):
-    """A per-joint (n,) array from a number, a list of numbers, {"value": ...} or a list of those."""
-    if isinstance(x, dict):
-        x = x.get("value")
-    if isinstance(x, list):
-        x = [v.get("value") if isinstance(v, dict) else v for v in x]
-    try:
-        a = np.asarray(x, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        return None
-    if a.shape == (1,):
-        a = np.full(n, a[0])
-    return a if a.shape == (n,) and np.all(np.isfinite(a)) else None
-
-
-_FUNNEL_KEYS = {"rho_0": ("rho_0", "rho0"), "rho_ss": ("rho_ss", "rho_inf", "rho_infinity"), "alpha": ("alpha",)}
-
-
-def _funnel_in_meta(meta: dict, n: int):
-    """(rho_0, rho_ss, alpha) per joint from the record's meta: the scenario's funnel, else the
-    controller's parameters; None when neither gives all three."""
-    for path in (("scenario", "funnel"), ("controller", "parameters", "funnel"), ("funnel",)):
-        d = meta
-        for key in path:
-            d = d.get(key) if isinstance(d, dict) else None
-        if not isinstance(d, dict):
-            continue
-        found = {}
-        for name, keys in _FUNNEL_KEYS.items():
-            hit = next((d[k] for k in keys if k in d), None)
-            found[name] = None if hit is None else _values(hit, n)
-        if all(v is not None for v in found.values()) and np.all(found["rho_ss"] > 0):
-            return found["rho_0"], found["rho_ss"], found["alpha"]
-    return None
-
-
-def rho_of(rec) -> np.ndarray | None:
-    """rho_i(t) [rad] at the record's samples, (K+1, n): from the funnel in the record's meta
-    (eq. 8), else from a recorded signal ``rho`` (held over the last step if it has K rows);
-    None when the record says nothing about a funnel."""
-    n = rec.q.shape[1]
-    f = _funnel_in_meta(rec.meta, n)
-    if f is not None:
-        r0, rs, a = f
-        return (r0 - rs) * np.exp(-a * (rec.t[:, None] - rec.t[0])) + rs
-    sig = rec.signals.get("rho")
-    if sig is None or np.ndim(sig) != 2 or sig.shape[1] != n or len(sig) < len(rec.t) - 1 or len(sig) == 0:
-        return None
-    return np.asarray(sig if len(sig) == len(rec.t) else np.vstack([sig, sig[-1:]]), dtype=float)
 
 
 def _legend_above(fig, axes, ncol=None, **kw):

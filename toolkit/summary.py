@@ -18,7 +18,7 @@ __all__ = ["usable_rho", "run_metrics", "joint_limit_warning", "format_metrics"]
 def usable_rho(rec) -> tuple[np.ndarray | None, str | None]:
     """(rho [rad] of shape (K+1, n), None) when the record's funnel is known and rho is finite and
     positive at every sample; (None, why) otherwise (why None: the record gives no funnel)."""
-    from .plotting import rho_of
+    from .funnel import rho_of
 
     with np.errstate(all="ignore"):
         rho = rho_of(rec)

@@ -22,7 +22,7 @@ from numba import njit
 NPM = 12  # constants of a row (cf_derive)
 
 
-@njit(cache=False)
+@njit(cache=True)  # called from Python only (toolkit.batch.structure); its own file keys its cache
 def cf_derive(m1, m2, I1, I2, c1x, c1y, px, py, c2x, c2y, s2, gx, gy):
     """Derived constants of a planar 2R arm (Planar2R's M, C, G): (a, b, m2, A, B, s2, w1x, w1y,
     w2x, w2y, gx, gy); a, b [kg m^2], A, B [m^2], w = m c first moments [kg m], g [m/s^2]."""
