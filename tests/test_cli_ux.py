@@ -76,7 +76,9 @@ def test_coupling_prints_peak_and_rms():
     js = scorbot("coupling", "--json")
     assert res.returncode == 0 and js.returncode == 0, res.stderr + js.stderr
     j = json.loads(js.stdout)["joints"]
-    rows = {ln.split()[0]: ln.split()[1:] for ln in res.stdout.splitlines() if ln.split()[:1] in ([x["name"]] for x in j)}
+    names = {x["name"] for x in j}
+    cells = [ln.split() for ln in res.stdout.splitlines()]
+    rows = {c[0]: c[1:] for c in cells if c and c[0] in names}
     assert len(rows) == len(j) == 2, res.stdout
     for joint in j:
         r = [float(x) for x in rows[joint["name"]]]

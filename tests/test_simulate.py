@@ -3,13 +3,12 @@
 import dataclasses
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
 from toolkit import InputError
-import pinocchio as pin
-
 from toolkit.dynamics import Dynamics
 from toolkit.friction import PAPER_LUGRE, LuGre
 from toolkit.params import Param

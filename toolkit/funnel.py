@@ -128,5 +128,3 @@ def rho_of(rec) -> np.ndarray | None:
     if sig is None or np.ndim(sig) != 2 or sig.shape[1] != n or len(sig) < len(rec.t) - 1 or len(sig) == 0:
         return None
     return np.asarray(sig if len(sig) == len(rec.t) else np.vstack([sig, sig[-1:]]), dtype=float)
-
-
