@@ -68,7 +68,9 @@ def main(argv=None) -> int:
     from distributed import Client, LocalCluster
 
     from toolkit.io import write_json
-    from toolkit.study import StudySpec, read_store, run_study
+    from toolkit.store import read_store
+    from toolkit.study import StudySpec
+    from toolkit.study_run import run_study
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_dask_"))
     out = {"machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}}

@@ -33,7 +33,9 @@ import numpy as np
 from toolkit import ToolkitError
 from toolkit.io import write_csv, write_json
 from toolkit.stats import fraction
-from toolkit.study import StudySpec, read_store, run_study
+from toolkit.store import read_store
+from toolkit.study import StudySpec
+from toolkit.study_run import run_study
 
 LAWS = ("smc", "ftsmc", "bsmc", "logblf")
 M1, M2 = 12.1, 3.59  # kg, Table 1

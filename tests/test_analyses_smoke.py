@@ -147,7 +147,7 @@ def test_robustness_maps_pin_the_controller_model_and_count(tmp_path):
             assert fr["n"] == 2 and 0 <= fr["k"] <= 2 and fr["ci"][0] <= fr["p"] <= fr["ci"][1], fr
     assert maps["nominal"]["bsmc"]["n"] == 3 * 2, "the nominal points of the three mismatch axes are pooled"
     # the stored run's scenario carries the pinned M_n while its plant's forearm mass is 0.7 x Table 1
-    from toolkit.study import read_store
+    from toolkit.store import read_store
 
     st, _, table = read_store(out / "mass_forearm")
     sc = st.scenario(int(table.column("run").to_pylist()[0]))

@@ -1,4 +1,4 @@
-"""The substep rule's configurations (toolkit.runner.rule_grid) take one q1: M(q) of a fixed-base
+"""The substep rule's configurations (toolkit.loading.rule_grid) take one q1: M(q) of a fixed-base
 chain does not depend on the first joint's angle. Checked against Pinocchio's CRBA on a 7 x 37
 grid for the Scorbot, example-robot-data's 2-DoF models, and a non-planar arm (skewed axes and
 offsets), and the rule's lambda_min on the one-q1 grid against the full grid."""
@@ -10,8 +10,8 @@ import pinocchio as pin
 import pytest
 
 from toolkit import load_model
+from toolkit.loading import rule_grid
 from toolkit.robots import example_robot_data_urdf
-from toolkit.runner import rule_grid
 
 REL = 1e-13  # relative to max |M|: a few ulp of CRBA's sums
 ERD = ("double_pendulum", "TwoDofs", "borinot_flying_arm_2")

@@ -13,7 +13,9 @@ import pytest
 from toolkit import InputError
 from toolkit.metrics import run_metrics
 from toolkit.record import load_record
-from toolkit.study import StudySpec, read_store, run_study
+from toolkit.store import read_store
+from toolkit.study import StudySpec
+from toolkit.study_run import run_study
 
 SPEC = """
 [study]
@@ -120,7 +122,7 @@ def test_a_store_holds_one_study(tmp_path, reference_store):
 
 
 def test_two_studies_never_write_one_store(tmp_path, spec):
-    from toolkit.study import StudyStore
+    from toolkit.store import StudyStore
 
     with StudyStore(tmp_path / "s", spec, 2):
         with pytest.raises(Exception, match="in use by another study"):

@@ -15,8 +15,9 @@ import time
 import pytest
 
 from toolkit import InputError
-from toolkit.study import StudySpec, read_store, run_study
-from toolkit.study_run import parse_scheduler
+from toolkit.store import read_store
+from toolkit.study import StudySpec
+from toolkit.study_run import parse_scheduler, run_study
 
 SPEC = """
 [study]

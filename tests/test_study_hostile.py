@@ -19,7 +19,10 @@ import pytest
 import tomllib
 
 from toolkit.model import bundled_urdf
-from toolkit.study import StudySpec, read_store, run_chunk, run_study
+from toolkit.store import read_store
+from toolkit.study import StudySpec
+from toolkit.study_chunk import run_chunk
+from toolkit.study_run import run_study
 
 SPEC = """
 [study]

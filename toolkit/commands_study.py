@@ -124,7 +124,7 @@ def cmd_study_show(args) -> dict:
     import numpy as np
 
     from .stats import fraction, runs_to_decide
-    from .study import read_store
+    from .store import read_store
 
     if args.threshold is not None and not (0.0 <= args.threshold <= 1.0):
         raise InputError(f"--threshold must be a probability in [0, 1], got {args.threshold}")

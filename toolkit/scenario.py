@@ -111,7 +111,7 @@ _INT = "choice: measured against the Radau reference (analyses/bench_simulate.py
 @dataclass(frozen=True)
 class IntegratorSpec:
     """substeps: plain substeps per period (unset: chosen from the model and the friction so that
-    the explicit stages are stable, toolkit.runner.auto_substeps); refine: substeps of a refined
+    the explicit stages are stable, toolkit.loading.auto_substeps); refine: substeps of a refined
     step; v_small [rad/s], dv_rel [1]: when a step is refined (toolkit.plant)."""
 
     substeps: Param | None = leaf(

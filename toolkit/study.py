@@ -35,12 +35,11 @@ import math
 from pathlib import Path
 
 import numpy as np
-import tomllib
 
 from .errors import InputError, ToolkitError
+from .inputs import tomllib
 
 __all__ = ["StudySpec", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, through the module's __getattr__: run_chunk,
-# row_columns (toolkit.study_chunk), StudyStore, read_store (toolkit.store), run_study, StudyResult (toolkit.study_run)
 
 MAX_RUNS = 10_000_000  # choice: a store of 10^7 rows (~2 GB of Parquet); beyond it, split the study
 DISTS = ("uniform", "normal", "loguniform")
@@ -354,22 +353,6 @@ def _unravel(g, sizes):
         g, j = divmod(g, n)
         out.append(j)
     return list(reversed(out))
-
-
-def __getattr__(name):  # the store and the execution live in toolkit.store and toolkit.study_run
-    if name in ("run_chunk", "row_columns"):
-        from . import study_chunk
-
-        return getattr(study_chunk, name)
-    if name in ("StudyStore", "read_store"):
-        from . import store
-
-        return getattr(store, name)
-    if name in ("run_study", "StudyResult", "chunk_size_for", "work_estimate"):
-        from . import study_run
-
-        return getattr(study_run, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 EXAMPLE_SPEC = """# A study: BSMC on the paper's scenario (Section 4) under forearm-mass mismatch, for two

@@ -6,7 +6,7 @@ Every scenario key maps to a batch parameter: the robot's link masses through th
 form read off the model the scenario loads (:func:`toolkit.runner.load_robot`, so a changed forearm
 mass changes m2, I2 and c2 exactly as the single-run path sees it), gravity, friction (with
 ``plant.friction.scale``), the integrator (with the substep rule of
-:func:`toolkit.runner.auto_substeps` when unset), the disturbance, the period, the duration, the
+:func:`toolkit.loading.auto_substeps` when unset), the disturbance, the period, the duration, the
 initial state, the reference, the funnel and every parameter of the law.
 """
 
@@ -57,7 +57,7 @@ def _base(sc: Scenario):
     scenario's URDF and gravity, cached."""
     from .closed_form import planar2r_from_model
     from .errors import ToolkitError
-    from .runner import load_robot
+    from .loading import load_robot
 
     key = (sc.robot.urdf.value, sc.robot.sha256, float(sc.plant.gravity))
     if key not in _bases:
@@ -89,7 +89,7 @@ def _link_delta(sc: Scenario, link: str):
     import pinocchio as pin
 
     from .closed_form import planar2r_from_model
-    from .runner import _set_link_masses
+    from .loading import set_link_masses
 
     robot, planar, links = _base(sc)
     if link not in links:
@@ -100,7 +100,7 @@ def _link_delta(sc: Scenario, link: str):
         mass = None if el is None else el.find("inertial/mass")
         m_old = float(mass.get("value")) if mass is not None else 0.0
         model = pin.Model(robot.model)
-        _set_link_masses(model, robot, {link: 2.0 * m_old})  # refuses an unknown or massless link
+        set_link_masses(model, robot, {link: 2.0 * m_old})  # refuses an unknown or massless link
         twice = _lin(planar2r_from_model(dataclasses.replace(robot, model=model)))
         base = _lin(planar)
         links[link] = (m_old, {k: twice[k] - base[k] for k in base})
@@ -140,9 +140,9 @@ _grids: dict = {}
 
 
 def _lambda_min(sc: Scenario, pl) -> float:
-    """The lightest inertia [kg m^2] over the substep rule's configurations (toolkit.runner.rule_grid),
+    """The lightest inertia [kg m^2] over the substep rule's configurations (toolkit.loading.rule_grid),
     from the closed form."""
-    from .runner import rule_grid
+    from .loading import rule_grid
 
     robot, _, _ = _base(sc)
     key = robot.urdf_sha256
@@ -154,7 +154,7 @@ def _lambda_min(sc: Scenario, pl) -> float:
 
 def batch_inputs(scenarios: list[Scenario]):
     """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`)."""
-    from .runner import auto_substeps, lugre_params, substeps_for
+    from .loading import auto_substeps, lugre_params, substeps_for
 
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
