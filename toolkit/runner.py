@@ -91,7 +91,7 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
     )
     law = scenario.law
     nominal = load_robot(dataclasses.replace(scenario, robot=dataclasses.replace(scenario.robot, link_mass=())))
-    controller = law.build(  # the controller's model is the nominal robot, never the perturbed plant
+    controller = law.resolve(  # the controller's model is the nominal robot, never the perturbed plant
         nominal, scenario.controller, None if scenario.variant is None else scenario.variant.value, scenario.funnel
     )
     ref = scenario.reference

@@ -80,7 +80,7 @@ class Law:
 
     name: str
     params: type
-    build: Callable
+    build: Callable | None = None
     variant_key: str | None = None
     variants: tuple[str, ...] = ()
     signals: tuple[str, ...] = ()
@@ -95,6 +95,14 @@ class Law:
     init: Callable | None = None
     final: Callable | None = None
     unpack: Callable | None = None
+
+    def resolve(self, robot, params, variant=None, funnel=None):
+        """The law resolved for a run (``build(robot, params, variant, funnel)``; a law without its own
+        builder: :class:`Resolved`, its parameters with the derived ones from M_ii(q = 0) of ``robot``,
+        the controller's model)."""
+        if self.build is not None:
+            return self.build(robot, params, variant, funnel)
+        return Resolved(self, robot, params, variant)
 
     def initial_state(self, params, n: int) -> np.ndarray:
         """The law's state vector at t = 0 (``state(params, n)``; empty for a law without state)."""
@@ -140,6 +148,34 @@ class Controller(Protocol):
 
     def describe(self) -> dict:
         """{"name", "parameters": {name: {"value", "unit", "source"}}} for the record's meta."""
+
+
+class Resolved:
+    """A law resolved for the record without a class of its own: its parameters (with provenance)
+    and those its ``derive`` rule fills in from the controller's model's M_ii(q = 0)."""
+
+    def __init__(self, law: Law, robot, params, variant=None):
+        import pinocchio as pin
+
+        from ..spec import to_dict
+
+        self.name, self.signal_names, self.params = law.name, law.signals, params
+        m = robot.model
+        M0 = np.diag(pin.crba(m, m.createData(), pin.neutral(m)))
+        self._derived = {k: np.asarray(v).tolist() for k, v in law.derived(params, M0).items()}
+        self._dict = to_dict(params)
+        if law.variant_key is not None:
+            self._variant = (law.variant_key, law.variants[law.variant_index(variant)])
+        else:
+            self._variant = None
+
+    def describe(self) -> dict:
+        rule = "derived by the law's rule from M_ii(q = 0) of the controller's model"
+        params = self._dict | {k: {"value": v, "unit": "", "source": rule} for k, v in self._derived.items()}
+        out = {"name": self.name, "parameters": params}
+        if self._variant is not None:
+            out[self._variant[0]] = self._variant[1]
+        return out
 
 
 @dataclass(frozen=True)
