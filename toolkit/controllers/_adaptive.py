@@ -260,3 +260,8 @@ def rbf_unpack(st, n: int) -> dict:
 def nominal_M_n(params, M0):
     """M_n's derived default: M_ii(q = 0) of the controller's model (eqs. 27, 35, 39's M^_i / M_ni)."""
     return {} if params.M_n is not None else {"M_n": np.asarray(M0, dtype=float)}
+
+
+RBF_LAW = dict(state=rbf_state, init=rbf_init, unpack=rbf_unpack, final=rbf_final, derive=nominal_M_n)
+"""What every RBF law with sigma^ declares besides its step (``Law(..., **RBF_LAW)``): its state, its
+final estimates and the M_n rule; a law without sigma^ replaces ``final`` with :func:`rbf_final_w`."""

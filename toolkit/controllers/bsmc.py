@@ -32,18 +32,15 @@ from ..funnel import PAPER_FUNNEL, Funnel
 from ..model import RobotModel
 from ..spec import joint, leaf, plain
 from ._adaptive import (
+    RBF_LAW,
     S4,
     RBFSlidingMode,
     SigmaParams,
-    nominal_M_n,
     rbf_advance,
     rbf_estimate,
     rbf_final,
-    rbf_init,
     rbf_remember,
     rbf_sigma,
-    rbf_state,
-    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -156,9 +153,5 @@ LAW = Law(
     uses_funnel=True,
     start_inside=True,
     step=bsmc_step,
-    state=rbf_state,
-    init=rbf_init,
-    unpack=rbf_unpack,
-    final=rbf_final,
-    derive=nominal_M_n,
+    **RBF_LAW,
 )

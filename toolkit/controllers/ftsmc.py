@@ -24,16 +24,13 @@ from ..model import RobotModel
 from ..physics import sig as sgn_pow
 from ..spec import joint, leaf, plain
 from ._adaptive import (
+    RBF_LAW,
     RBFParams,
     RBFSlidingMode,
-    nominal_M_n,
     rbf_advance,
     rbf_estimate,
     rbf_final_w,
-    rbf_init,
     rbf_remember,
-    rbf_state,
-    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -152,9 +149,5 @@ LAW = Law(
     finals=("W_norm",),
     summary="continuous finite-time terminal SMC with RBF (eqs. 36-39), forms consistent / printed",
     step=ftsmc_step,
-    state=rbf_state,
-    init=rbf_init,
-    unpack=rbf_unpack,
-    final=rbf_final_w,
-    derive=nominal_M_n,
+    **(RBF_LAW | {"final": rbf_final_w}),
 )

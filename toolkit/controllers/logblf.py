@@ -51,17 +51,14 @@ from ..model import RobotModel
 from ..params import Param
 from ..spec import joint, leaf, plain
 from ._adaptive import (
+    RBF_LAW,
     RBFSlidingMode,
     SigmaParams,
-    nominal_M_n,
     rbf_advance,
     rbf_estimate,
     rbf_final,
-    rbf_init,
     rbf_remember,
     rbf_sigma,
-    rbf_state,
-    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -186,11 +183,7 @@ LAW = Law(
     signal_units=("1", "rad/s^2", "rad", "1", "rad/s", "rad", "1", "rad/s^2"),
     finals=("W_norm", "sigma_hat"),
     step=logblf_step,
-    state=rbf_state,
-    init=rbf_init,
-    unpack=rbf_unpack,
-    final=rbf_final,
-    derive=nominal_M_n,
+    **RBF_LAW,
     start_inside=True,
     summary="log-barrier backstepping on the funnel (Remark 1, eq. 25; Tee, Ren & Ge 2011), estimate rbf / exact",
     uses_funnel=True,

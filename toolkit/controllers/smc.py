@@ -20,17 +20,14 @@ from ..funnel import Funnel
 from ..model import RobotModel
 from ..spec import joint, leaf, plain
 from ._adaptive import (
+    RBF_LAW,
     RBFSlidingMode,
     SigmaParams,
-    nominal_M_n,
     rbf_advance,
     rbf_estimate,
     rbf_final,
-    rbf_init,
     rbf_remember,
     rbf_sigma,
-    rbf_state,
-    rbf_unpack,
 )
 from .base import Law, col, step
 
@@ -127,9 +124,5 @@ LAW = Law(
     finals=("W_norm", "sigma_hat"),
     summary="conventional SMC with RBF compensation (eq. 35), forms consistent / printed",
     step=smc_step,
-    state=rbf_state,
-    init=rbf_init,
-    unpack=rbf_unpack,
-    final=rbf_final,
-    derive=nominal_M_n,
+    **RBF_LAW,
 )
