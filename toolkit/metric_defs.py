@@ -72,14 +72,15 @@ def metric_columns(finals: tuple[str, ...] = ()) -> tuple[str, ...]:
 
 
 # -- the accumulation, compiled once: the run loop calls it sample by sample, and
-# metrics_of_arrays replays a record's arrays through the same functions -----------------------------
+# metrics_of_arrays replays a record's arrays through the same functions. They call nothing outside
+# this file, so numba's own cache (keyed by this file's stamp) is safe for them. --------------------
 # Accumulator layout (float64) for n joints and a moving average of hw samples:
 #   M (NMET n) | nviol (n) | u_prev (n) | bsum (n) | buf (n hw) | inwin of the buffered steps (hw) |
 #   [nwin, npairs, nhf, was_win]
 _NM = len(METRICS)
 
 
-@njit(cache=False)
+@njit(cache=True)
 def acc_new(n, hw):
     """A fresh accumulator (first violation time -1: none yet)."""
     acc = np.zeros(_NM * n + 3 * n + n * hw + hw + 4)
@@ -88,7 +89,7 @@ def acc_new(n, hw):
     return acc
 
 
-@njit(cache=False)
+@njit(cache=True)
 def acc_sample(acc, n, hw, tk, lo, hi, e, rho):
     """Sample k at t_k [s] with errors e [rad] and funnel rho [rad] (n,); returns whether t_k is in
     the window [lo, hi] [s]."""
@@ -111,7 +112,7 @@ def acc_sample(acc, n, hw, tk, lo, hi, e, rho):
     return inwin
 
 
-@njit(cache=False)
+@njit(cache=True)
 def acc_step(acc, n, hw, k, inwin, u, dut):
     """The torque u [N m] (n,) held on step k (whose start is in the window if ``inwin``); dut: the
     jump threshold [N m]."""
@@ -155,7 +156,7 @@ def acc_step(acc, n, hw, k, inwin, u, dut):
     acc[base + 3] = 1.0 if inwin else 0.0
 
 
-@njit(cache=False)
+@njit(cache=True)
 def acc_finish(acc, n, hw, cut, out):
     """The metrics of a run of ``cut`` steps (cut + 1 samples) into out[m * n + i] (NMET n)."""
     nv = _NM * n

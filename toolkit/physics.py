@@ -2,9 +2,11 @@
 run: LuGre's exact bristle step (toolkit.friction), the refinement rule (toolkit.plant), the
 funnel of eq. 8, the sinusoidal reference and disturbance, and the stop reasons.
 
-These functions are not cached on their own (``cache=False``): they are compiled into the run
-loop of each (law, plant) pair (toolkit/batch/_loop.py), whose cache is keyed by the hash of every
-source it compiles (toolkit/batch/compile.py), so that an edit here is always seen.
+The bristle step, on the RK4 stages' path, is compiled into the run loop of each (law, plant) pair
+(``cache=False``: the loop's cache is keyed by the hash of every source it compiles,
+toolkit/batch/compile.py, so an edit here is always seen). The others call nothing outside this
+file, so numba's own cache (keyed by this file's stamp) is safe for them (``cache=True``): they
+compile once, not once per law.
 
 Units: SI throughout (rad, rad/s, N m, s).
 """
@@ -59,26 +61,26 @@ def bristle(Fs, Fc, vs, s0, s1, v, z0, h):
     return s0 * zm + s1 * (z1 - z0) / h, z1
 
 
-@njit(cache=False)
+@njit(cache=True)
 def funnel(r0, rss, al, ex):
     """(rho, rho', rho'') of eq. 8, rho(t) = (rho_0 - rho_ss) exp(-alpha t) + rho_ss [rad, rad/s,
     rad/s^2], from ex = exp(-alpha t) (computed once for joints that share alpha)."""
     return (r0 - rss) * ex + rss, -al * (r0 - rss) * ex, al * al * (r0 - rss) * ex
 
 
-@njit(cache=False)
+@njit(cache=True)
 def sine(offset, A, w, t):
     """(q_d, q_d', q_d'') of q_d = offset + A sin(w t) [rad, rad/s, rad/s^2]."""
     sn, cs = math.sin(w * t), math.cos(w * t)
     return offset + A * sn, A * w * cs, -A * (w * w) * sn
 
 
-@njit(cache=False)
+@njit(cache=True)
 def sgn(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-@njit(cache=False)
+@njit(cache=True)
 def sig(x, a):
     """|x|^a sign(x)."""
     return abs(x) ** a * sgn(x)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, objmode, prange
+from numba import njit, objmode
 
 from ..controllers.base import _zero_step as law_step  # <law>
 from ..controllers.base import no_final as law_final  # <final>
@@ -290,12 +290,15 @@ def run_one(
     outi[r, 0], outi[r, 1], outi[r, 2], outi[r, 3], outi[r, 4] = cut, code, Kr, nref, sj
 
 
-@njit(cache=True)
-def run_serial(
-    P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx, poll
+@njit(cache=True, nogil=True)
+def run_rows(
+    rows, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx, poll
 ):
-    """Every run in turn, on the calling thread (no threading layer: safe inside Dask workers)."""
-    for r in range(P.shape[0]):
+    """The runs ``rows`` in turn, on the calling thread, without the GIL: Python threads running
+    disjoint sets of rows run in parallel (toolkit.batch.engine), with no threading layer to compile
+    and nothing to oversubscribe inside a Dask worker."""
+    for j in range(rows.shape[0]):
+        r = rows[j]
         run_one(
             r,
             P,
@@ -316,19 +319,6 @@ def run_serial(
             stf,
             tr_idx[r],
             poll,
-        )
-
-
-@njit(cache=True, parallel=True)
-def run_parallel(
-    P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx, order
-):
-    """Every run, one per iteration of a prange over a shuffled order (balances early stops across
-    the static chunks of the threading layer); NUMBA_NUM_THREADS / numba.set_num_threads apply."""
-    for j in prange(order.shape[0]):
-        r = order[j]
-        run_one(
-            r, P, PM, CM, L, variant, K, st0, nsig, fin_idx, check_start, outf, outi, every, trx, trs, stf, tr_idx[r], 0
         )
 
 

@@ -116,6 +116,7 @@ def loop_module(law, plant: str = "cf"):
             tmp = folder / f".{name}.{os.getpid()}.tmp"
             tmp.write_text(text)
             os.replace(tmp, path)
+            _prune(folder, f"loop_{law.name}_{plant}_", name)
         spec = importlib.util.spec_from_file_location(f"toolkit_kernels.{name}", path)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = mod
@@ -125,6 +126,18 @@ def loop_module(law, plant: str = "cf"):
             print(f"compiling {what} on {where} (first use)...", file=sys.stderr, flush=True)
         _LOADED[key] = mod
         return mod
+
+
+def _prune(folder: Path, prefix: str, keep: str) -> None:
+    """Remove the older generations of a loop (other hashes of the same law and plant) and their
+    cache files: a changed source leaves its old module behind otherwise."""
+    for old in folder.glob(f"{prefix}*.py"):
+        if old.stem != keep:
+            for f in [old, *(folder / "__pycache__").glob(f"{old.stem}.*")]:
+                try:
+                    f.unlink()
+                except OSError:
+                    pass
 
 
 def _is_cached(dispatcher) -> bool:

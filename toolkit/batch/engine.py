@@ -47,7 +47,8 @@ _CF = MODEL_PARAMS
 
 
 def set_threads(n: int | None = None) -> int:
-    """Set numba's thread count (None: all cores numba may use); returns the count in effect."""
+    """Set the batch's default thread count (numba's setting, None: every core numba may use,
+    NUMBA_NUM_THREADS); returns the count in effect."""
     import numba
 
     numba.set_num_threads(
@@ -326,22 +327,18 @@ def simulate_batch(
     else:
         mod = loop_module(law, "cf")
         PM, CM = _pack_cf(structure, full, N), _pack_cf(structure, full, N, "model_")
-        if threads == 1 or N == 1:
+        used = 1 if N == 1 else max(1, min(int(threads) if threads is not None else get_threads(), N))
+        if used == 1:
             with catching_signals():
-                mod.run_serial(P, PM, CM, L, *args, tidx, poll)
-            used = 1
-        else:
-            import numba
+                mod.run_rows(np.arange(N, dtype=np.int64), P, PM, CM, L, *args, tidx, poll)
+        else:  # threads over interleaved shares of a shuffled order (balances early stops); no GIL held
+            from concurrent.futures import ThreadPoolExecutor
 
-            before = numba.get_num_threads()
-            if threads is not None:
-                numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
-            used = numba.get_num_threads()
-            order = np.random.default_rng(0).permutation(N).astype(np.int64)  # balances early stops
-            try:
-                mod.run_parallel(P, PM, CM, L, *args, tidx, order)
-            finally:
-                numba.set_num_threads(before)
+            order = np.random.default_rng(0).permutation(N).astype(np.int64)
+            shares = [np.ascontiguousarray(order[k::used]) for k in range(used)]
+            with ThreadPoolExecutor(used) as pool:
+                for f in [pool.submit(mod.run_rows, sh, P, PM, CM, L, *args, tidx, 0) for sh in shares]:
+                    f.result()
     wall = time.perf_counter() - t0
     traces = _traces(law, every, tidx, trx, trs, full, outi[:, 0])
     if traces is not None and law.init is not None:
