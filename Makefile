@@ -21,7 +21,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	bash .ci/ensure_browser.sh
-	$(PY) -m pytest -rs
+	$(PY) -m pytest -rs -n 2 --dist loadfile
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit analyses tests
