@@ -17,7 +17,7 @@ $(STAMP): $(PY) pyproject.toml
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(PY) analyses/main.py
+	SCORBOT_COMPILE_NOTICE=1 $(PY) analyses/main.py
 
 test: $(STAMP)
 	bash .ci/ensure_browser.sh

@@ -3,8 +3,17 @@
 
 from __future__ import annotations
 
+import signal
+import threading
+
 import numpy as np
 import pytest
+
+# A pytest-xdist worker may run with SIGINT ignored, and a child process inherits an ignored signal:
+# the tests that send Ctrl-C to a subprocess need the default disposition, which Python's own
+# handler passes on (a handled signal is reset to the default in the child at exec).
+if threading.current_thread() is threading.main_thread():
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from toolkit import load_model
 from toolkit.dynamics import Dynamics

@@ -85,6 +85,8 @@ def test_report_opens_on_the_findings_with_a_verdict_per_claim(driver, results):
         for r in driver.find_elements(By.CSS_SELECTOR, "#summary table.claims tr")
         if r.find_elements(By.TAG_NAME, "td")
     ]
+    heads = [h.text for h in driver.find_elements(By.CSS_SELECTOR, "#summary table.claims th")]
+    NUMBERS = next(i for i, h in enumerate(heads) if h.startswith("numbers"))
     assert len(rows) >= 8, f"only {len(rows)} claims on the page"
     first = driver.find_element(By.CSS_SELECTOR, "#summary h3").text
     assert first.startswith("The paper's claims"), f"the paper's own claims must come first, not {first!r}"
@@ -93,7 +95,8 @@ def test_report_opens_on_the_findings_with_a_verdict_per_claim(driver, results):
         assert verdicts, f"claim without a verdict: {row.text[:120]!r}"
         for v in verdicts:
             assert v.startswith(_report_claims.VERDICTS), f"unknown verdict {v!r} in {row.text[:80]!r}"
-        number = row.find_elements(By.TAG_NAME, "td")[2].text
+        cells = row.find_elements(By.TAG_NAME, "td")
+        number = cells[NUMBERS].text  # the column "numbers against the rule"
         assert number.strip(), f"nothing decides {row.text[:80]!r}"
         if "audit item" not in row.text:  # the paper's claims on its experiment: decided by numbers
             assert any(ch.isdigit() for ch in number), f"no deciding number for {row.text[:80]!r}"

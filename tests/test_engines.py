@@ -383,7 +383,8 @@ def test_the_loop_cache_key_covers_every_source_it_compiles(plant):
 
 
 def test_the_first_use_of_a_law_says_it_compiles(tmp_path):
-    """A fresh kernel folder: the first run of a law says on stderr that it compiles, the second not."""
+    """A fresh kernel folder: the first run of a law says on stderr that it compiles, the second not
+    (stderr is a pipe here: SCORBOT_COMPILE_NOTICE=1 asks for the notice a terminal gets)."""
     import subprocess
     import sys
 
@@ -391,7 +392,7 @@ def test_the_first_use_of_a_law_says_it_compiles(tmp_path):
         "from toolkit.batch import batch_structure, simulate_batch; "
         "simulate_batch(batch_structure(), {'duration': 0.01}, 'pd', threads=1)"
     )
-    env = {**__import__("os").environ, "SCORBOT_KERNEL_DIR": str(tmp_path)}
+    env = {**__import__("os").environ, "SCORBOT_KERNEL_DIR": str(tmp_path), "SCORBOT_COMPILE_NOTICE": "1"}
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
     second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
     assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr

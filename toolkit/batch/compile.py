@@ -93,7 +93,7 @@ def loop_module(law, plant: str = "cf"):
     """The compiled run loop of ``law`` (a :class:`toolkit.controllers.base.Law`; None: the
     template's placeholder law, for the plant alone) on ``plant`` ("cf": the closed form; "pin":
     Pinocchio's ABA), generated and imported on first use. Says so on stderr when its cache is
-    empty (the first use compiles it: seconds)."""
+    empty (the first use compiles it: seconds) and stderr is a terminal (or SCORBOT_COMPILE_NOTICE=1)."""
     what = "the plant" if law is None else f"the kernels of {law.name}"
     if law is None:
         from ..controllers.base import LAW as law
@@ -121,7 +121,7 @@ def loop_module(law, plant: str = "cf"):
         mod = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = mod
         spec.loader.exec_module(mod)
-        if not _is_cached(mod.run_one):
+        if not _is_cached(mod.run_one) and _tell():
             where = "the closed form" if plant == "cf" else "Pinocchio's ABA"
             print(f"compiling {what} on {where} (first use)...", file=sys.stderr, flush=True)
         _LOADED[key] = mod
@@ -138,6 +138,17 @@ def _prune(folder: Path, prefix: str, keep: str) -> None:
                     f.unlink()
                 except OSError:
                     pass
+
+
+def _tell() -> bool:
+    """Whether to say that a loop compiles: to a terminal (stderr is one), or when
+    ``SCORBOT_COMPILE_NOTICE=1`` asks for it (a script's stderr stays its own otherwise)."""
+    if os.environ.get("SCORBOT_COMPILE_NOTICE") == "1":
+        return True
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
 
 
 def _is_cached(dispatcher) -> bool:
