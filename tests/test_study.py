@@ -83,7 +83,7 @@ def test_bad_specs_refused(text, needle):
 def test_a_run_rebuilt_alone_reproduces_its_metrics(tmp_path, reference_store, spec):
     """scorbot study show DIR --run K --scenario, then scorbot simulate --scenario (the Pinocchio
     single-run path): the same metrics as the store's (batch kernels), to 1e-9 relative (the two
-    paths agree to 1e-12 rad in q; tests/test_batch.py)."""
+    paths agree to 1e-12 rad in q; tests/test_engines.py)."""
     _, _, table = read_store(reference_store)
     for k in (1, 6):
         res = cli("study", "show", str(reference_store), "--run", str(k), "--scenario", "--json")

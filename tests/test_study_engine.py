@@ -42,7 +42,7 @@ def test_batch_of_scenarios_equals_single_runs(name, variant):
         if name == "ftsmc":
             # FTSMC's sig(e')^(2 - gamma) has an unbounded derivative at e' = 0 and amplifies the few-ulp
             # difference between the closed form and Pinocchio's ABA: the 1e-12 rad does not hold
-            # for FTSMC (tests/test_batch.py keeps it as a strict xfail); the paths agree to 1e-5 rad
+            # for FTSMC (tests/test_engines.py keeps it as a strict xfail); the paths agree to 1e-5 rad
             assert err.max() <= 1e-5, f"{sc.name} {CHANGES[i]}: max |q - q_run| = {err.max():.3g} rad"
         else:
             assert err.max() <= 1e-12, f"{sc.name} {CHANGES[i]}: max |q - q_run| = {err.max():.3g} rad"

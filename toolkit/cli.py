@@ -126,8 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--engine",
         choices=["pinocchio", "kernels"],
         default="pinocchio",
-        help="pinocchio: the reference path (Pinocchio's ABA, per-step laws; default); kernels: the compiled batch "
-        "kernels on the planar closed form (same numbers to 1e-12 rad, FTSMC to 1e-5; ~140x faster)",
+        help="the rigid-body solve of the one compiled loop: pinocchio, Pinocchio's ABA (the reference path; "
+        "default); kernels, the planar closed form (same numbers to 1e-12 rad, FTSMC to 1e-5; ~20x faster)",
     )
     s.add_argument("--out", help="run record (.npz); default results/runs/<controller>.npz")
     s.add_argument("--json", action="store_true", help="print a summary object")
