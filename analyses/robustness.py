@@ -100,6 +100,7 @@ def run(out="results/robustness", full=False, workers=None, draws: int | None = 
             extra["plant.disturbance.frequency"] = "[1.0, 1.0]"
         st = StudySpec.from_toml(_spec(f"robustness-{axis}", grid, runs, duration, extra, seed=2026 + k_axis))
         res = run_study(st, out / axis, workers=workers)
+        print(f"robustness: {axis}: {res.runs_total} runs in {res.wall_time:.1f} s", flush=True)  # no long silence
         _, _, table = read_store(out / axis)
         law = np.array([st.axis_values(int(k))["controller.name"] for k in table.column("run").to_pylist()])
         x = np.array([float(np.atleast_1d(st.axis_values(int(k))[key])[0]) for k in table.column("run").to_pylist()])
@@ -147,7 +148,8 @@ def run(out="results/robustness", full=False, workers=None, draws: int | None = 
             duration,
         ).replace("duration =", '"controller.name" = "bsmc"\nduration =')
     )
-    run_study(st, out / "varsigma", workers=workers)
+    res = run_study(st, out / "varsigma", workers=workers)
+    print(f"robustness: varsigma front: {res.runs_total} runs in {res.wall_time:.1f} s", flush=True)
     _, _, table = read_store(out / "varsigma")
     front = []
     for k in table.column("run").to_pylist():

@@ -33,3 +33,20 @@ def test_a_heavier_forearm_leaves_the_controllers_M_n_nominal(tmp_path):
     )
     assert base.returncode == 0, base.stderr
     assert np.abs(load_record(tmp_path / "b.npz").q - rec.q).max() > 1e-9, "the heavier forearm moves differently"
+
+
+def test_the_controllers_model_has_the_scenarios_gravity_whatever_ran_before():
+    """The batch inputs cache the robot of a scenario: a zero-gravity run before must not leave the
+    next run's controller (here the known model's inverse dynamics) without gravity (the same torques
+    as with fresh caches, bit for bit)."""
+    import toolkit.study_engine as se
+    from toolkit.runner import run
+    from toolkit.scenario import paper_scenario
+
+    run(paper_scenario("bsmc").with_changes(["plant.gravity=0", "duration=0.05"]))
+    sc = paper_scenario("known_model").with_changes(["plant.friction.model=none", "duration=0.2"])
+    after = run(sc)
+    se._structures.clear()
+    se._bases.clear()
+    fresh = run(sc)
+    np.testing.assert_array_equal(after.u, fresh.u, err_msg="the controller's model kept another run's gravity")

@@ -189,6 +189,7 @@ def batch_inputs(scenarios: list[Scenario]):
         rows["v_small"].append(float(integ.v_small))
         rows["dv_rel"].append(float(integ.dv_rel))
         rows["gravity"].append(float(sc.plant.gravity))
+        rows["model_gravity"].append(float(sc.plant.gravity))  # the controller's model: the same world
         d = sc.plant.disturbance
         rows["dist_constant"].append(plain(d.constant))
         rows["dist_amplitude"].append(plain(d.amplitude))
@@ -224,7 +225,7 @@ _structures: dict = {}
 def _structure(sc: Scenario, grid: int):
     from .batch import batch_structure
 
-    key = (sc.robot.urdf.value, sc.robot.sha256, grid)
+    key = (sc.robot.urdf.value, sc.robot.sha256, float(sc.plant.gravity), grid)  # the robot _base loads
     if key not in _structures:
         _structures[key] = batch_structure(_base(sc)[0], rbf_grid=int(grid))
     return _structures[key]
