@@ -1,5 +1,5 @@
 """Headless Chromium for the replay's browser test and benchmark (Selenium + Debian's chromium and
-chromium-driver; flags from DESIGN.md). Not part of the toolkit: test and benchmark tooling."""
+chromium-driver; the flags of a sandboxed headless Chromium). Not part of the toolkit: test and benchmark tooling."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Benchmark of the coupling sweep (not a test): wall time of the 20 x 20 sweep (400 references
 x 10^4 samples = 4e6 states) on the closed form, median over repeats, plus one reference through
-Pinocchio and through the closed form for comparison. Goal (issue 3): sweep <= 10 s on 2 cores.
+Pinocchio and through the closed form for comparison. Goal: sweep <= 10 s on 2 cores.
 
     python analyses/bench_coupling.py [--repeat R] [--out DIR]
 """

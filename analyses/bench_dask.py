@@ -1,4 +1,4 @@
-"""Benchmark of studies on Dask (issue 11): the same BSMC study through a local cluster of 2
+"""Benchmark of studies on Dask: the same BSMC study through a local cluster of 2
 workers and through an external cluster started with ``dask scheduler`` / ``dask worker`` on this
 machine (the stores must be identical), Dask's per-task overhead, time and peak memory from 10^2 to
 10^4 runs (10^5 with --big), and an estimate of 10^6 and 10^7 runs on 100 workers from the

@@ -1,7 +1,7 @@
 """Benchmark of the replay (not a test): size of the exported HTML of the three reproduction runs
 (10 s each, 30 fps) and its load time in headless Chromium (from navigation until the scene and
 animation commands have run and two frames are drawn), median over repeats, with the machine it
-ran on. Goals (issues 6, 13): <= 3 MB and <= 5 s.
+ran on. Goals: <= 3 MB and <= 5 s.
 
     python analyses/bench_replay.py [--runs DIR] [--repeat R] [--out DIR]
 """

@@ -4,7 +4,7 @@ For each integrator setting: the wall time of a run of the paper's scenario with
 controller on the reference path (``run(scenario)``: the compiled loop with Pinocchio's ABA;
 median over repeats; real-time factor = simulated / wall time), and the max
 |q - q_Radau| when the run's held torques are replayed through scipy's Radau (rtol 1e-10,
-atol 1e-12, restarted every sample). Goals (issue 4): <= 1e-6 rad over 10 s, and >= 20x
+atol 1e-12, restarted every sample). Goals: <= 1e-6 rad over 10 s, and >= 20x
 real time (<= 0.5 s of wall time for 10 s) at the default settings.
 
     python analyses/bench_simulate.py [--duration S] [--repeat R] [--out DIR]

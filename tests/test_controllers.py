@@ -142,7 +142,7 @@ def test_rbf_network():
 
 @pytest.mark.parametrize("reading", ["printed", "consistent"])
 def test_bsmc_keeps_errors_inside_the_funnel(scorbot, reading):
-    """What must hold (issue 5): on the paper's scenario BSMC keeps |xi_i| < 1 for the whole 10 s,
+    """What must hold: on the paper's scenario BSMC keeps |xi_i| < 1 for the whole 10 s,
     with every signal bounded."""
     rec = run(paper_scenario("bsmc").set("controller.reading", reading))
     assert rec.complete, rec.meta["stop_reason"]

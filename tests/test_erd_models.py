@@ -30,7 +30,7 @@ ERD_2DOF = [
     "double_pendulum_continuous",
     "double_pendulum",
 ]
-REL = 1e-12  # relative tolerance of the closed form against Pinocchio (issue 9)
+REL = 1e-12  # relative tolerance of the closed form against Pinocchio
 
 
 def run_cli(*args, cwd):

@@ -1,4 +1,4 @@
-"""Checks of issue 12 against independent computations: the chattering measures on hand-made
+"""Checks against independent computations: the chattering measures on hand-made
 signals, V of eq. 24 recorded by BSMC recomputed from the recorded s and xi, eq. 32 by hand,
 the least-squares W* against an exactly representable target, gravity compensation outside the
 controller against G(q) of the closed form (eq. 40), the known-model V check, and the varsigma

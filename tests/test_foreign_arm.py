@@ -1,4 +1,4 @@
-"""Any 2-DoF arm, end to end (issue 10): example-robot-data's double pendulum through `model`,
+"""Any 2-DoF arm, end to end: example-robot-data's double pendulum through `model`,
 `coupling`, `simulate` with every registered law, and `replay`, each as the real command."""
 
 import json

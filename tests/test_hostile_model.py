@@ -1,4 +1,4 @@
-"""Hostile and unusual URDFs against the real ``scorbot`` command (issue 9, model loading).
+"""Hostile and unusual URDFs against the real ``scorbot`` command (model loading).
 
 Every refused case runs ``python -m toolkit.cli`` in a subprocess and checks: exit status 2,
 stderr exactly one line naming the problem (the link, joint, attribute or cap), no

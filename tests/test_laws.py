@@ -1,4 +1,4 @@
-"""Every registered law (issue 10): the registry is built from the law files, each law satisfies
+"""Every registered law: the registry is built from the law files, each law satisfies
 the protocol, runs 0.05 s on the paper's scenario, records exactly the signals it declares, and
 refuses an option it does not take. The log-type barrier law (Remark 1) is checked against its
 own derivation with the known model."""

@@ -1,4 +1,4 @@
-"""Run figures draw what a record holds, with no case per controller name (issue 10): the funnel
+"""Run figures draw what a record holds, with no case per controller name: the funnel
 comes from the record in any of the layouts its meta has had, a law without W^ or sigma^ is drawn
 without error, and a run keeps its colour across figures."""
 

@@ -1,4 +1,4 @@
-"""Scenarios as data (issue 10): dotted keys refused when wrong, exact JSON round trip, the
+"""Scenarios as data: dotted keys refused when wrong, exact JSON round trip, the
 record's scenario reruns the run array for array, keys documented from the object, and the
 robot-specific values (link masses, gravity, friction, disturbance) applied as stated."""
 

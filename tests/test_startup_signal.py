@@ -1,5 +1,5 @@
 """Ctrl-C at any moment of start-up (while the toolkit's modules import) ends the `scorbot` console
-script with one line and status 130, never a traceback (issue 9)."""
+script with one line and status 130, never a traceback."""
 
 import shutil
 import signal

@@ -1,4 +1,4 @@
-"""Studies (issue 11): a spec's runs rebuilt alone, a resumable Parquet store, Dask execution that
+"""Studies: a spec's runs rebuilt alone, a resumable Parquet store, Dask execution that
 survives a killed worker with the same result, and the CLI."""
 
 import json

@@ -1,5 +1,5 @@
 """Scenarios through the batch engine (toolkit.study_engine) equal run(scenario): every scenario
-key that a study may vary reaches the kernels as the single-run path sees it (issue 11)."""
+key that a study may vary reaches the kernels as the single-run path sees it."""
 
 import numpy as np
 import pytest

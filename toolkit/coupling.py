@@ -343,8 +343,8 @@ def check_nominal(robot, nominal) -> tuple[float, ...]:
     return tuple(float(x) for x in nom)
 
 
-SWEEP_AMPLITUDES = np.geomspace(0.01, 1.0, 20)  # choice: 20 log-spaced amplitudes [rad] (issue 3)
-SWEEP_FREQUENCIES = np.geomspace(0.05, 2.0, 20)  # choice: 20 log-spaced frequencies [Hz] (issue 3)
+SWEEP_AMPLITUDES = np.geomspace(0.01, 1.0, 20)  # choice: 20 log-spaced amplitudes [rad]
+SWEEP_FREQUENCIES = np.geomspace(0.05, 2.0, 20)  # choice: 20 log-spaced frequencies [Hz]
 
 
 def _sample_box(lo, hi, n_samples: int, rng) -> np.ndarray:

@@ -30,7 +30,7 @@ def example_robot_data_urdfs() -> list[Path]:
 
 def example_robot_data_urdf(name: str = "double_pendulum") -> Path:
     """Path of an URDF installed by the ``example-robot-data`` package (robot files only; its
-    Python loader lives in another package, see DESIGN.md): ``name`` is a file name without
+    Python loader lives in another package, example-robot-data-loaders): ``name`` is a file name without
     ``.urdf`` (the first in path order where two packages share it) or a path under
     ``robots/``, e.g. ``ur_description/urdf/ur5_robot.urdf``."""
     for path in example_robot_data_urdfs():
