@@ -11,7 +11,8 @@ $(PY):
 	$(PY) -m pip install --quiet --upgrade pip
 
 $(STAMP): $(PY) pyproject.toml
-	$(PY) -m pip install --quiet -e ".[test]"
+	@echo "installing the toolkit and its dependencies into $(VENV) (about 45 s the first time; pip names each package)"
+	$(PY) -m pip install --progress-bar off -e ".[test]"
 	touch $(STAMP)
 
 setup: $(STAMP)
