@@ -26,11 +26,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..funnel import PAPER_FUNNEL, Funnel
 from ..model import RobotModel
-from ..spec import joint, leaf, plain
+from ..spec import joint, leaf
 from ._adaptive import (
     RBF_LAW,
     S4,
@@ -99,9 +97,6 @@ class BSMC(RBFSlidingMode):
     ):
         self._setup(robot, params, reading, self.variants)
         self.reading = self.variant
-        self.c, self.k, self.vs = (np.array(plain(x)) for x in (params.c, params.k, params.varsigma))
-        self.funnel = funnel
-        self.b = 2.0 if reading == "printed" else 1.0
 
 
 _EF, _EFL, _ES, _ESL = (col(BSMCParams, k) for k in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak"))

@@ -14,11 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..funnel import Funnel
 from ..model import RobotModel
-from ..spec import joint, leaf, plain
+from ..spec import joint, leaf
 from ._adaptive import (
     RBF_LAW,
     RBFSlidingMode,
@@ -85,8 +83,6 @@ class SMC(RBFSlidingMode):
     ):
         self._setup(robot, params, form, self.variants)
         self.form = self.variant
-        self._ce = 1.0 if form == "consistent" else 0.0
-        self.c, self.k, self.vs = (np.array(plain(x)) for x in (params.c, params.k, params.varsigma))
 
 
 _EF, _EFL, _ES, _ESL = (col(SMCParams, k) for k in ("eta_f", "eta_f_leak", "eta_s", "eta_s_leak"))
