@@ -398,7 +398,7 @@ def test_the_first_use_of_a_law_says_it_compiles(tmp_path):
     assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
     assert "compiling the kernels of pd on the closed form (first use)" in first.stderr, first.stderr
     assert "compiling" not in second.stderr, second.stderr
-    assert len(list(tmp_path.glob("loop_pd_cf_*.py"))) == 1, "one generated module, for the one law used"
+    assert len(list(tmp_path.glob("loop_pd_cf2_*.py"))) == 1, "one generated module, for the one law used"
 
 
 def test_traces_of_refused_and_stopped_runs_are_the_same_on_both_engines(st):

@@ -68,7 +68,7 @@ class _CompiledPlant:
         from .batch import _plant_pin
         from .batch.compile import loop_module
 
-        self.mod = loop_module(None, "pin")
+        self.mod = loop_module(None, "pin", plant.model.nv)
         self.key = _plant_pin.register(plant.model)
         self.pm = np.array([float(self.key)])
         fr = plant.friction
@@ -81,7 +81,7 @@ _COMPILED: dict = {}
 
 
 def step_plant(plant: Plant, q, dq, z, u, d, period: float):
-    """Advance (q, dq, z) (2,) [rad, rad/s, rad] by ``period`` [s] with u, d [N m] held: the compiled
+    """Advance (q, dq, z) (n,) [rad, rad/s, rad] by ``period`` [s] with u, d [N m] held: the compiled
     step of both engines (LuGre's exact bristle step, RK4, refinement; toolkit/batch/_loop.py).
     Returns arrays (q, dq, z); counts refined substeps in ``plant.refined_steps``."""
     c = _COMPILED.get(id(plant))

@@ -5,13 +5,13 @@ toolkit.metric_defs, trace every ``every``-th sample.
 
 This file is a template: toolkit/batch/compile.py copies it for each (law, plant) pair, replacing
 the import lines marked ``# <law>``, ``# <init>`` and ``# <plant>`` with the law's step and
-working state and the plant's module
+working state and the plant's module, and the joint count ``NJ`` (``# <n>``)
 (_plant_cf: the compiled closed form; _plant_pin: Pinocchio's ABA through object mode), into a
 module whose name carries the hash of every source it compiles; numba caches that module
 (``cache=True``), so a change of any source is a new module and is always seen. As imported here
 it is the zero law on the closed form (a valid module, for linting and reading).
 
-Columns of P (N, NCOL): :data:`FIELDS` (two joints); L (N, NL): the law's own columns
+Columns of P (N, NCOL): :data:`FIELDS` (NJ per joint parameter); L (N, NL): the law's own columns
 (:func:`toolkit.controllers.base.Law.columns`); PM, CM (N, NPM): the plant's and the controller's
 model constants (the same plant module); st0: the law's initial state. Units: SI.
 """
@@ -44,13 +44,13 @@ from ..physics import (
 )
 from . import _plant_cf as plant  # <plant>
 
-NJ = 2  # joints of the plant interface (the closed form is a planar 2R)
+NJ = 2  # <n> joints of the run loop (the generated module's own count; the template's: 2)
 FIELDS = (
-    ("friction", 1), ("Fs", 2), ("Fc", 2), ("vs", 2), ("sigma0", 2), ("sigma1", 2), ("sigma2", 2),
+    ("friction", 1), ("Fs", NJ), ("Fc", NJ), ("vs", NJ), ("sigma0", NJ), ("sigma1", NJ), ("sigma2", NJ),
     ("substeps", 1), ("refine", 1), ("v_small", 1), ("dv_rel", 1), ("period", 1),
-    ("q0", 2), ("dq0", 2), ("z0", 2), ("ref_amplitude", 2), ("ref_omega", 2), ("ref_offset", 2),
-    ("dist_constant", 2), ("dist_amplitude", 2), ("dist_frequency", 2), ("rho_0", 2), ("rho_ss", 2),
-    ("alpha", 2), ("rms_window", 2), ("du_threshold", 1), ("hf_window", 1), ("gravity_compensation", 1),
+    ("q0", NJ), ("dq0", NJ), ("z0", NJ), ("ref_amplitude", NJ), ("ref_omega", NJ), ("ref_offset", NJ),
+    ("dist_constant", NJ), ("dist_amplitude", NJ), ("dist_frequency", NJ), ("rho_0", NJ), ("rho_ss", NJ),
+    ("alpha", NJ), ("rms_window", 2), ("du_threshold", 1), ("hf_window", 1), ("gravity_compensation", 1),
 )  # fmt: skip
 
 
@@ -74,73 +74,111 @@ NMET = len(METRICS)  # per-joint metrics before the law's final signals
 OUT_INT = ("stop_step", "stop_code", "steps", "refined_steps", "stop_joint")
 TRACE_STATE = ("q", "dq", "z", "q_des", "dq_des", "ddq_des")
 TRACE_STEP = ("u", "tau_dist", "rho")  # then the law's signals
+# The plant step works in one flat float64 array x (numba counts the references of every array it
+# passes or slices, which would cost more than the 2R solve; one array is one count per call), in
+# blocks of NJ: the state (q, v, z) and the substep's end state, the torque without the bristles',
+# a stage's torque and offset, the RK4 stages' rates and accelerations, the refinement's predictor
+# rates and its running state, the held torque u - F_d; then the LuGre rows (NJ x 6: Fs, Fc, vs,
+# sigma0, sigma1, sigma2), the plant's constants (plant.row_length(NJ)) and its scratch
+# (plant.scratch_length(NJ)).
+_Q, _V, _Z, _QN, _VN, _ZN, _TU, _TAU, _OFF, _A, _W, _B, _X, _CC, _Y, _D, _VM, _QR, _VR, _ZR, _UD = (
+    k * NJ for k in range(21)
+)
+_FP = 21 * NJ
+_PM = _FP + 6 * NJ
+_WS = _PM + plant.row_length(NJ)
+NX = _WS + plant.scratch_length(NJ)
 
 
-@njit(cache=False)
-def _substep(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, h, vf0, vf1):
-    """One RK4 substep of length h [s] with the bristle rates frozen at vf; fp: (2, 6) LuGre rows."""
-    if fr:
-        F0, z0n = bristle(fp[0, 0], fp[0, 1], fp[0, 2], fp[0, 3], fp[0, 4], vf0, z0, h)
-        F1, z1n = bristle(fp[1, 0], fp[1, 1], fp[1, 2], fp[1, 3], fp[1, 4], vf1, z1, h)
-        c0, c1 = fp[0, 5], fp[1, 5]
-    else:
-        F0 = F1 = 0.0
-        z0n, z1n = z0, z1
-        c0 = c1 = 0.0
-    t0, t1 = ud0 - F0, ud1 - F1
+@njit(cache=False, inline="always")
+def _substep(x, fr, iq, iv, iz, h, ivf, jq, jv, jz):
+    """One RK4 substep of length h [s] of x (see NX) from the state at x[iq], x[iv], x[iz] (NJ
+    each) into x[jq], x[jv], x[jz] (which may be the same blocks), with the held torque x[_UD]
+    [N m] and the bristle rates frozen at x[ivf] [rad/s]."""
+    for i in range(NJ):
+        if fr:
+            f = _FP + 6 * i
+            F, z1 = bristle(x[f], x[f + 1], x[f + 2], x[f + 3], x[f + 4], x[ivf + i], x[iz + i], h)
+            x[_TU + i] = x[_UD + i] - F
+            x[jz + i] = z1
+        else:
+            x[_TU + i] = x[_UD + i]
+            x[jz + i] = x[iz + i]
     hh = 0.5 * h
-    cs = plant.prepare(pm, q0, q1)
-    a0, a1 = plant.accel(pm, cs, v0, v1, t0 - c0 * v0, t1 - c1 * v1)
-    w0, w1 = v0 + hh * a0, v1 + hh * a1
-    b0, b1 = plant.accel(pm, plant.turned(cs, q0, q1, hh * v0, hh * v1), w0, w1, t0 - c0 * w0, t1 - c1 * w1)
-    x0, x1 = v0 + hh * b0, v1 + hh * b1
-    cc0, cc1 = plant.accel(pm, plant.turned(cs, q0, q1, hh * w0, hh * w1), x0, x1, t0 - c0 * x0, t1 - c1 * x1)
-    y0, y1 = v0 + h * cc0, v1 + h * cc1
-    d0, d1 = plant.accel(pm, plant.turned(cs, q0, q1, h * x0, h * x1), y0, y1, t0 - c0 * y0, t1 - c1 * y1)
+    plant.prepare(x, _PM, _WS, iq)
+    c = 1.0 if fr else 0.0  # viscous damping sigma2 only with friction
+    for i in range(NJ):
+        x[_OFF + i] = 0.0
+        x[_TAU + i] = x[_TU + i] - c * x[_FP + 6 * i + 5] * x[iv + i]
+    plant.accel(x, _PM, _WS, iq, _OFF, iv, _TAU, _A)
+    for i in range(NJ):
+        x[_W + i] = x[iv + i] + hh * x[_A + i]
+        x[_OFF + i] = hh * x[iv + i]
+        x[_TAU + i] = x[_TU + i] - c * x[_FP + 6 * i + 5] * x[_W + i]
+    plant.accel(x, _PM, _WS, iq, _OFF, _W, _TAU, _B)
+    for i in range(NJ):
+        x[_X + i] = x[iv + i] + hh * x[_B + i]
+        x[_OFF + i] = hh * x[_W + i]
+        x[_TAU + i] = x[_TU + i] - c * x[_FP + 6 * i + 5] * x[_X + i]
+    plant.accel(x, _PM, _WS, iq, _OFF, _X, _TAU, _CC)
+    for i in range(NJ):
+        x[_Y + i] = x[iv + i] + h * x[_CC + i]
+        x[_OFF + i] = h * x[_X + i]
+        x[_TAU + i] = x[_TU + i] - c * x[_FP + 6 * i + 5] * x[_Y + i]
+    plant.accel(x, _PM, _WS, iq, _OFF, _Y, _TAU, _D)
     h6 = h / 6.0
-    return (
-        q0 + h6 * (v0 + 2.0 * (w0 + x0) + y0),
-        q1 + h6 * (v1 + 2.0 * (w1 + x1) + y1),
-        v0 + h6 * (a0 + 2.0 * (b0 + cc0) + d0),
-        v1 + h6 * (a1 + 2.0 * (b1 + cc1) + d1),
-        z0n,
-        z1n,
-    )
+    for i in range(NJ):
+        q, v = x[iq + i], x[iv + i]
+        x[jq + i] = q + h6 * (v + 2.0 * (x[_W + i] + x[_X + i]) + x[_Y + i])
+        x[jv + i] = v + h6 * (x[_A + i] + 2.0 * (x[_B + i] + x[_CC + i]) + x[_D + i])
 
 
-@njit(cache=False)
-def _needs_refine(a0, a1, b0, b1, v_small, dv_rel):
+@njit(cache=False, inline="always")
+def _needs_refine(x, ia, ib, v_small, dv_rel):
     """True where a rate is small or reverses in the step, or changes by more than dv_rel of itself."""
-    if a0 * b0 <= 0.0 or min(abs(a0), abs(b0)) < v_small or abs(b0 - a0) > dv_rel * abs(a0):
-        return True
-    if a1 * b1 <= 0.0 or min(abs(a1), abs(b1)) < v_small or abs(b1 - a1) > dv_rel * abs(a1):
-        return True
+    for i in range(NJ):
+        a, b = x[ia + i], x[ib + i]
+        if a * b <= 0.0 or min(abs(a), abs(b)) < v_small or abs(b - a) > dv_rel * abs(a):
+            return True
     return False
 
 
 @njit(cache=False)
-def plant_step(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, period, substeps, refine, v_small, dv_rel):
-    """Advance (q, dq, z) [rad, rad/s, rad] by ``period`` [s] with the torque u - F_d held (LuGre's
-    exact bristle step, RK4, refinement: toolkit.plant). Returns (q0, q1, v0, v1, z0, z1, number of
-    refined substeps)."""
+def plant_step(x, fr, period, substeps, refine, v_small, dv_rel):
+    """Advance the state (q, v, z) [rad, rad/s, rad] in x[_Q], x[_V], x[_Z] by ``period`` [s] with
+    the torque x[_UD] = u - F_d [N m] held (LuGre's exact bristle step, RK4, refinement:
+    toolkit.plant). Returns the number of refined substeps."""
     h = period / substeps
     nref = 0
     for _ in range(substeps):
-        n = _substep(pm, fp, fr, q0, q1, v0, v1, z0, z1, ud0, ud1, h, v0, v1)
-        if fr and refine > 1 and _needs_refine(v0, v1, n[2], n[3], v_small, dv_rel):
+        _substep(x, fr, _Q, _V, _Z, h, _V, _QN, _VN, _ZN)
+        if fr and refine > 1 and _needs_refine(x, _V, _VN, v_small, dv_rel):
             nref += 1
             hr = h / refine
-            qr0, qr1, vr0, vr1, zr0, zr1 = q0, q1, v0, v1, z0, z1
+            for i in range(NJ):
+                x[_QR + i], x[_VR + i], x[_ZR + i] = x[_Q + i], x[_V + i], x[_Z + i]
             for j in range(refine):
                 s = (j + 0.5) / refine  # predictor rate at the substep's midpoint
-                vm0 = v0 + s * (n[2] - v0)
-                vm1 = v1 + s * (n[3] - v1)
-                qr0, qr1, vr0, vr1, zr0, zr1 = _substep(
-                    pm, fp, fr, qr0, qr1, vr0, vr1, zr0, zr1, ud0, ud1, hr, vm0, vm1
-                )
-            n = (qr0, qr1, vr0, vr1, zr0, zr1)
-        q0, q1, v0, v1, z0, z1 = n
-    return q0, q1, v0, v1, z0, z1, nref
+                for i in range(NJ):
+                    x[_VM + i] = x[_V + i] + s * (x[_VN + i] - x[_V + i])
+                _substep(x, fr, _QR, _VR, _ZR, hr, _VM, _QR, _VR, _ZR)
+            for i in range(NJ):
+                x[_QN + i], x[_VN + i], x[_ZN + i] = x[_QR + i], x[_VR + i], x[_ZR + i]
+        for i in range(NJ):
+            x[_Q + i], x[_V + i], x[_Z + i] = x[_QN + i], x[_VN + i], x[_ZN + i]
+    return nref
+
+
+@njit(cache=False)
+def plant_scratch(pm, fp):
+    """A fresh x (NX,) holding the plant's constants pm and the LuGre rows fp (NJ, 6)."""
+    x = np.zeros(NX)
+    for i in range(pm.shape[0]):
+        x[_PM + i] = pm[i]
+    for i in range(NJ):
+        for j in range(6):
+            x[_FP + 6 * i + j] = fp[i, j]
+    return x
 
 
 @njit(cache=True)
@@ -180,6 +218,8 @@ def run_one(
     qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
     rho, drho, ddrho = np.empty(n), np.empty(n), np.empty(n)
     u, d, gv = np.zeros(n), np.zeros(n), np.zeros(n)
+    ws, wc = plant.workspace(pm), plant.workspace(cm)
+    x = plant_scratch(pm, fp)
     # no sin for a joint with no sinusoidal disturbance (0 sin = 0), unless its phase overflows within
     # the run (0 sin(inf) is NaN: the run stops, as it would with the sine evaluated)
     dist_sin = np.zeros(n, dtype=np.bool_)
@@ -225,10 +265,10 @@ def run_one(
             code, cut, sj, sval = STOP_FUNNEL, k, int(stopinfo[0]), stopinfo[1]
             break
         if kind == STEP_ACCEL:
-            plant.inverse(cm, q, v, u, gv)
+            plant.inverse(cm, wc, q, v, u, gv)
             u[:] = gv
         elif kind == STEP_PLUS_GRAVITY:
-            plant.gravity(cm, q, gv)
+            plant.gravity(cm, wc, q, gv)
             for i in range(n):
                 u[i] = gv[i] + u[i]
         finite = True
@@ -253,15 +293,14 @@ def run_one(
                 for m in range(nsig):
                     trs[tr_row, j, (3 + m) * n + i] = sig[m, i]
         # ---- plant ------------------------------------------------------------------------------------
-        ud0, ud1 = u[0] - d[0], u[1] - d[1]
         if gcomp:  # G(q_k) of the plant's model held over the step, outside the controller
-            plant.gravity(pm, q, gv)
-            ud0, ud1 = ud0 + gv[0], ud1 + gv[1]
-        q0, q1, v0, v1, z0, z1, nr = plant_step(
-            pm, fp, fr, q[0], q[1], v[0], v[1], z[0], z[1], ud0, ud1, T, substeps, refine, v_small, dv_rel
-        )
-        nref += nr
-        q[0], q[1], v[0], v[1], z[0], z[1] = q0, q1, v0, v1, z0, z1
+            plant.gravity(pm, ws, q, gv)
+        for i in range(n):
+            x[_UD + i] = u[i] - d[i] + gv[i] if gcomp else u[i] - d[i]
+            x[_Q + i], x[_V + i], x[_Z + i] = q[i], v[i], z[i]
+        nref += plant_step(x, fr, T, substeps, refine, v_small, dv_rel)
+        for i in range(n):
+            q[i], v[i], z[i] = x[_Q + i], x[_V + i], x[_Z + i]
         ok = True
         for i in range(n):
             if not (math.isfinite(q[i]) and math.isfinite(v[i]) and math.isfinite(z[i])):
@@ -324,16 +363,17 @@ def run_rows(
 
 @njit(cache=True)
 def step_once(pm, fp, fr, q, v, z, u, d, period, substeps, refine, v_small, dv_rel, gcomp):
-    """One period of the plant for a Python caller (toolkit.simulate.step_plant): (q, v, z) (2,) [rad,
-    rad/s, rad] advanced in place with u, d [N m] held (and G(q_k) of the plant's model added if
-    gcomp); returns the number of refined substeps."""
-    ud0, ud1 = u[0] - d[0], u[1] - d[1]
+    """One period of the plant for a Python caller (toolkit.simulate.step_plant): (q, v, z) (NJ,)
+    [rad, rad/s, rad] advanced in place with u, d [N m] held (and G(q_k) of the plant's model added
+    if gcomp); returns the number of refined substeps."""
+    x = plant_scratch(pm, fp)
+    gv = np.zeros(NJ)
     if gcomp:
-        gv = np.zeros(2)
-        plant.gravity(pm, q, gv)
-        ud0, ud1 = ud0 + gv[0], ud1 + gv[1]
-    q0, q1, v0, v1, z0, z1, nr = plant_step(
-        pm, fp, fr, q[0], q[1], v[0], v[1], z[0], z[1], ud0, ud1, period, substeps, refine, v_small, dv_rel
-    )
-    q[0], q[1], v[0], v[1], z[0], z[1] = q0, q1, v0, v1, z0, z1
+        plant.gravity(pm, plant.workspace(pm), q, gv)
+    for i in range(NJ):
+        x[_UD + i] = u[i] - d[i] + gv[i] if gcomp else u[i] - d[i]
+        x[_Q + i], x[_V + i], x[_Z + i] = q[i], v[i], z[i]
+    nr = plant_step(x, fr, period, substeps, refine, v_small, dv_rel)
+    for i in range(NJ):
+        q[i], v[i], z[i] = x[_Q + i], x[_V + i], x[_Z + i]
     return nr

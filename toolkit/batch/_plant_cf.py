@@ -2,12 +2,13 @@
 :class:`toolkit.closed_form.Planar2R` (M, C, G read off the Pinocchio model and checked against it
 when a batch starts, toolkit.batch.structure), as the rigid-body solve of the run loop.
 
-The plant interface every run loop uses (toolkit/batch/_loop.py; the Pinocchio one is
-toolkit/batch/_plant_pin.py): ``prepare(pm, q0, q1)`` what the solve needs of q, a 4-tuple (here
-cos, sin); ``turned(cs0, q0, q1, d0, d1)`` the same at q + d (here by angle addition, cheaper than
-libm);
-``accel(pm, cs, v, tau, a)`` q'' = M^-1 (tau - C v - G) [rad/s^2]; ``gravity(pm, q, out)`` G(q)
-[N m]; ``inverse(pm, q, v, acc, out)`` M acc + C v + G [N m] (RNEA). pm: the plant's row of
+The plant interface every run loop uses (toolkit/batch/_loop.py; the others are
+toolkit/batch/_plant_pin.py and _plant_chain.py), arrays of the run's n joints:
+``workspace(pm)`` the solve's scratch, allocated once per run; ``prepare(pm, ws, q)`` what the solve
+keeps of q (here cos, sin), once per RK4 substep; ``accel(pm, ws, q, off, v, tau, out)``
+q'' = M^-1 (tau - C v - G) [rad/s^2] at q + off (the RK4 stages' positions as offsets from the
+prepared q; here by angle addition, cheaper than libm); ``gravity(pm, ws, q, out)`` G(q) [N m];
+``inverse(pm, ws, q, v, acc, out)`` M acc + C v + G [N m] (RNEA). pm: the plant's row of
 constants (:func:`cf_derive`): a, b [kg m^2], m2 [kg], A, B [m^2], s2, first moments [kg m],
 gravity in the plane [m/s^2]. Not cached on its own: compiled into each run loop.
 """
@@ -44,22 +45,23 @@ def cf_derive(m1, m2, I1, I2, c1x, c1y, px, py, c2x, c2y, s2, gx, gy):
 
 
 @njit(cache=False)
-def _mass_sc(cf, c1, s1):
-    """(M11, M12, M22) [kg m^2] from cos q2, sin q2 (0-based: c1 = cos q[1])."""
-    k = cf[3] * c1 - cf[5] * cf[4] * s1
-    return cf[0] + 2.0 * cf[2] * k, cf[5] * (cf[1] + cf[2] * k), cf[1]
+def _mass_sc(cf, c1, s1, o=0):
+    """(M11, M12, M22) [kg m^2] from cos q2, sin q2 (0-based: c1 = cos q[1]); the constants at
+    cf[o : o + NPM]."""
+    k = cf[o + 3] * c1 - cf[o + 5] * cf[o + 4] * s1
+    return cf[o] + 2.0 * cf[o + 2] * k, cf[o + 5] * (cf[o + 1] + cf[o + 2] * k), cf[o + 1]
 
 
 @njit(cache=False)
-def _nle_sc(cf, c0, s0, c1, s1, v0, v1):
+def _nle_sc(cf, c0, s0, c1, s1, v0, v1, o=0):
     """C(q, v) v + G(q) [N m] (Christoffel C) from the cosines and sines of q; cos and sin of the
-    absolute angle q0 + s2 q1 by the angle-sum formulas (s2 = +-1)."""
-    h = cf[2] * (cf[3] * s1 + cf[5] * cf[4] * c1)
+    absolute angle q0 + s2 q1 by the angle-sum formulas (s2 = +-1); the constants at cf[o : o + NPM]."""
+    h = cf[o + 2] * (cf[o + 3] * s1 + cf[o + 5] * cf[o + 4] * c1)
     c, s = c0, s0
-    t1 = -(s * cf[6] + c * cf[7]) * cf[10] + (c * cf[6] - s * cf[7]) * cf[11]
-    c, s = c0 * c1 - cf[5] * s0 * s1, s0 * c1 + cf[5] * c0 * s1
-    t2 = -(s * cf[8] + c * cf[9]) * cf[10] + (c * cf[8] - s * cf[9]) * cf[11]
-    return -h * v1 * v0 - h * (v0 + cf[5] * v1) * v1 - (t1 + t2), h * v0 * v0 - cf[5] * t2
+    t1 = -(s * cf[o + 6] + c * cf[o + 7]) * cf[o + 10] + (c * cf[o + 6] - s * cf[o + 7]) * cf[o + 11]
+    c, s = c0 * c1 - cf[o + 5] * s0 * s1, s0 * c1 + cf[o + 5] * c0 * s1
+    t2 = -(s * cf[o + 8] + c * cf[o + 9]) * cf[o + 10] + (c * cf[o + 8] - s * cf[o + 9]) * cf[o + 11]
+    return -h * v1 * v0 - h * (v0 + cf[o + 5] * v1) * v1 - (t1 + t2), h * v0 * v0 - cf[o + 5] * t2
 
 
 # Taylor coefficients of sin (1/3!, ..., 1/9!) and cos (1/2!, ..., 1/10!) for turned()
@@ -80,38 +82,52 @@ def _turn(c, s, d):
     return c * cd - s * sd, s * cd + c * sd
 
 
-@njit(cache=False)
-def prepare(pm, q0, q1):
-    """What the solve keeps of q: (cos q0, sin q0, cos q1, sin q1)."""
-    return math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
+def row_length(n: int) -> int:
+    """Constants of a row for n joints (the closed form is for n = 2)."""
+    return NPM
+
+
+def scratch_length(n: int) -> int:
+    """The solve's scratch in the run loop's flat array: the prepared cosines and sines."""
+    return 4
 
 
 @njit(cache=False)
-def turned(cs0, q0, q1, d0, d1):
-    """prepare(q + d) from cs0 = prepare(q) by angle addition."""
-    c0, s0 = _turn(cs0[0], cs0[1], d0)
-    c1, s1 = _turn(cs0[2], cs0[3], d1)
-    return c0, s0, c1, s1
+def workspace(pm):
+    """The solve's scratch: cos q0, sin q0, cos q1, sin q1 of the prepared q."""
+    return np.zeros(4)
 
 
-@njit(cache=False)
-def accel(pm, cs, v0, v1, t0, t1):
-    """q'' = M^-1 (tau - C v - G) [rad/s^2] at the q that cs was prepared at."""
-    M11, M12, M22 = _mass_sc(pm, cs[2], cs[3])
-    n0, n1 = _nle_sc(pm, cs[0], cs[1], cs[2], cs[3], v0, v1)
-    r0, r1 = t0 - n0, t1 - n1
+@njit(cache=False, inline="always")
+def prepare(x, ipm, iws, iq):
+    """What the solve keeps of q = x[iq : iq + 2] [rad]: its cosines and sines, into x[iws : iws + 4]."""
+    q0, q1 = x[iq], x[iq + 1]
+    x[iws], x[iws + 1], x[iws + 2], x[iws + 3] = math.cos(q0), math.sin(q0), math.cos(q1), math.sin(q1)
+
+
+@njit(cache=False, inline="always")
+def accel(x, ipm, iws, iq, ioff, iv, itau, iout):
+    """q'' = M^-1 (tau - C v - G) [rad/s^2] at q + off into x[iout : iout + 2]: q = x[iq : iq + 2]
+    the prepared angles [rad], off = x[ioff : ...] an offset [rad] (cos, sin of q + off by angle
+    addition, cheaper than libm), v = x[iv : ...] [rad/s], tau = x[itau : ...] [N m]; the
+    constants at x[ipm], the prepared cosines and sines at x[iws]."""
+    c0, s0 = _turn(x[iws], x[iws + 1], x[ioff])
+    c1, s1 = _turn(x[iws + 2], x[iws + 3], x[ioff + 1])
+    M11, M12, M22 = _mass_sc(x, c1, s1, ipm)
+    n0, n1 = _nle_sc(x, c0, s0, c1, s1, x[iv], x[iv + 1], ipm)
+    r0, r1 = x[itau] - n0, x[itau + 1] - n1
     det = M11 * M22 - M12 * M12
-    return (M22 * r0 - M12 * r1) / det, (M11 * r1 - M12 * r0) / det
+    x[iout], x[iout + 1] = (M22 * r0 - M12 * r1) / det, (M11 * r1 - M12 * r0) / det
 
 
 @njit(cache=False)
-def gravity(pm, q, out):
+def gravity(pm, ws, q, out):
     """G(q) [N m] = dV/dq into out."""
     out[0], out[1] = _nle_sc(pm, math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1]), 0.0, 0.0)
 
 
 @njit(cache=False)
-def inverse(pm, q, v, a, out):
+def inverse(pm, ws, q, v, a, out):
     """Inverse dynamics M a + C v + G [N m] (what RNEA computes) into out."""
     c0, s0, c1, s1 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
     M11, M12, M22 = _mass_sc(pm, c1, s1)

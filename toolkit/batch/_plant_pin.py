@@ -29,37 +29,47 @@ def unregister(key: int) -> None:
     MODELS.pop(key, None)
 
 
-@njit(cache=False)
-def prepare(pm, q0, q1):
-    """q itself (Pinocchio evaluates its own cos, sin), as the 4-tuple of the interface."""
-    return q0, q1, 0.0, 0.0
+def row_length(n: int) -> int:
+    """The row is the model's key."""
+    return NPM
+
+
+def scratch_length(n: int) -> int:
+    """No scratch in the run loop's flat array: Pinocchio keeps its own (the model's pin.Data)."""
+    return 0
 
 
 @njit(cache=False)
-def turned(cs0, q0, q1, d0, d1):
-    """q + d, as the 4-tuple of the interface."""
-    return q0 + d0, q1 + d1, 0.0, 0.0
+def workspace(pm):
+    """No scratch for gravity and inverse either."""
+    return np.zeros(1)
 
 
-def _aba(key, q0, q1, v0, v1, t0, t1):
+@njit(cache=False)
+def prepare(x, ipm, iws, iq):
+    """Nothing: Pinocchio evaluates its own cos, sin."""
+
+
+def _aba(key, x, iq, ioff, iv, itau, iout):
     m, d, qb, vb, tb = MODELS[key]
-    qb[0], qb[1], vb[0], vb[1], tb[0], tb[1] = q0, q1, v0, v1, t0, t1
-    a = pin.aba(m, d, qb, vb, tb)
-    return float(a[0]), float(a[1])
+    n = vb.shape[0]
+    np.add(x[iq : iq + n], x[ioff : ioff + n], out=qb)
+    vb[:] = x[iv : iv + n]
+    tb[:] = x[itau : itau + n]
+    x[iout : iout + n] = pin.aba(m, d, qb, vb, tb)
 
 
 @njit(cache=False)
-def accel(pm, cs, v0, v1, t0, t1):
-    """q'' = ABA(q, v, tau) [rad/s^2] (Pinocchio)."""
-    key = int(pm[0])
-    q0, q1 = cs[0], cs[1]
-    with objmode(a0="float64", a1="float64"):
-        a0, a1 = _aba(key, q0, q1, v0, v1, t0, t1)
-    return a0, a1
+def accel(x, ipm, iws, iq, ioff, iv, itau, iout):
+    """q'' = ABA(q + off, v, tau) [rad/s^2] (Pinocchio) into x[iout : iout + n], the arguments at
+    their offsets in the run loop's flat array x (toolkit/batch/_plant_cf.py's accel)."""
+    key = int(x[ipm])
+    with objmode():
+        _aba(key, x, iq, ioff, iv, itau, iout)
 
 
 @njit(cache=False)
-def gravity(pm, q, out):
+def gravity(pm, ws, q, out):
     """G(q) [N m] (Pinocchio's computeGeneralizedGravity) into out."""
     key = int(pm[0])
     with objmode():
@@ -69,7 +79,7 @@ def gravity(pm, q, out):
 
 
 @njit(cache=False)
-def inverse(pm, q, v, a, out):
+def inverse(pm, ws, q, v, a, out):
     """RNEA(q, v, a) = M a + C v + G [N m] (Pinocchio) into out."""
     key = int(pm[0])
     with objmode():

@@ -151,26 +151,27 @@ def resolve_params(structure: BatchStructure, params: dict, law, n: int | None =
             raise InputError(
                 f"{', '.join(cf_given)}: closed-form parameters need a planar 2R model ({structure.reason})"
             )
-    N = n if n is not None else n_runs(params, table)
+    nj = structure.robot.model.nv
+    N = n if n is not None else n_runs(params, table, nj)
     if not (isinstance(N, (int, np.integer)) and N >= 1):
         raise InputError(f"the number of runs must be a positive integer, got {N!r}")
     d = _defaults(structure)
     lobj = law.params()
     from ..controllers.base import pack_params
 
-    row = pack_params(lobj, 2)
+    row = pack_params(lobj, nj)
     for j, name in enumerate(k for k in infos):
-        v = row[2 * j : 2 * j + 2]
+        v = row[nj * j : nj * j + nj]
         if not np.isnan(v).all():
             d[name] = v if infos[name].kind == "joint" else float(v[0])
     out = {}
     for name in set(d) | set(params):
         if name in params:
-            out[name] = broadcast(name, params[name], N, table)
+            out[name] = broadcast(name, params[name], N, table, nj)
         elif name in infos and name != "rbf.grid":
-            out[name] = broadcast(name, d[name], N, table)
+            out[name] = broadcast(name, d[name], N, table, nj)
         elif name in PARAMS:
-            out[name] = broadcast(name, d[name], N, table)
+            out[name] = broadcast(name, d[name], N, table, nj)
     T, dur = out["period"], out["duration"]
     if np.any(T <= 0) or np.any(dur <= 0):
         raise InputError("period and duration must be positive")
@@ -191,13 +192,13 @@ def resolve_params(structure: BatchStructure, params: dict, law, n: int | None =
     for i in range(N):  # the law's derived defaults, from the controller's model
         for name, val in law.derived(lobj, M0[i]).items():
             if name not in params:
-                out.setdefault(name, np.zeros((N, 2)))
+                out.setdefault(name, np.zeros((N, nj)))
                 out[name][i] = val
     return out
 
 
 def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
-    """M_ii(q = 0) [kg m^2] of each run's controller model (N, 2)."""
+    """M_ii(q = 0) [kg m^2] of each run's controller model (N, n)."""
     if structure.planar is None:
         m = structure.robot.model
         M = pin.crba(m, m.createData(), pin.neutral(m))
@@ -211,10 +212,11 @@ def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
     return M0
 
 
-def _pack_common(full: dict, N: int) -> np.ndarray:
-    P = np.zeros((N, lp.NCOL))
-    for name, width in lp.FIELDS:
-        at = lp.COL[name]
+def _pack_common(mod, full: dict, N: int) -> np.ndarray:
+    """The columns of P (mod.FIELDS of the run loop ``mod``, for its joint count)."""
+    P = np.zeros((N, mod.NCOL))
+    for name, width in mod.FIELDS:
+        at = mod.COL[name]
         src = full["hf_window_samples"] if name == "hf_window" else full[name]
         P[:, at : at + width] = np.asarray(src, dtype=float).reshape(N, width)
     return P
@@ -228,15 +230,16 @@ def _pack_cf(structure, full, N, prefix=""):
     return out
 
 
-def _pack_law(law, full, N) -> np.ndarray:
+def _pack_law(law, full, N, nj) -> np.ndarray:
+    """The law's columns (N, leaves x nj): leaf j, joint i at column j nj + i."""
     infos, _ = _law_names(law)
     cols = []
     for name, info in infos.items():
         if name == "rbf.grid":
-            cols.append(np.zeros((N, 2)))
+            cols.append(np.zeros((N, nj)))
             continue
         a = np.asarray(full[name], dtype=float)
-        cols.append(a.reshape(N, 2) if info.kind == "joint" else np.repeat(a.reshape(N, 1), 2, axis=1))
+        cols.append(a.reshape(N, nj) if info.kind == "joint" else np.repeat(a.reshape(N, 1), nj, axis=1))
     return np.concatenate(cols, axis=1) if cols else np.zeros((N, 0))
 
 
@@ -304,28 +307,28 @@ def simulate_batch(
     if structure.planar is not None and check_runs > 0 and engine == "numba":
         _check_rows(structure, full, N, check_runs)
     pobj = _params_object(law, structure)
-    st0 = law.initial_state(pobj, 2)
+    nj = structure.robot.model.nv
+    st0 = law.initial_state(pobj, nj)
     nsig = len(law.signals)
     fin = np.array([law.signals.index(s) for s in law.finals], dtype=np.int64)
     ncols = len(metric_columns(law.finals))
-    outf = np.zeros((N, 2 * ncols + 2))
+    outf = np.zeros((N, nj * ncols + 2))
     outi = np.zeros((N, len(lp.OUT_INT)), dtype=np.int64)
     R = int((tidx >= 0).sum())
     J = int(full["K"].max()) // every + 1 if every and R else 1
-    trx = np.full((max(R, 1), J, 12), np.nan)
-    trs = np.full((max(R, 1), J, 2 * (3 + nsig)), np.nan)
-    P = _pack_common(full, N)
-    L = _pack_law(law, full, N)
+    trx = np.full((max(R, 1), J, 6 * nj), np.nan)
+    trs = np.full((max(R, 1), J, nj * (3 + nsig)), np.nan)
+    mod = loop_module(law, "pin" if engine == "pinocchio" else "cf", nj)
+    P = _pack_common(mod, full, N)
+    L = _pack_law(law, full, N, nj)
     K = full["K"]
     stf = np.full((max(R, 1), st0.shape[0] if law.init is not None else 0), np.nan)  # the laws' final states
     args = (vi, K, st0, nsig, fin, 1 if law.start_inside else 0, outf, outi, every, trx, trs, stf)
     t0 = time.perf_counter()
     if engine == "pinocchio":
-        mod = loop_module(law, "pin")
         used = 1
         _run_pinocchio(mod, structure, full, N, P, L, args, tidx, poll)
     else:
-        mod = loop_module(law, "cf")
         PM, CM = _pack_cf(structure, full, N), _pack_cf(structure, full, N, "model_")
         used = 1 if N == 1 else max(1, min(int(threads) if threads is not None else get_threads(), N))
         if used == 1:
@@ -340,10 +343,10 @@ def simulate_batch(
                 for f in [pool.submit(mod.run_rows, sh, P, PM, CM, L, *args, tidx, 0) for sh in shares]:
                     f.result()
     wall = time.perf_counter() - t0
-    traces = _traces(law, every, tidx, trx, trs, full, outi[:, 0])
+    traces = _traces(law, every, tidx, trx, trs, full, outi[:, 0], nj)
     if traces is not None and law.init is not None:
         traces = dataclasses.replace(traces, final_state=stf[: traces.runs.size].copy())
-    return _result(law, v, engine, outf, outi, wall, used, traces, full)
+    return _result(law, v, engine, outf, outi, wall, used, traces, full, nj)
 
 
 def _pin_models(structure, full, i):
@@ -401,7 +404,7 @@ def _check_rows(structure, full, N, count):
             check_closed_form(robot, cf, structure.g_down, g, states=16, seed=int(i))
 
 
-def _traces(law, every, tidx, trx, trs, full, stop):
+def _traces(law, every, tidx, trx, trs, full, stop, nj):
     """The traces of the traced runs; t [s] is NaN past each run's last sample (stop: (N,) steps done)."""
     runs = np.flatnonzero(tidx >= 0)
     if every == 0 or runs.size == 0:
@@ -409,15 +412,15 @@ def _traces(law, every, tidx, trx, trs, full, stop):
     J = trx.shape[1]
     t = (np.arange(J)[None, :] * every) * full["period"][runs, None]
     t = np.where(np.arange(J)[None, :] * every <= stop[runs, None], t, np.nan)
-    at = {nm: trx[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(lp.TRACE_STATE)}
-    step = {nm: trs[:, :, 2 * i : 2 * i + 2] for i, nm in enumerate(lp.TRACE_STEP)}
-    sig = {nm: trs[:, :, 2 * (3 + m) : 2 * (4 + m)] for m, nm in enumerate(law.signals)}
+    at = {nm: trx[:, :, nj * i : nj * i + nj] for i, nm in enumerate(lp.TRACE_STATE)}
+    step = {nm: trs[:, :, nj * i : nj * i + nj] for i, nm in enumerate(lp.TRACE_STEP)}
+    sig = {nm: trs[:, :, nj * (3 + m) : nj * (4 + m)] for m, nm in enumerate(law.signals)}
     return BatchTraces(every, runs, t, **at, **step, signals=sig)
 
 
-def _result(law, v, engine, outf, outi, wall, threads, traces, full=None):
+def _result(law, v, engine, outf, outi, wall, threads, traces, full=None, nj=2):
     names = metric_columns(law.finals)
-    metrics = {name: outf[:, 2 * i : 2 * i + 2].copy() for i, name in enumerate(names)}
+    metrics = {name: outf[:, nj * i : nj * i + nj].copy() for i, name in enumerate(names)}
     return BatchResult(
         law=law.name,
         variant=v,

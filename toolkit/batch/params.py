@@ -1,10 +1,10 @@
 """The per-run parameters of the batch engine: names, shapes, units and defaults.
 
-Every parameter is an array with one row per run: ``scalar`` -> (N,), ``joint`` -> (N, 2) (joint 1,
-joint 2), ``plane`` -> (N, 2) (a vector in the arm's plane, in the coordinates of
+Every parameter is an array with one row per run: ``scalar`` -> (N,), ``joint`` -> (N, n) (joint 1
+... joint n), ``plane`` -> (N, 2) (a vector in the arm's plane, in the coordinates of
 :func:`toolkit.closed_form.planar2r_from_model`). A value given as a scalar or one row is broadcast
-to every run; a joint parameter given as (N,) with N != 2 is one value per run on both joints
-(a (2,) array is always per joint). The names are those of the toolkit's dataclasses (the scenario's keys, last part):
+to every run; a joint parameter given as (N,) with N != n is one value per run on every joint
+(an (n,) array is always per joint). The names are those of the toolkit's dataclasses (the scenario's keys, last part):
 
 * robot (closed form of the planar 2R, :class:`toolkit.closed_form.Planar2R`): ``m1, m2`` [kg],
   ``I1, I2`` [kg m^2] (about each link's centre of mass), ``c1, c2`` [m] (centres of mass from
@@ -120,16 +120,18 @@ def law_infos(law) -> dict[str, ParamInfo]:
     return out
 
 
-def broadcast(name: str, value, n: int, infos: dict | None = None) -> np.ndarray:
-    """The value of parameter ``name`` as an array of shape (n,) or (n, 2); refuses a wrong shape
-    or a non-finite entry with one line. infos: the table to look ``name`` up in (default PARAMS)."""
+def broadcast(name: str, value, n: int, infos: dict | None = None, joints: int = 2) -> np.ndarray:
+    """The value of parameter ``name`` as an array of shape (n,), (n, joints) (a joint parameter)
+    or (n, 2) (a plane vector, a window); refuses a wrong shape or a non-finite entry with one
+    line. infos: the table to look ``name`` up in (default PARAMS)."""
     info = (infos or PARAMS).get(name)
     if info is None:
         raise InputError(f"unknown batch parameter {name!r} (known: {', '.join(sorted(PARAMS))})")
     a = np.asarray(value, dtype=float)
-    shape = (n,) if info.kind == "scalar" else (n, 2)
-    if info.kind != "scalar" and a.ndim == 1 and a.shape[0] == n and n != 2:
-        a = a[:, None]  # one value per run, the same on both joints ((2,) stays per joint)
+    width = joints if info.kind == "joint" else 2
+    shape = (n,) if info.kind == "scalar" else (n, width)
+    if info.kind != "scalar" and a.ndim == 1 and a.shape[0] == n and n != width:
+        a = a[:, None]  # one value per run, the same on every joint ((joints,) stays per joint)
     if a.shape == shape:
         out = a.copy()
     else:
@@ -142,7 +144,7 @@ def broadcast(name: str, value, n: int, infos: dict | None = None) -> np.ndarray
     return out
 
 
-def n_runs(params: dict, infos: dict | None = None) -> int:
+def n_runs(params: dict, infos: dict | None = None, joints: int = 2) -> int:
     """The number of runs N: the largest leading dimension among the arrays given (1 if none)."""
     n = 1
     for name, v in params.items():
@@ -150,7 +152,10 @@ def n_runs(params: dict, infos: dict | None = None) -> int:
         info = (infos or PARAMS).get(name)
         if info is None:
             raise InputError(f"unknown batch parameter {name!r} (known: {', '.join(sorted(PARAMS))})")
-        lead = a.ndim >= (1 if info.kind == "scalar" else 2) or (info.kind != "scalar" and a.ndim == 1 and a.size != 2)
+        width = joints if info.kind == "joint" else 2
+        lead = a.ndim >= (1 if info.kind == "scalar" else 2) or (
+            info.kind != "scalar" and a.ndim == 1 and a.size != width
+        )
         if lead:
             if n > 1 and a.shape[0] not in (1, n):
                 raise InputError(f"batch parameter {name!r} has {a.shape[0]} rows, others {n}")
