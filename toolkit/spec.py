@@ -24,7 +24,10 @@ from dataclasses import dataclass, field, fields, is_dataclass
 from .errors import InputError
 from .params import Param
 
-__all__ = ["leaf", "LeafInfo", "set_key", "get_leaf", "put_leaf", "to_dict", "from_dict", "keys", "joint", "plain"]
+__all__ = [
+    "leaf", "LeafInfo", "set_key", "get_leaf", "put_leaf", "to_dict", "from_dict", "keys", "joint", "plain",
+    "extend_joints", "EXTEND_RULE",
+]  # fmt: skip
 
 N_JOINTS = 2
 USER = "choice: user (--set {key})"
@@ -66,6 +69,26 @@ def joint(values, unit, source) -> tuple[Param, ...]:
     if isinstance(values, (int, float)):
         values = (values,) * N_JOINTS
     return tuple(Param(float(v), unit, source) for v in values)
+
+
+EXTEND_RULE = (
+    "choice: the 2-joint Scorbot's value of joint 1 on joint 1 and of joint 2 on every other joint "
+    "(the paper's scenario is for two joints)"
+)
+
+
+def extend_joints(values, n: int) -> list:
+    """Per-joint values for n joints from a default written for the Scorbot's two (:data:`EXTEND_RULE`):
+    one value is every joint's; two values on n != 2 joints become (v1, v2, v2, ...) (n = 1: v1);
+    any other length is returned as given (the caller refuses a wrong length)."""
+    vals = list(values)
+    if len(vals) == n:
+        return vals
+    if len(vals) == 1:
+        return vals * n
+    if len(vals) == 2:
+        return vals[:1] + vals[1:] * (n - 1) if n > 1 else vals[:1]
+    return vals
 
 
 def plain(value):

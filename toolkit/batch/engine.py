@@ -78,40 +78,67 @@ def law_of(law):
 # ------------------------------------------------------------------------------------------------
 # parameters
 # ------------------------------------------------------------------------------------------------
+def reference_offset(robot, amplitude, margin) -> np.ndarray:
+    """The default offset of q_d per joint [rad]: 0 where the sine and the funnel around it stay
+    inside the joint's limits (0 within [lower + m, upper - m], m = amplitude + margin), else the
+    middle of the limits (choice, for arms other than the Scorbot, whose reference is the paper's)."""
+    lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    m = np.asarray(amplitude, dtype=float) + np.asarray(margin, dtype=float)
+    inside = ~(np.isfinite(lo) & (lo + m > 0.0)) & ~(np.isfinite(hi) & (hi - m < 0.0))
+    mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    return np.where(inside, 0.0, mid)
+
+
 def _defaults(structure: BatchStructure) -> dict:
-    """Defaults of every plant and run parameter (one run) from the toolkit's dataclasses."""
+    """Defaults of every plant and run parameter (one run) from the toolkit's dataclasses; on an arm
+    of n != 2 joints the Scorbot's per-joint values by :func:`toolkit.spec.extend_joints`, the
+    reference offset by :func:`reference_offset`, and no friction (LuGre only where it is given)."""
     from ..friction import PAPER_LUGRE
     from ..funnel import PAPER_FUNNEL
     from ..plant import IntegratorSettings
     from ..reference import PAPER_INITIAL_Q, PAPER_REFERENCE
+    from ..spec import extend_joints
+
+    nj = structure.robot.model.nv
+
+    def ext(v):
+        return [float(x) for x in extend_joints([float(y) for y in v], nj)]
 
     st = IntegratorSettings()
     g = float(np.linalg.norm(structure.robot.model.gravity.linear))
+    r0, rss, al = (ext(a) for a in PAPER_FUNNEL.arrays())
+    amp = ext(PAPER_REFERENCE.amplitude)
+    if nj == 2:
+        off = [float(x) for x in PAPER_REFERENCE.offset]
+    else:
+        off = reference_offset(structure.robot, amp, r0).tolist()
     d = {
         "gravity": g,
         "model_gravity": g,
-        "friction": 1.0,
+        "friction": 1.0 if nj == 2 else 0.0,
         "gravity_compensation": 0.0,
-        **{k: PAPER_LUGRE.array(k) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")},
+        **{k: ext(PAPER_LUGRE.array(k)) for k in ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")},
         "substeps": st.substeps,
         "refine": st.refine,
         "v_small": st.v_small,
         "dv_rel": st.dv_rel,
         "period": 1e-3,
         "duration": 10.0,
-        "q0": [float(p) for p in PAPER_INITIAL_Q],
-        "dq0": [0.0, 0.0],
-        "z0": [0.0, 0.0],
-        "ref_amplitude": list(PAPER_REFERENCE.amplitude),
-        "ref_omega": list(PAPER_REFERENCE.omega),
-        "ref_offset": list(PAPER_REFERENCE.offset),
-        "dist_constant": [0.0, 0.0],
-        "dist_amplitude": [0.0, 0.0],
-        "dist_frequency": [0.0, 0.0],
+        "q0": [o + float(p) for o, p in zip(off, ext(PAPER_INITIAL_Q), strict=True)],
+        "dq0": [0.0] * nj,
+        "z0": [0.0] * nj,
+        "ref_amplitude": amp,
+        "ref_omega": ext(PAPER_REFERENCE.omega),
+        "ref_offset": off,
+        "dist_constant": [0.0] * nj,
+        "dist_amplitude": [0.0] * nj,
+        "dist_frequency": [0.0] * nj,
         "du_threshold": JUMP_THRESHOLD,
         "hf_window": HF_WINDOW,
+        "rho_0": r0,
+        "rho_ss": rss,
+        "alpha": al,
     }
-    d.update(zip(("rho_0", "rho_ss", "alpha"), PAPER_FUNNEL.arrays(), strict=True))
     if structure.planar is not None:
         nom = _nominal_cf(structure.planar)
         d.update({k: nom[k] for k in _CF})

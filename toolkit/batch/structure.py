@@ -84,12 +84,19 @@ def check_closed_form(robot: RobotModel, cf: dict, g_down, gravity: float, state
 def batch_structure(robot: RobotModel | None = None, *, rbf_grid: int = 5, check_states: int = 32) -> BatchStructure:
     """The batch structure of ``robot`` (default: the bundled Scorbot). A planar 2R arm gets its
     closed form, read off the model and checked against Pinocchio's M, C v + G and G (raises
-    ModelStructureError beyond CHECK_RTOL); any other 2-DoF model runs through Pinocchio."""
+    ModelStructureError beyond CHECK_RTOL); any other serial chain of 1-12 revolute joints (one
+    coordinate per joint, nq = nv) runs on the compiled serial-chain plant or through Pinocchio."""
     robot = robot or load_model(geometry=False)
-    if robot.model.nq != 2 or robot.model.nv != 2:
-        raise InputError(f"{robot.urdf_path.name}: a batch needs a 2-DoF arm (nq = {robot.model.nq})")
+    m = robot.model
+    if m.nq != m.nv or not 1 <= m.nv <= 12:
+        raise InputError(
+            f"{robot.urdf_path.name}: a batch needs 1-12 revolute joints with one coordinate each "
+            f"(nq = {m.nq}, nv = {m.nv}; a continuous joint has two coordinates: lock it, or give it limits)"
+        )
     if not (isinstance(rbf_grid, (int, np.integer)) and 2 <= rbf_grid <= 30):
         raise InputError(f"rbf_grid must be an integer in [2, 30], got {rbf_grid!r}")
+    if m.nv != 2:
+        return BatchStructure(robot, None, None, int(rbf_grid), {}, f"{m.nv} joints, not a planar 2R")
     try:
         planar = planar2r_from_model(robot)
     except ToolkitError as exc:

@@ -17,7 +17,7 @@ from numba import njit
 from ..errors import InputError
 from ..model import RobotModel
 from ..rbf import RBFDesign
-from ..spec import joint, leaf, plain, to_dict
+from ..spec import extend_joints, joint, leaf, plain, to_dict
 
 __all__ = [
     "RBFParams",
@@ -111,8 +111,11 @@ class RBFSlidingMode:
             self.M_n, self._M_src = nominal_inertia(robot)
         else:
             self.M_n, self._M_src = np.array(plain(params.M_n), dtype=float), params.M_n[0].source
-        if self.M_n.shape != (2,) or not np.all(np.isfinite(self.M_n)) or np.any(self.M_n <= 0):
-            raise InputError(f"M_n must be 2 positive inertias [kg m^2], got {self.M_n}")
+        n = robot.model.nv
+        if self.M_n.shape == (2,) and n != 2 and params.M_n is not None:
+            self.M_n = np.array(extend_joints(self.M_n.tolist(), n))
+        if self.M_n.shape != (n,) or not np.all(np.isfinite(self.M_n)) or np.any(self.M_n <= 0):
+            raise InputError(f"M_n must be {n} positive inertias [kg m^2], got {self.M_n}")
 
     def describe(self) -> dict:
         inertia = {"value": self.M_n.tolist(), "unit": "kg m^2", "source": self._M_src}

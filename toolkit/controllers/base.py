@@ -13,6 +13,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numba import njit
 
+from ..spec import extend_joints
 from ..spec import keys as _leaf_keys
 
 __all__ = ["Controller", "Law", "ZeroTorque", "LAW", "leaf_names", "col", "pack_params", "step"]
@@ -33,7 +34,8 @@ def col(params_cls, name: str) -> int:
 
 
 def pack_params(params, n: int) -> np.ndarray:
-    """A parameter object as its law row (len(leaf_names) * n,) [SI]; an unset (derived) leaf is NaN."""
+    """A parameter object as its law row (len(leaf_names) * n,) [SI] for n joints; an unset (derived)
+    leaf is NaN; a two-joint default on another arm by :func:`toolkit.spec.extend_joints`."""
     out = []
     for _, info, v in _leaf_keys(params):
         if info.kind not in _NUMERIC:
@@ -41,10 +43,7 @@ def pack_params(params, n: int) -> np.ndarray:
         if v is None:
             out.extend([np.nan] * n)
         elif isinstance(v, tuple):
-            vals = [float(p.value) for p in v]
-            if len(vals) != n:
-                vals = (vals * n)[:n] if len(vals) == 1 else vals
-            out.extend(vals)
+            out.extend(extend_joints([float(p.value) for p in v], n))
         else:
             out.extend([float(v.value)] * n)
     return np.array(out, dtype=float)
