@@ -11,7 +11,19 @@ Pure computation (arrays in, result objects out):
 * :func:`logblf_check`: the log-type BLF of Remark 1 (eq. 25) along its known-model law against
   its derivation's bound;
 * :func:`network_fit`: the least-squares W* of the RBF network for F_Lambda along the reference
-  (eqs. 13-15), its residual eps (|eps| <= sigma* of eq. 22), and how close an adapted W^ gets.
+  (eqs. 13-15), its residual eps (|eps| <= sigma* of eq. 22), and how close an adapted W^ gets;
+* the remaining steps of the proof as functions of arrays: :func:`eq19` (s' with eq. 5's q''
+  substituted), :func:`eq24` (the full V_i with W~, sigma~) and :func:`eq23` (their sum),
+  :func:`eq26` (V_i' of eq. 24), :func:`eq30` (the three inequalities, as slacks),
+  :func:`eq31_mu` and :func:`eq31` (the bound on V'), :func:`eq33` (V' <= -C V + mu) and
+  :func:`eq34` (its integral). :mod:`toolkit.lyapunov` evaluates them along BSMC's runs.
+
+Sign convention (eq. 26: the term -W~^T Gamma^-1 W^' needs W~' = -W^'): W~ = W* - W^ and
+sigma~ = sigma* - sigma^.
+
+Units: V_s = 1/2 s^2 / (1 - xi^2) is in 1/s^2 (s [1/s]); the W~ and sigma~ parts of eq. 24 take the
+units of Gamma_f = diag(eta_f) and eta_sigma that make eqs. 28-29 consistent with it (the paper
+and the toolkit give eta_f, eta_sigma as plain numbers), so V [1/s^2] and V' [1/s^3] throughout.
 """
 
 from __future__ import annotations
@@ -33,6 +45,15 @@ __all__ = [
     "reference_target",
     "logblf_check",
     "FIT_RCOND",
+    "eq19",
+    "eq23",
+    "eq24",
+    "eq26",
+    "eq30",
+    "eq31_mu",
+    "eq31",
+    "eq33",
+    "eq34",
 ]
 
 
@@ -275,3 +296,133 @@ def network_fit(phi: np.ndarray, F: np.ndarray, rcond: float = FIT_RCOND) -> Net
         W_norm=np.linalg.norm(W, axis=1),
         rank=np.array(ranks),
     )
+
+
+# -- the remaining steps of the proof (eqs. 19, 23-24, 26, 30-34), element-wise on arrays -------------
+def eq19(u, M_i, ddq_d, theta, F_u, lam, rho):
+    """s_i' = (1/rho_i) [M_i^-1 u_i - q_di'' + Theta_i + F_Lambda_i], F_Lambda_i = F_ui + Lambda_i
+    (eq. 19: eq. 16 with eq. 5's q_i'' = F_ui + M_i^-1 u_i substituted) [1/s^2]. u [N m]; M_i the
+    local inertia of eq. 5 [kg m^2]; q_d'', Theta (eq. 17), F_u (eq. 5), Lambda (eq. 18) [rad/s^2];
+    rho [rad]."""
+    u, M_i, ddq_d, theta, F_u, lam, rho = (np.asarray(x, float) for x in (u, M_i, ddq_d, theta, F_u, lam, rho))
+    return (u / M_i - ddq_d + theta + (F_u + lam)) / rho
+
+
+def eq24(s, xi, W_tilde, eta_f, sigma_tilde, eta_s):
+    """The three parts of V_i of eq. 24, each (..., n) [1/s^2]:
+    V_s = 1/2 s_i^2 / (1 - xi_i^2), V_W = 1/2 W~_i^T Gamma_fi^-1 W~_i with Gamma_fi = diag(eta_fi),
+    V_sigma = sigma~_i^2 / (2 eta_sigma_i). s [1/s], xi [1] (..., n); W_tilde (..., n, units);
+    eta_f, eta_s (n,) (or broadcastable); sigma_tilde (..., n). V_i = V_s + V_W + V_sigma."""
+    s, xi, W, sg = (np.asarray(x, float) for x in (s, xi, W_tilde, sigma_tilde))
+    eta_f, eta_s = np.asarray(eta_f, float), np.asarray(eta_s, float)
+    V_s = blf_value(s, xi)
+    V_W = 0.5 * np.einsum("...iu,...iu->...i", W, W) / eta_f
+    V_sigma = sg * sg / (2.0 * eta_s)
+    return V_s, V_W, V_sigma
+
+
+def eq23(V_i):
+    """V = sum_i V_i (eq. 23) [1/s^2]: the sum over the last axis (the joints)."""
+    return np.sum(np.asarray(V_i, float), axis=-1)
+
+
+def eq26(s, ds, xi, dxi, W_tilde, dW_hat, eta_f, sigma_tilde, dsigma_hat, eta_s, cross: float = 1.0):
+    """V_i' of eq. 24 (eq. 26, before the laws are substituted), (..., n) [1/s^3]:
+
+        s s' / (1 - xi^2) + b s^2 xi xi' / (1 - xi^2)^2 - W~^T Gamma^-1 W^' - sigma~ sigma^' / eta_sigma
+
+    with W~' = -W^', sigma~' = -sigma^' (W*, sigma* constant). b = ``cross``: 1 is the exact derivative
+    of eq. 24; the paper's eq. 26 prints 2. s [1/s], s' [1/s^2], xi [1], xi' [1/s]; W_tilde, dW_hat
+    (..., n, units) [W^' per s]; sigma_tilde, dsigma_hat (..., n) [sigma^' per s]."""
+    s, ds, xi, dxi = (np.asarray(x, float) for x in (s, ds, xi, dxi))
+    W, dW, sg, dsg = (np.asarray(x, float) for x in (W_tilde, dW_hat, sigma_tilde, dsigma_hat))
+    bar = 1.0 - xi * xi
+    barrier = s * ds / bar + cross * s * s * xi * dxi / (bar * bar)
+    adapt = np.einsum("...iu,...iu->...i", W, dW) / np.asarray(eta_f, float) + sg * dsg / np.asarray(eta_s, float)
+    return barrier - adapt
+
+
+def eq30(s, varsigma, W_tilde, W_hat, W_star, sigma_tilde, sigma_hat, sigma_star, eta_f_leak, eta_s_leak):
+    """The three inequalities of eq. 30 as slacks (right side minus left side; >= 0 where they hold),
+    each (..., n):
+
+        (a) -s^2 / (|s| + varsigma) <= -|s| + varsigma                                     [1/s]
+        (b) eta'_f W~^T W^ <= -eta'_f W~^T W~ / 2 + eta'_f W*^T W* / 2
+        (c) eta'_sigma sigma~ sigma^ <= -eta'_sigma sigma~^2 / 2 + eta'_sigma sigma*^2 / 2
+
+    (a) is the toolkit's reading of the garbled first inequality (toolkit/PAPER.md §13). With
+    W~ = W* - W^ the slacks are varsigma^2 / (|s| + varsigma), eta'_f ||W^||^2 / 2 and
+    eta'_sigma sigma^^2 / 2: the three hold for every argument (identities checked in the tests).
+    s, varsigma [1/s]; W_tilde, W_hat (..., n, units), W_star (n, units); sigma_* (..., n)."""
+    s, vs = np.asarray(s, float), np.asarray(varsigma, float)
+    W, Wh, Ws = (np.asarray(x, float) for x in (W_tilde, W_hat, W_star))
+    sg, sh, ss = (np.asarray(x, float) for x in (sigma_tilde, sigma_hat, sigma_star))
+    efl, esl = np.asarray(eta_f_leak, float), np.asarray(eta_s_leak, float)
+    a = (-np.abs(s) + vs) - (-s * s / (np.abs(s) + vs))
+    dot = np.einsum("...iu,...iu->...i", W, Wh)
+    WW = np.einsum("...iu,...iu->...i", W, W)
+    Ws2 = np.einsum("iu,iu->i", Ws, Ws)
+    b = (-efl * WW / 2 + efl * Ws2 / 2) - efl * dot
+    c = (-esl * sg * sg / 2 + esl * ss * ss / 2) - esl * sg * sh
+    return a, b, c
+
+
+def eq31_mu(W_star, sigma_star, eta_f_leak, eta_s_leak, k_mu, rho):
+    """mu of eq. 31, sum_i (eta'_fi W*_i^T W*_i / 2 + eta'_sigma_i sigma*_i^2 / 2 + sigma*_i k_i / rho_i)
+    [1/s^3]. W_star (n, units); sigma_star (n,) [rad/s^2]; k_mu (n,) the k_i of eq. 31's last term
+    (the toolkit's reading: the reaching gain k of eq. 27 [1/s], toolkit/PAPER.md §13); rho [rad]
+    (..., n): rho_i(t) gives mu at each t, rho_ss its largest value (the constant eq. 33 needs)."""
+    Ws = np.asarray(W_star, float)
+    ss, efl, esl, k = (np.asarray(x, float) for x in (sigma_star, eta_f_leak, eta_s_leak, k_mu))
+    const = np.sum(efl * np.einsum("iu,iu->i", Ws, Ws) / 2 + esl * ss * ss / 2)
+    return const + np.sum(ss * k / np.asarray(rho, float), axis=-1)
+
+
+def eq31(s, xi, W_tilde, W_hat, sigma_tilde, sigma_hat, c, eta_f_leak, eta_s_leak, W_star, sigma_star, k_mu, rho,
+         gamma=0.0):  # fmt: skip
+    """The two right sides of eq. 31, summed over the joints (...) [1/s^3]:
+
+        first  = -sum c s^2/(1 - xi^2) - sum gamma |s| + sum eta'_f W~^T W^ + sum eta'_sigma sigma~ sigma^
+                 + sum sigma* k / rho
+        second = -sum c s^2/(1 - xi^2) - sum eta'_f W~^T W~ / 2 - sum eta'_sigma sigma~^2 / 2 + mu
+
+    mu of :func:`eq31_mu` at the same rho; by eq. 30 (b), (c), first <= second. c: the gain of
+    -c s^2 / (1 - xi^2), i.e. of eq. 27's -c rho s term (the toolkit's reaching gain k) [1/s];
+    gamma: eq. 20's sgn gain (absent from eq. 27: 0 for BSMC) [1/s^2]; the rest as in
+    :func:`eq30` and :func:`eq31_mu`."""
+    s, xi, sg, sh = (np.asarray(x, float) for x in (s, xi, sigma_tilde, sigma_hat))
+    W, Wh = np.asarray(W_tilde, float), np.asarray(W_hat, float)
+    c, efl, esl, ss, k = (np.asarray(x, float) for x in (c, eta_f_leak, eta_s_leak, sigma_star, k_mu))
+    reach = -np.sum(c * s * s / (1.0 - xi * xi), axis=-1)
+    first = (
+        reach
+        - np.sum(np.asarray(gamma, float) * np.abs(s), axis=-1)
+        + np.sum(efl * np.einsum("...iu,...iu->...i", W, Wh), axis=-1)
+        + np.sum(esl * sg * sh, axis=-1)
+        + np.sum(ss * k / np.asarray(rho, float), axis=-1)
+    )
+    second = (
+        reach
+        - np.sum(efl * np.einsum("...iu,...iu->...i", W, W) / 2, axis=-1)
+        - np.sum(esl * sg * sg / 2, axis=-1)
+        + eq31_mu(W_star, sigma_star, eta_f_leak, eta_s_leak, k_mu, rho)
+    )
+    return first, second
+
+
+def eq33(dV, V, C, mu):
+    """Eq. 33 at each sample: (holds, excess) with holds = dV <= -C V + mu and excess = dV + C V - mu
+    [1/s^3] (> 0 where it fails). dV [1/s^3], V [1/s^2] (...); C [1/s] (eq. 33's min_i 2 C_i,
+    :func:`eq32`); mu [1/s^3] (:func:`eq31_mu`)."""
+    dV, V = np.asarray(dV, float), np.asarray(V, float)
+    excess = dV + C * V - mu
+    return excess <= 0.0, excess
+
+
+def eq34(t, V0, C, mu):
+    """Eq. 34, the integral of eq. 33 over [0, t]: (envelope, loose) with
+    envelope = (V(0) - mu / C) exp(-C t) + mu / C and loose = V(0) + mu / C [1/s^2]; t [s] (...),
+    V0 [1/s^2], C [1/s] > 0, mu [1/s^3]."""
+    t = np.asarray(t, float)
+    env = (V0 - mu / C) * np.exp(-C * t) + mu / C
+    return env, np.full_like(env, V0 + mu / C)
