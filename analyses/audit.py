@@ -15,8 +15,8 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
 * ``audit_gains``: the gain readings of Section 4, the SMC/FTSMC gain rules, varsigma chosen by a
   stated criterion;
 * ``audit_chatter``: three chattering measures, the "less chattering" claim per measure;
-* ``audit_theory``: V of eq. 24 with the known model (eqs. 30-34), eq. 32, the network's W* and
-  residual (eqs. 13-15);
+* ``audit_theory``: V of eq. 24 with the known model (eqs. 30-34), the full V of eq. 24 along
+  BSMC's runs (eqs. 30, 31, 33, 34), eq. 32, the network's W* and residual (eqs. 13-15);
 * ``audit_readings``: eq. 41's clauses, equation numbering, provenance, figure files, the
   readings section (toolkit/PAPER.md §13).
 
@@ -26,10 +26,10 @@ sentences), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
 figure_calibration.csv (Fig. 6's gear ratio), figure_calibration_search.csv (every hypothesis'
 family searched),
 gain_readings.csv, varsigma.csv/json (+ varsigma.png/svg), chattering.csv, network_fit.csv,
-theory_known_model.json, READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and
-corrections"). The variant runs (about 30) last ``--duration`` (default the paper's 10 s; about
-40 s of one core for every item), made first over ``--workers`` forked processes; the
-known-model runs last 0.5 s at 10 kHz.
+theory_known_model.json, eq33_bsmc.csv and theory_bsmc_V.json (eqs. 30-34 along BSMC),
+READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and corrections"). The variant runs
+(about 30) last ``--duration`` (default the paper's 10 s; about 40 s of one core for every item),
+made first over ``--workers`` forked processes; the known-model runs last 0.5 s at 10 kHz.
 
     python analyses/audit.py [--reproduction DIR] [--out DIR] [--duration S] [--workers N]
                              [--item NAME] [--module NAME] [--list]

@@ -1,18 +1,16 @@
 """The theory along the runs: V of eq. 24 with the known model against the bound of
-eqs. 30-34, eq. 32 for Section 4's gains, and the network's best weights W* for F_Lambda along
-the reference with their residual (eqs. 13-15), against the adapted W^."""
+eqs. 30-34, the full V of eq. 24 along BSMC's runs against eqs. 30, 31, 33 and 34, eq. 32 for
+Section 4's gains, and the network's best weights W* for F_Lambda along the reference with their
+residual (eqs. 13-15), against the adapted W^."""
 
 from __future__ import annotations
 
 import numpy as np
 from audit_common import Context, clean, fmt, item
 
-from toolkit import theory
+from toolkit import lyapunov, theory
 from toolkit.controllers import PAPER_BSMC
-from toolkit.controllers._adaptive import nominal_inertia
-from toolkit.friction import LuGre
 from toolkit.io import write_csv, write_json
-from toolkit.rbf import RBFNetwork
 from toolkit.spec import plain
 
 KNOWN_DURATION = 0.5  # s: the known-model run (s has decayed by exp(-25) by then)
@@ -56,7 +54,7 @@ def item_known_model_V(ctx: Context) -> dict:
         f"1/s^3; share of exceedances with a positive cross term {fmt(coinc, 3)}; the cross term "
         "s^2 xi xi'/(1 - xi^2)^2 that eq. 20 leaves (eq. 27's last term cancels it) is positive at "
         f"{fmt(100 * np.array(summ['fraction_cross_term_positive']), 1)} % of the samples. BSMC's own V (eqs. 30-34, "
-        "with W~, sigma~ against W*) is not evaluated here",
+        "with W~, sigma~ against W*) is the item 'V of eq. 24 along BSMC'",
         claims=[("v24-known-model", {"frac": list(np.atleast_1d(frac)), "ratio": list(np.atleast_1d(ratio))})],
     )
 
@@ -113,18 +111,80 @@ def item_eq32(ctx: Context) -> dict:
 
 def _fit(ctx: Context, changes=()):
     sc = ctx.scenario("bsmc", changes)
-    robot = ctx.robot_for(sc)
-    t = np.arange(0, int(round(ctx.duration * 1000)) + 1, 10) * 1e-3  # every 10th sample [s]
-    from toolkit.runner import build
+    return lyapunov.star_weights(sc, ctx.robot_for(sc))
 
-    b = build(sc, robot)
-    q_d, dq_d, ddq_d = b.reference(t)
-    M_n, _ = nominal_inertia(robot)
-    fr = LuGre() if sc.plant.friction.model.value == "lugre" else None
-    F = theory.reference_target(robot.model, fr, M_n, q_d, dq_d, ddq_d)
-    net = RBFNetwork(sc.controller.rbf)
-    phi = np.array([net.phi(a, v) for a, v in zip(q_d, dq_d, strict=True)])
-    return phi, F, theory.network_fit(phi, F)
+
+BSMC_READINGS = (("printed", ()), ("consistent", ("controller.reading=consistent",)))
+"""The BSMC runs whose V of eq. 24 is evaluated: the paper's scenario under each reading."""
+
+
+def item_bsmc_V(ctx: Context) -> dict:
+    """The full V of eq. 24 (W~, sigma~ against the least-squares W*, sigma*) along BSMC's runs of
+    the paper's scenario, both readings: the law's state rebuilt from each record (toolkit.lyapunov),
+    eqs. 30, 31, 33, 34 counted at its samples."""
+    _, _, fit = _fit(ctx)
+    rows, out, c33, c31, c30, c34 = [], {}, {}, {}, {}, {}
+    late = min(lyapunov.EQ33_LATE, 0.5 * ctx.duration)
+    for reading, changes in BSMC_READINGS:
+        rec = ctx.variant("bsmc", *changes, label=f"bsmc {reading}").rec
+        summ = lyapunov.evaluate(rec, fit).summary(late=late)
+        out[reading] = summ
+        e33, e33l, e31 = summ["eq33"], summ["eq33_late"], summ["eq31"]
+        c33[f"{reading}, 0-{ctx.duration:g} s"] = {"holds": {"k": e33["k"], "n": e33["n"]}}
+        c33[f"{reading}, {late:g}-{ctx.duration:g} s"] = {"holds": {"k": e33l["k"], "n": e33l["n"]}}
+        c31[f"{reading}, 0-{ctx.duration:g} s"] = {"holds": {"k": e31["k"], "n": e31["n"]}}
+        c31[f"{reading}, {late:g}-{ctx.duration:g} s"] = {"holds": summ["eq31_late_counts"]}
+        bad30 = max(summ[k]["n"] - summ[k]["k"] for k in ("eq30_a", "eq30_b", "eq30_c"))
+        c30[reading] = {"samples": {"k": bad30, "n": summ["samples"]}}
+        c34[reading] = {"samples": {"k": summ["eq34"]["n"] - summ["eq34"]["k"], "n": summ["eq34"]["n"]}}
+        rows.append(
+            [reading, summ["samples"], e33["k"], e33["p"], *e33["ci"], e33l["k"], e33l["n"], e33l["p"], *e33l["ci"]]
+            + [summ["eq33_first_failure_s"], summ["eq33_last_failure_s"], summ["eq33_max_excess_1_s3"]]
+            + [e31["k"], e31["p"], summ["eq30_a"]["k"], summ["eq30_b"]["k"], summ["eq30_c"]["k"]]
+            + [summ["eq34"]["k"], summ["eq34"]["n"], summ["eq34_max_V_over_envelope"]]
+            + [summ["C_1_s"], summ["mu_1_s3"], summ["V0_1_s2"], summ["V_max_1_s2"], summ["V_end_1_s2"]]
+            + [*summ["V_parts_end_1_s2"], summ["eps_within_sigma_star"]["p"], summ["u_rebuilt_max_error_N_m"]]
+        )
+    write_csv(
+        ctx.out / "eq33_bsmc.csv",
+        ["reading", "samples", "eq33_holds", "eq33_share", "eq33_ci_lo", "eq33_ci_hi"]
+        + ["eq33_late_holds", "eq33_late_samples", "eq33_late_share", "eq33_late_ci_lo", "eq33_late_ci_hi"]
+        + ["eq33_first_failure_s", "eq33_last_failure_s", "eq33_max_excess_1_s3"]
+        + ["eq31_holds", "eq31_share", "eq30a_holds", "eq30b_holds", "eq30c_holds"]
+        + ["eq34_holds", "eq34_samples", "eq34_max_V_over_envelope"]
+        + ["C_1_s", "mu_1_s3", "V0_1_s2", "V_max_1_s2", "V_end_1_s2"]
+        + ["V_s_end_1_s2", "V_W_end_1_s2", "V_sigma_end_1_s2", "eps_within_sigma_star_share", "u_rebuilt_error_N_m"],
+        rows,
+    )
+    write_json(ctx.out / "theory_bsmc_V.json", clean(out))
+    lines = []
+    for r, v in out.items():
+        lines.append(
+            f"{r}: eq. 33 at {v['eq33']['k']}/{v['samples']} samples ({v['eq33']['k'] / v['samples']:.4f}), "
+            f"{v['eq33_late']['k']}/{v['eq33_late']['n']} from t = {late:g} s; failures between "
+            f"{v['eq33_first_failure_s']} and {v['eq33_last_failure_s']} s, largest excess "
+            f"{v['eq33_max_excess_1_s3']:.4g} 1/s^3; V(0) {v['V0_1_s2']:.4g}, max {v['V_max_1_s2']:.4g}, end "
+            f"{v['V_end_1_s2']:.4g} 1/s^2 (end parts V_s, V_W, V_sigma {fmt(v['V_parts_end_1_s2'], 4)}); "
+            f"|eps| <= sigma* at {v['eps_within_sigma_star']['p']:.4f} of the samples; rebuilt u within "
+            f"{v['u_rebuilt_max_error_N_m']:.2g} N m of the record"
+        )
+    v0 = next(iter(out.values()))
+    return item(
+        "V of eq. 24 along BSMC",
+        "eq. 33: V' <= -C V + mu for V = sum_i V_i (eqs. 23-24, W~ = W* - W^, sigma~ = sigma* - sigma^), C = "
+        "min_i 2 C_i (eq. 32), mu of eq. 31; eq. 31's bound, eq. 30's inequalities and eq. 34's envelope at the "
+        "same samples",
+        {"W_star_norm": v0["W_star_norm"], "sigma_star_rad_s2": v0["sigma_star_rad_s2"], **out},
+        f"C = {v0['C_1_s']:.4g} 1/s, mu = {v0['mu_1_s3']:.4g} 1/s^3 (k_i of mu = the reaching gain k, rho = rho_ss); "
+        + "; ".join(lines),
+        claims=[
+            ("eq33-bsmc", {"cases": c33}),
+            ("eq31-bsmc", {"cases": c31}),
+            ("eq30-bsmc", {"cases": c30}),
+            ("eq34-bsmc", {"cases": c34}),
+        ],
+        table="eq33_bsmc.csv",
+    )
 
 
 def item_network_fit(ctx: Context) -> dict:
@@ -175,7 +235,13 @@ def item_network_fit(ctx: Context) -> dict:
 
 def variants(ctx: Context) -> list:
     """The runs this module's items make: (law, changes)."""
-    return [("known_model", KNOWN_CHANGES), ("logblf", LOGBLF_CHANGES), ("bsmc", ()), ("bsmc", ("plant.gravity=0",))]
+    return [
+        ("known_model", KNOWN_CHANGES),
+        ("logblf", LOGBLF_CHANGES),
+        ("bsmc", ()),
+        ("bsmc", ("plant.gravity=0",)),
+        *(("bsmc", ch) for _, ch in BSMC_READINGS),
+    ]
 
 
-ITEMS = (item_known_model_V, item_logblf_V, item_eq32, item_network_fit)
+ITEMS = (item_known_model_V, item_logblf_V, item_bsmc_V, item_eq32, item_network_fit)

@@ -227,3 +227,30 @@ def test_rebuild_refuses_a_law_without_estimates():
     assert LAWS["pd"].unpack is None
     with pytest.raises(ValueError, match="no estimates"):
         lyapunov.rebuild(rec)
+
+
+def test_audit_item_writes_eq33_table(tmp_path):
+    """The audit item (0.3 s runs): one row per reading in eq33_bsmc.csv, counts consistent with the
+    JSON, every verdict computed by the registry's claims from the numbers it stores."""
+    import csv
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analyses"))
+    import audit_theory
+    from audit_common import Context
+
+    from toolkit.claims_registry import decide_key
+
+    it = audit_theory.item_bsmc_V(Context(tmp_path, tmp_path, 0.3, quiet=True))
+    with open(tmp_path / "eq33_bsmc.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["reading"] for r in rows] == ["printed", "consistent"]
+    for r in rows:
+        v = it["measured"][r["reading"]]
+        assert int(r["eq33_holds"]) == v["eq33"]["k"] and int(r["samples"]) == v["samples"] == 298
+        assert float(r["eq33_ci_lo"]) <= float(r["eq33_share"]) <= float(r["eq33_ci_hi"])
+        assert float(r["u_rebuilt_error_N_m"]) <= 1e-12
+    assert [c["key"] for c in it["claims"]] == ["eq33-bsmc", "eq31-bsmc", "eq30-bsmc", "eq34-bsmc"]
+    for c, f in zip(it["claims"], it["findings"], strict=True):
+        assert decide_key(c["key"], c["numbers"]).verdict == f["verdict"]

@@ -7,13 +7,14 @@ from ._claims_common import (
     PAPER_RUN,
     RATIO_TOL,
     RESIDUAL_TOL,
+    SAMPLE_SHARE,
     SKEW_TOL,
     WIN,
     _cases,
     _claim,
     _xi1,
 )
-from .claims import Across, AllOf, Bound, Every, Flag, Less
+from .claims import Across, AllOf, Bound, Every, Flag, Less, Probability
 
 # ---- the audit (audit/audit.json): each item's claims ----
 
@@ -289,6 +290,69 @@ _claim(
         )
     ),
     {"frac": [0.0, 0.0], "ratio": [0.9, 0.9]},
+)
+_BSMC_V = (
+    "BSMC (eqs. 27-29) on the paper's scenario, 1 kHz, 10 s; V of eq. 24 with the least-squares W* along the "
+    "reference and sigma* = its largest residual (toolkit.lyapunov); C, mu of eqs. 31-33 as the toolkit reads them"
+)
+_SHARE = f"choice: {SAMPLE_SHARE:.0%} of the samples"
+_claim(
+    "eq33-bsmc",
+    "V' <= -C V + mu (eq. 33) holds along BSMC's runs",
+    "eq. 33",
+    "at the interior samples of the run (V' by central differences)",
+    _BSMC_V,
+    "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
+    Across(
+        "cases",
+        "reading and window",
+        Probability("holds", ">=", SAMPLE_SHARE, "share of samples with V' <= -C V + mu", _SHARE),
+    ),
+    {
+        "cases": {
+            "printed, 0-10 s": {"holds": {"k": 9610, "n": 9998}},
+            "printed, 2-10 s": {"holds": {"k": 7999, "n": 7999}},
+        }
+    },
+)
+_claim(
+    "eq31-bsmc",
+    "V' <= -sum c s²/(1 - ξ²) - sum η'_f W̃ᵀW̃/2 - sum η'_σ σ̃²/2 + mu (eq. 31) holds along BSMC's runs",
+    "eq. 31",
+    "at the interior samples of the run (V' by central differences)",
+    _BSMC_V,
+    "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
+    Across(
+        "cases",
+        "reading and window",
+        Probability("holds", ">=", SAMPLE_SHARE, "share of samples with V' below eq. 31's bound", _SHARE),
+    ),
+    {
+        "cases": {
+            "printed, 0-10 s": {"holds": {"k": 9470, "n": 9998}},
+            "printed, 2-10 s": {"holds": {"k": 7999, "n": 7999}},
+        }
+    },
+)
+_claim(
+    "eq30-bsmc",
+    "The three inequalities of eq. 30 hold along BSMC's runs",
+    "eq. 30",
+    "at every interior sample and joint",
+    _BSMC_V + "; eq. 30's first inequality in the toolkit's reading",
+    "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
+    Across("cases", "reading", Every("samples", "samples", "every interior sample of the run")),
+    _cases(printed={"samples": {"k": 0, "n": 9998}}, consistent={"samples": {"k": 0, "n": 9998}}),
+)
+_claim(
+    "eq34-bsmc",
+    "V(t) <= (V(0) - mu/C) exp(-C t) + mu/C (eq. 34) holds along BSMC's runs",
+    "eq. 34",
+    "at every sample of the run",
+    _BSMC_V,
+    "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
+    Across("cases", "reading", Every("samples", "samples", "every sample of the run")),
+    _cases(printed={"samples": {"k": 460, "n": 10000}}, consistent={"samples": {"k": 564, "n": 10000}}),
 )
 _claim(
     "v25-logblf",
