@@ -103,6 +103,32 @@ def test_known_model_law_gives_eq21_at_every_sample(scorbot):
     assert_allclose(ds, target, rtol=0, atol=1e-8 * np.abs(target).max(), err_msg="eq. 21 at the samples")
 
 
+def test_ftsmc_model_law_gives_the_scaled_reaching_law_eq38(scorbot):
+    """Eq. 38 with the exact model (frictionless plant, 1 s): right after each sample the simulated
+    FTSMC surface of eq. 36, S = e + beta sig(e')^gamma, has S' = e' + beta gamma |e'|^(gamma-1) e''
+    (e'' from the plant's actual acceleration, Pinocchio's ABA with the recorded torque) equal to the
+    reaching law of eq. 37 scaled by beta gamma |e'|^(gamma-1), -beta gamma |e'|^(gamma-1)
+    (K1 S + K2 sig(S)^zeta), to 1e-8 of its scale; the law's gains are FTSMC's."""
+    from toolkit.controllers.ftsmc import sig
+
+    rec = run(paper_scenario("ftsmc_model").with_changes(["plant.friction.model=none", "duration=1"]))
+    assert rec.complete, rec.meta["stop_reason"]
+    p = PAPER_FTSMC
+    beta, gamma, K1, K2, zeta = (
+        np.array([float(x) for x in getattr(p, k)]) for k in ("beta", "gamma", "K1", "K2", "zeta")
+    )
+    assert rec.meta["controller"]["parameters"]["K1"]["value"] == K1.tolist()
+    m, d = scorbot.model, scorbot.model.createData()
+    ddq = np.array([pin.aba(m, d, rec.q[k], rec.dq[k], rec.u[k]) for k in range(rec.steps)])
+    e, de, dde = rec.q[:-1] - rec.q_des[:-1], rec.dq[:-1] - rec.dq_des[:-1], ddq - rec.ddq_des[:-1]
+    S = e + beta * sig(de, gamma)
+    assert_allclose(S, rec.signals["s"], rtol=1e-12, atol=1e-15, err_msg="eq. 36 recorded")
+    dS = de + beta * gamma * np.abs(de) ** (gamma - 1) * dde
+    target = -beta * gamma * np.abs(de) ** (gamma - 1) * (K1 * S + K2 * sig(S, zeta))
+    assert_allclose(dS, target, rtol=0, atol=1e-8 * np.abs(target).max(), err_msg="eq. 38 realises eq. 37 (scaled)")
+    assert np.abs(target).max() > 1e-3, "the check is not on zeros"
+
+
 def test_known_model_s_follows_eq21_between_samples(scorbot):
     """With u held over each sample T, s(t_k) follows the held-input discretisation of eq. 21,
     s_k+1 = s_k + T (-k s_k - g sgn(s_k)), up to a one-step residual of second order: within a
