@@ -118,49 +118,70 @@ BSMC_READINGS = (("printed", ()), ("consistent", ("controller.reading=consistent
 """The BSMC runs whose V of eq. 24 is evaluated: the paper's scenario under each reading."""
 
 
+SIGMA_STARS = ("fit", "run")
+"""The two readings of sigma* (|eps| <= sigma*, eq. 22): "fit", the largest residual of the least-squares
+W* along the reference (the toolkit's reading); "run", the largest |eps| = |F_Lambda - W*^T Phi| along the
+run itself (eq. 22's premise then met on that run by construction; alternative)."""
+
+
 def item_bsmc_V(ctx: Context) -> dict:
     """The full V of eq. 24 (W~, sigma~ against the least-squares W*, sigma*) along BSMC's runs of
     the paper's scenario, both readings: the law's state rebuilt from each record (toolkit.lyapunov),
-    eqs. 30, 31, 33, 34 counted at its samples."""
+    eqs. 30, 31, 33, 34 counted at its samples, under both readings of sigma* (:data:`SIGMA_STARS`)."""
+    import dataclasses
+
     _, _, fit = _fit(ctx)
     rows, out, c33, c31, c30, c34 = [], {}, {}, {}, {}, {}
     late = min(lyapunov.EQ33_LATE, 0.5 * ctx.duration)
+    whole, tail = f"0-{ctx.duration:g} s", f"{late:g}-{ctx.duration:g} s"
     for reading, changes in BSMC_READINGS:
         rec = ctx.variant("bsmc", *changes, label=f"bsmc {reading}").rec
-        summ = lyapunov.evaluate(rec, fit).summary(late=late)
-        out[reading] = summ
-        e33, e33l, e31 = summ["eq33"], summ["eq33_late"], summ["eq31"]
-        c33[f"{reading}, 0-{ctx.duration:g} s"] = {"holds": {"k": e33["k"], "n": e33["n"]}}
-        c33[f"{reading}, {late:g}-{ctx.duration:g} s"] = {"holds": {"k": e33l["k"], "n": e33l["n"]}}
-        c31[f"{reading}, 0-{ctx.duration:g} s"] = {"holds": {"k": e31["k"], "n": e31["n"]}}
-        c31[f"{reading}, {late:g}-{ctx.duration:g} s"] = {"holds": summ["eq31_late_counts"]}
-        bad30 = max(summ[k]["n"] - summ[k]["k"] for k in ("eq30_a", "eq30_b", "eq30_c"))
-        c30[reading] = {"samples": {"k": bad30, "n": summ["samples"]}}
-        c34[reading] = {"samples": {"k": summ["eq34"]["n"] - summ["eq34"]["k"], "n": summ["eq34"]["n"]}}
-        rows.append(
-            [reading, summ["samples"], e33["k"], e33["p"], *e33["ci"], e33l["k"], e33l["n"], e33l["p"], *e33l["ci"]]
-            + [summ["eq33_first_failure_s"], summ["eq33_last_failure_s"], summ["eq33_max_excess_1_s3"]]
-            + [e31["k"], e31["p"], summ["eq30_a"]["k"], summ["eq30_b"]["k"], summ["eq30_c"]["k"]]
-            + [summ["eq34"]["k"], summ["eq34"]["n"], summ["eq34_max_V_over_envelope"]]
-            + [summ["C_1_s"], summ["mu_1_s3"], summ["V0_1_s2"], summ["V_max_1_s2"], summ["V_end_1_s2"]]
-            + [*summ["V_parts_end_1_s2"], summ["eps_within_sigma_star"]["p"], summ["u_rebuilt_max_error_N_m"]]
-        )
+        rb = lyapunov.rebuild(rec)
+        ev = lyapunov.evaluate(rec, fit, rb)
+        evs = {
+            "fit": ev,
+            "run": lyapunov.evaluate(rec, dataclasses.replace(fit, eps_max=np.abs(ev.eps).max(axis=0)), rb),
+        }
+        for src in SIGMA_STARS:
+            summ = evs[src].summary(late=late)
+            name = f"{reading}, sigma* of the {src}"
+            out[name] = summ
+            e33, e33l, e31 = summ["eq33"], summ["eq33_late"], summ["eq31"]
+            c33[f"{name}, {whole}"] = {"holds": {"k": e33["k"], "n": e33["n"]}}
+            c31[f"{name}, {whole}"] = {"holds": {"k": e31["k"], "n": e31["n"]}}
+            if src == "fit":
+                c33[f"{name}, {tail}"] = {"holds": {"k": e33l["k"], "n": e33l["n"]}}
+                c31[f"{name}, {tail}"] = {"holds": summ["eq31_late_counts"]}
+            bad30 = max(summ[k]["n"] - summ[k]["k"] for k in ("eq30_a", "eq30_b", "eq30_c"))
+            c30[name] = {"samples": {"k": bad30, "n": summ["samples"]}}
+            c34[name] = {"samples": {"k": summ["eq34"]["n"] - summ["eq34"]["k"], "n": summ["eq34"]["n"]}}
+            rows.append(
+                [reading, src, summ["samples"], e33["k"], e33["p"], *e33["ci"]]
+                + [e33l["k"], e33l["n"], e33l["p"], *e33l["ci"]]
+                + [summ["eq33_first_failure_s"], summ["eq33_last_failure_s"], summ["eq33_max_excess_1_s3"]]
+                + [e31["k"], e31["p"], summ["eq30_a"]["k"], summ["eq30_b"]["k"], summ["eq30_c"]["k"]]
+                + [summ["eq34"]["k"], summ["eq34"]["n"], summ["eq34_max_V_over_envelope"]]
+                + [*summ["sigma_star_rad_s2"], summ["C_1_s"], summ["mu_1_s3"]]
+                + [summ["V0_1_s2"], summ["V_max_1_s2"], summ["V_end_1_s2"], *summ["V_parts_end_1_s2"]]
+                + [summ["eps_within_sigma_star"]["p"], summ["u_rebuilt_max_error_N_m"]]
+            )
     write_csv(
         ctx.out / "eq33_bsmc.csv",
-        ["reading", "samples", "eq33_holds", "eq33_share", "eq33_ci_lo", "eq33_ci_hi"]
+        ["reading", "sigma_star_from", "samples", "eq33_holds", "eq33_share", "eq33_ci_lo", "eq33_ci_hi"]
         + ["eq33_late_holds", "eq33_late_samples", "eq33_late_share", "eq33_late_ci_lo", "eq33_late_ci_hi"]
         + ["eq33_first_failure_s", "eq33_last_failure_s", "eq33_max_excess_1_s3"]
         + ["eq31_holds", "eq31_share", "eq30a_holds", "eq30b_holds", "eq30c_holds"]
         + ["eq34_holds", "eq34_samples", "eq34_max_V_over_envelope"]
-        + ["C_1_s", "mu_1_s3", "V0_1_s2", "V_max_1_s2", "V_end_1_s2"]
-        + ["V_s_end_1_s2", "V_W_end_1_s2", "V_sigma_end_1_s2", "eps_within_sigma_star_share", "u_rebuilt_error_N_m"],
+        + ["sigma_star_1_rad_s2", "sigma_star_2_rad_s2", "C_1_s", "mu_1_s3"]
+        + ["V0_1_s2", "V_max_1_s2", "V_end_1_s2", "V_s_end_1_s2", "V_W_end_1_s2", "V_sigma_end_1_s2"]
+        + ["eps_within_sigma_star_share", "u_rebuilt_error_N_m"],
         rows,
     )
     write_json(ctx.out / "theory_bsmc_V.json", clean(out))
     lines = []
     for r, v in out.items():
         lines.append(
-            f"{r}: eq. 33 at {v['eq33']['k']}/{v['samples']} samples ({v['eq33']['k'] / v['samples']:.4f}), "
+            f"{r}: mu {v['mu_1_s3']:.4g} 1/s^3, eq. 33 at {v['eq33']['k']}/{v['samples']} samples, "
             f"{v['eq33_late']['k']}/{v['eq33_late']['n']} from t = {late:g} s; failures between "
             f"{v['eq33_first_failure_s']} and {v['eq33_last_failure_s']} s, largest excess "
             f"{v['eq33_max_excess_1_s3']:.4g} 1/s^3; V(0) {v['V0_1_s2']:.4g}, max {v['V_max_1_s2']:.4g}, end "
@@ -174,9 +195,8 @@ def item_bsmc_V(ctx: Context) -> dict:
         "eq. 33: V' <= -C V + mu for V = sum_i V_i (eqs. 23-24, W~ = W* - W^, sigma~ = sigma* - sigma^), C = "
         "min_i 2 C_i (eq. 32), mu of eq. 31; eq. 31's bound, eq. 30's inequalities and eq. 34's envelope at the "
         "same samples",
-        {"W_star_norm": v0["W_star_norm"], "sigma_star_rad_s2": v0["sigma_star_rad_s2"], **out},
-        f"C = {v0['C_1_s']:.4g} 1/s, mu = {v0['mu_1_s3']:.4g} 1/s^3 (k_i of mu = the reaching gain k, rho = rho_ss); "
-        + "; ".join(lines),
+        {"W_star_norm": v0["W_star_norm"], **out},
+        f"C = {v0['C_1_s']:.4g} 1/s (k_i of mu = the reaching gain k, rho = rho_ss); " + "; ".join(lines),
         claims=[
             ("eq33-bsmc", {"cases": c33}),
             ("eq31-bsmc", {"cases": c31}),

@@ -230,8 +230,9 @@ def test_rebuild_refuses_a_law_without_estimates():
 
 
 def test_audit_item_writes_eq33_table(tmp_path):
-    """The audit item (0.3 s runs): one row per reading in eq33_bsmc.csv, counts consistent with the
-    JSON, every verdict computed by the registry's claims from the numbers it stores."""
+    """The audit item (0.3 s runs): one row per reading and sigma* reading in eq33_bsmc.csv, counts
+    consistent with the JSON, sigma* of the run the largest |eps| along it (so that every sample meets
+    eq. 22's premise), every verdict computed by the registry's claims from the numbers it stores."""
     import csv
     import sys
     from pathlib import Path
@@ -245,12 +246,19 @@ def test_audit_item_writes_eq33_table(tmp_path):
     it = audit_theory.item_bsmc_V(Context(tmp_path, tmp_path, 0.3, quiet=True))
     with open(tmp_path / "eq33_bsmc.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert [r["reading"] for r in rows] == ["printed", "consistent"]
+    assert [(r["reading"], r["sigma_star_from"]) for r in rows] == [
+        ("printed", "fit"),
+        ("printed", "run"),
+        ("consistent", "fit"),
+        ("consistent", "run"),
+    ]
     for r in rows:
-        v = it["measured"][r["reading"]]
+        v = it["measured"][f"{r['reading']}, sigma* of the {r['sigma_star_from']}"]
         assert int(r["eq33_holds"]) == v["eq33"]["k"] and int(r["samples"]) == v["samples"] == 298
         assert float(r["eq33_ci_lo"]) <= float(r["eq33_share"]) <= float(r["eq33_ci_hi"])
         assert float(r["u_rebuilt_error_N_m"]) <= 1e-12
+        if r["sigma_star_from"] == "run":
+            assert float(r["eps_within_sigma_star_share"]) == 1.0
     assert [c["key"] for c in it["claims"]] == ["eq33-bsmc", "eq31-bsmc", "eq30-bsmc", "eq34-bsmc"]
     for c, f in zip(it["claims"], it["findings"], strict=True):
         assert decide_key(c["key"], c["numbers"]).verdict == f["verdict"]

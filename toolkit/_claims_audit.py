@@ -293,7 +293,8 @@ _claim(
 )
 _BSMC_V = (
     "BSMC (eqs. 27-29) on the paper's scenario, 1 kHz, 10 s; V of eq. 24 with the least-squares W* along the "
-    "reference and sigma* = its largest residual (toolkit.lyapunov); C, mu of eqs. 31-33 as the toolkit reads them"
+    "reference; sigma* the fit's largest residual (the toolkit's reading) or the largest |eps| along the run "
+    "(alternative); C, mu of eqs. 31-33 as the toolkit reads them (toolkit.lyapunov)"
 )
 _SHARE = f"choice: {SAMPLE_SHARE:.0%} of the samples"
 _claim(
@@ -305,13 +306,13 @@ _claim(
     "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
     Across(
         "cases",
-        "reading and window",
+        "reading, sigma* and window",
         Probability("holds", ">=", SAMPLE_SHARE, "share of samples with V' <= -C V + mu", _SHARE),
     ),
     {
         "cases": {
-            "printed, 0-10 s": {"holds": {"k": 9610, "n": 9998}},
-            "printed, 2-10 s": {"holds": {"k": 7999, "n": 7999}},
+            "printed, sigma* of the fit, 0-10 s": {"holds": {"k": 9610, "n": 9998}},
+            "printed, sigma* of the fit, 2-10 s": {"holds": {"k": 7999, "n": 7999}},
         }
     },
 )
@@ -324,13 +325,13 @@ _claim(
     "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
     Across(
         "cases",
-        "reading and window",
+        "reading, sigma* and window",
         Probability("holds", ">=", SAMPLE_SHARE, "share of samples with V' below eq. 31's bound", _SHARE),
     ),
     {
         "cases": {
-            "printed, 0-10 s": {"holds": {"k": 9470, "n": 9998}},
-            "printed, 2-10 s": {"holds": {"k": 7999, "n": 7999}},
+            "printed, sigma* of the fit, 0-10 s": {"holds": {"k": 9470, "n": 9998}},
+            "printed, sigma* of the fit, 2-10 s": {"holds": {"k": 7999, "n": 7999}},
         }
     },
 )
@@ -341,8 +342,8 @@ _claim(
     "at every interior sample and joint",
     _BSMC_V + "; eq. 30's first inequality in the toolkit's reading",
     "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
-    Across("cases", "reading", Every("samples", "samples", "every interior sample of the run")),
-    _cases(printed={"samples": {"k": 0, "n": 9998}}, consistent={"samples": {"k": 0, "n": 9998}}),
+    Across("cases", "reading and sigma*", Every("samples", "samples", "every interior sample of the run")),
+    {"cases": {"printed, sigma* of the fit": {"samples": {"k": 0, "n": 9998}}}},
 )
 _claim(
     "eq34-bsmc",
@@ -351,8 +352,13 @@ _claim(
     "at every sample of the run",
     _BSMC_V,
     "audit/eq33_bsmc.csv (audit item 'V of eq. 24 along BSMC')",
-    Across("cases", "reading", Every("samples", "samples", "every sample of the run")),
-    _cases(printed={"samples": {"k": 460, "n": 10000}}, consistent={"samples": {"k": 564, "n": 10000}}),
+    Across("cases", "reading and sigma*", Every("samples", "samples", "every sample of the run")),
+    {
+        "cases": {
+            "printed, sigma* of the fit": {"samples": {"k": 460, "n": 10000}},
+            "printed, sigma* of the run": {"samples": {"k": 0, "n": 10000}},
+        }
+    },
 )
 _claim(
     "v25-logblf",
