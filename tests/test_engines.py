@@ -30,6 +30,7 @@ CASES = [
     ("bsmc", "printed"),
     ("bsmc", "consistent"),
     ("known_model", None),
+    ("ftsmc_model", None),
     ("logblf", "rbf"),
     ("logblf", "exact"),
 ]
