@@ -119,7 +119,7 @@ def rebuild(rec: RunRecord) -> Rebuilt:
 def star_weights(sc, robot, stride: int = 10):
     """(Phi (K', n, units), F (K', n) [rad/s^2], :class:`~toolkit.theory.NetworkFit`): the
     least-squares W* for F_Lambda along the scenario's reference (e = 0, eqs. 13-15;
-    :func:`toolkit.theory.reference_target`), on every ``stride``-th sample of its 1 kHz grid."""
+    :func:`toolkit.theory.reference_target`), on every ``stride``-th sample of the run's sample grid."""
     from .controllers._adaptive import nominal_inertia
     from .friction import LuGre
     from .runner import build
@@ -173,7 +173,8 @@ class Eq33Run:
         with its Wilson 95 % interval, over the run and over t >= ``late`` [s]; eq. 31's (the second
         line, the one eq. 33 follows from), eq. 30's and eq. 34's counts; where eq. 33 fails (first and
         last time [s], largest excess [1/s^3]); V's parts; the share of samples with |eps| <= sigma*
-        (eq. 22's premise)."""
+        (eq. 22's premise). Round-off allowances: an eq. 30 slack counts as >= 0 down to -1e-12 of its
+        largest magnitude, eq. 34's envelope is met within 1e-12 of it (relative); eq. 33 has none."""
         ti = self.t[1:-1]
         lw = ti >= late
         fails = ~self.holds33
