@@ -186,7 +186,9 @@ def item_bsmc_V(ctx: Context) -> dict:
             f"{v['eq33_first_failure_s']} and {v['eq33_last_failure_s']} s, largest excess "
             f"{v['eq33_max_excess_1_s3']:.4g} 1/s^3; V(0) {v['V0_1_s2']:.4g}, max {v['V_max_1_s2']:.4g}, end "
             f"{v['V_end_1_s2']:.4g} 1/s^2 (end parts V_s, V_W, V_sigma {fmt(v['V_parts_end_1_s2'], 4)}); "
-            f"|eps| <= sigma* at {v['eps_within_sigma_star']['p']:.4f} of the samples; rebuilt u within "
+            f"|eps| <= sigma* at {v['eps_within_sigma_star']['p']:.4f} of the samples and at "
+            f"{v['eps_within_sigma_star_where_eq33_fails']['k']}/{v['eps_within_sigma_star_where_eq33_fails']['n']} "
+            "of those where eq. 33 fails; rebuilt u within "
             f"{v['u_rebuilt_max_error_N_m']:.2g} N m of the record"
         )
     v0 = next(iter(out.values()))

@@ -220,6 +220,7 @@ def test_full_V_along_bsmc_by_hand(bsmc_run, scorbot):
     summ = ev.summary(late=1.0)
     assert summ["eq33"]["n"] == rec.steps - 2 and 0 <= summ["eq33"]["k"] <= summ["eq33"]["n"]
     assert summ["eq30_a"]["k"] == summ["samples"], "eq. 30 (a) is an identity"
+    assert summ["eps_within_sigma_star_where_eq33_fails"]["n"] == summ["eq33"]["n"] - summ["eq33"]["k"]
 
 
 def test_rebuild_refuses_a_law_without_estimates():

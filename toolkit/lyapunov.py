@@ -173,8 +173,9 @@ class Eq33Run:
         with its Wilson 95 % interval, over the run and over t >= ``late`` [s]; eq. 31's (the second
         line, the one eq. 33 follows from), eq. 30's and eq. 34's counts; where eq. 33 fails (first and
         last time [s], largest excess [1/s^3]); V's parts; the share of samples with |eps| <= sigma*
-        (eq. 22's premise). Round-off allowances: an eq. 30 slack counts as >= 0 down to -1e-12 of its
-        largest magnitude, eq. 34's envelope is met within 1e-12 of it (relative); eq. 33 has none."""
+        (eq. 22's premise), over the run and at the samples where eq. 33 fails. Round-off allowances:
+        an eq. 30 slack counts as >= 0 down to -1e-12 of its largest magnitude, eq. 34's envelope is
+        met within 1e-12 of it (relative); eq. 33 has none."""
         ti = self.t[1:-1]
         lw = ti >= late
         fails = ~self.holds33
@@ -216,6 +217,7 @@ class Eq33Run:
             "V_parts_0_1_s2": [float(x.sum()) for x in (self.V_s[0], self.V_W[0], self.V_sigma[0])],
             "V_parts_end_1_s2": [float(x.sum()) for x in (self.V_s[-1], self.V_W[-1], self.V_sigma[-1])],
             "eps_within_sigma_star": frac(prem),
+            "eps_within_sigma_star_where_eq33_fails": frac(prem[fails]),
             "eps_max_along_run_rad_s2": np.abs(self.eps).max(axis=0).tolist(),
         }
 
