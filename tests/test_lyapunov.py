@@ -263,3 +263,36 @@ def test_audit_item_writes_eq33_table(tmp_path):
     assert [c["key"] for c in it["claims"]] == ["eq33-bsmc", "eq31-bsmc", "eq30-bsmc", "eq34-bsmc"]
     for c, f in zip(it["claims"], it["findings"], strict=True):
         assert decide_key(c["key"], c["numbers"]).verdict == f["verdict"]
+
+
+def test_eq22_residual_along_a_run_converges_to_the_plants(scorbot):
+    """eps = F_Lambda - W*^T Phi along a BSMC run (evaluate: F_Lambda from eq. 19 with s' by central
+    differences) against F_Lambda from the plant's own acceleration (eq. 5 with Lambda of eq. 18,
+    q'' from Pinocchio's ABA with the recorded torque; frictionless plant, 1 s): the gap is first
+    order in the period (the held torque jumps at the samples): at 0.1 ms it is within 3 % of eps's
+    scale, and it shrinks 5-20 times from 1 ms to 0.1 ms (measured 10x)."""
+    m, d = scorbot.model, scorbot.model.createData()
+
+    def gap(T):
+        sc = paper_scenario("bsmc").with_changes(["plant.friction.model=none", "duration=1", f"period={T}"])
+        rec = run(sc)
+        assert rec.complete, rec.meta["stop_reason"]
+        _, _, fit = lyapunov.star_weights(sc, scorbot)
+        ev = lyapunov.evaluate(rec, fit)
+        K, I = rec.steps, slice(1, rec.steps - 1)
+        ddq = np.array([pin.aba(m, d, rec.q[k], rec.dq[k], rec.u[k]) for k in range(1, K - 1)])
+        M_n = np.array(rec.meta["controller"]["parameters"]["M_n"]["value"])
+        rho, drho, ddrho = PAPER_FUNNEL(rec.t[I])
+        e, de = (rec.q - rec.q_des)[I], (rec.dq - rec.dq_des)[I]
+        xi = e / rho
+        dxi = (de - xi * drho) / rho
+        lam = -(dxi * drho + xi * ddrho) - (de * drho - xi * drho * drho) / rho
+        net = lyapunov.RBFNetwork(sc.controller.rbf)
+        phi = np.array([net.phi(a, b) for a, b in zip(rec.q[I], rec.dq[I], strict=True)])
+        ref = ddq - rec.u[I] / M_n + lam - np.einsum("kiu,iu->ki", phi, fit.W)
+        return np.abs(ev.eps - ref).max(axis=0), np.abs(ref).max(axis=0)
+
+    g3, _ = gap(1e-3)
+    g4, scale = gap(1e-4)
+    assert np.all(g4 <= 0.03 * scale), f"gap {g4} rad/s^2 at 0.1 ms, scale {scale}"
+    assert np.all((5 <= g3 / g4) & (g3 / g4 <= 20)), f"first order in T: {g3} -> {g4}"
