@@ -118,6 +118,11 @@ BSMC_READINGS = (("printed", ()), ("consistent", ("controller.reading=consistent
 """The BSMC runs whose V of eq. 24 is evaluated: the paper's scenario under each reading."""
 
 
+FINE_PERIOD, FINE_SPAN = 1e-4, 1.0
+"""s: the period and length of the printed reading's run sampled 10 times faster, whose eq. 33 count over
+[0, 1 s] (the transient, where the 1 kHz run's failures lie) is set beside the 1 kHz run's over the same
+stretch: whether the failures are an effect of the 1 kHz sampling and hold (choice)."""
+
 SIGMA_STARS = ("fit", "run")
 """The two readings of sigma* (|eps| <= sigma*, eq. 22): "fit", the largest residual of the least-squares
 W* along the reference (the toolkit's reading); "run", the largest |eps| = |F_Lambda - W*^T Phi| along the
@@ -156,7 +161,8 @@ def item_bsmc_V(ctx: Context) -> dict:
             c30[name] = {"samples": {"k": bad30, "n": summ["samples"]}}
             c34[name] = {"samples": {"k": summ["eq34"]["n"] - summ["eq34"]["k"], "n": summ["eq34"]["n"]}}
             rows.append(
-                [reading, src, summ["samples"], e33["k"], e33["p"], *e33["ci"]]
+                [reading, src, float(rec.meta["scenario"]["period"]["value"]), ctx.duration, summ["samples"]]
+                + [e33["k"], e33["p"], *e33["ci"]]
                 + [e33l["k"], e33l["n"], e33l["p"], *e33l["ci"]]
                 + [summ["eq33_first_failure_s"], summ["eq33_last_failure_s"], summ["eq33_max_excess_1_s3"]]
                 + [e31["k"], e31["p"], summ["eq30_a"]["k"], summ["eq30_b"]["k"], summ["eq30_c"]["k"]]
@@ -165,9 +171,39 @@ def item_bsmc_V(ctx: Context) -> dict:
                 + [summ["V0_1_s2"], summ["V_max_1_s2"], summ["V_end_1_s2"], *summ["V_parts_end_1_s2"]]
                 + [summ["eps_within_sigma_star"]["p"], summ["u_rebuilt_max_error_N_m"]]
             )
+    span = min(FINE_SPAN, ctx.duration)
+    fine = ("bsmc", f"period={FINE_PERIOD:g}", f"duration={span:g}")
+    rec_f = ctx.variant(*fine, label="bsmc printed at 10 kHz").rec
+    coarse = lyapunov.evaluate(ctx.variant("bsmc").rec, fit).until(span)
+    for T, ev in ((1e-3, coarse), (FINE_PERIOD, lyapunov.evaluate(rec_f, fit))):
+        summ = ev.summary(late=0.5 * span)
+        e33 = summ["eq33"]
+        name = f"printed, sigma* of the fit, 0-{span:g} s at {1e-3 / T:g} kHz"
+        out[name] = summ
+        c33[name] = {"holds": {"k": e33["k"], "n": e33["n"]}}
+        rows.append(
+            ["printed", "fit", T, span, summ["samples"], e33["k"], e33["p"], *e33["ci"]]
+            + [None] * 5
+            + [summ["eq33_first_failure_s"], summ["eq33_last_failure_s"], summ["eq33_max_excess_1_s3"]]
+            + [summ["eq31"]["k"], summ["eq31"]["p"], summ["eq30_a"]["k"], summ["eq30_b"]["k"], summ["eq30_c"]["k"]]
+            + [summ["eq34"]["k"], summ["eq34"]["n"], summ["eq34_max_V_over_envelope"]]
+            + [*summ["sigma_star_rad_s2"], summ["C_1_s"], summ["mu_1_s3"]]
+            + [summ["V0_1_s2"], summ["V_max_1_s2"], summ["V_end_1_s2"], *summ["V_parts_end_1_s2"]]
+            + [summ["eps_within_sigma_star"]["p"], summ["u_rebuilt_max_error_N_m"]]
+        )
     write_csv(
         ctx.out / "eq33_bsmc.csv",
-        ["reading", "sigma_star_from", "samples", "eq33_holds", "eq33_share", "eq33_ci_lo", "eq33_ci_hi"]
+        [
+            "reading",
+            "sigma_star_from",
+            "period_s",
+            "window_end_s",
+            "samples",
+            "eq33_holds",
+            "eq33_share",
+            "eq33_ci_lo",
+            "eq33_ci_hi",
+        ]
         + ["eq33_late_holds", "eq33_late_samples", "eq33_late_share", "eq33_late_ci_lo", "eq33_late_ci_hi"]
         + ["eq33_first_failure_s", "eq33_last_failure_s", "eq33_max_excess_1_s3"]
         + ["eq31_holds", "eq31_share", "eq30a_holds", "eq30b_holds", "eq30c_holds"]
@@ -263,6 +299,7 @@ def variants(ctx: Context) -> list:
         ("bsmc", ()),
         ("bsmc", ("plant.gravity=0",)),
         *(("bsmc", ch) for _, ch in BSMC_READINGS),
+        ("bsmc", (f"period={FINE_PERIOD:g}", f"duration={min(FINE_SPAN, ctx.duration):g}")),
     ]
 
 

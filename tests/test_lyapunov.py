@@ -221,6 +221,8 @@ def test_full_V_along_bsmc_by_hand(bsmc_run, scorbot):
     assert summ["eq33"]["n"] == rec.steps - 2 and 0 <= summ["eq33"]["k"] <= summ["eq33"]["n"]
     assert summ["eq30_a"]["k"] == summ["samples"], "eq. 30 (a) is an identity"
     assert summ["eps_within_sigma_star_where_eq33_fails"]["n"] == summ["eq33"]["n"] - summ["eq33"]["k"]
+    head = ev.until(1.0).summary(late=0.5)
+    assert head["samples"] == 999 and head["eq33"]["k"] == int(ev.holds33[:999].sum()), "samples 1..999 of t <= 1 s"
 
 
 def test_rebuild_refuses_a_law_without_estimates():
@@ -247,15 +249,18 @@ def test_audit_item_writes_eq33_table(tmp_path):
     it = audit_theory.item_bsmc_V(Context(tmp_path, tmp_path, 0.3, quiet=True))
     with open(tmp_path / "eq33_bsmc.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert [(r["reading"], r["sigma_star_from"]) for r in rows] == [
-        ("printed", "fit"),
-        ("printed", "run"),
-        ("consistent", "fit"),
-        ("consistent", "run"),
+    assert [(r["reading"], r["sigma_star_from"], float(r["period_s"])) for r in rows] == [
+        ("printed", "fit", 1e-3),
+        ("printed", "run", 1e-3),
+        ("consistent", "fit", 1e-3),
+        ("consistent", "run", 1e-3),
+        ("printed", "fit", 1e-3),
+        ("printed", "fit", 1e-4),
     ]
-    for r in rows:
+    assert [int(r["samples"]) for r in rows] == [298] * 5 + [2998], "interior samples of 0.3 s at 1 and 10 kHz"
+    for r in rows[:4]:
         v = it["measured"][f"{r['reading']}, sigma* of the {r['sigma_star_from']}"]
-        assert int(r["eq33_holds"]) == v["eq33"]["k"] and int(r["samples"]) == v["samples"] == 298
+        assert int(r["eq33_holds"]) == v["eq33"]["k"] and int(r["samples"]) == v["samples"]
         assert float(r["eq33_ci_lo"]) <= float(r["eq33_share"]) <= float(r["eq33_ci_hi"])
         assert float(r["u_rebuilt_error_N_m"]) <= 1e-12
         if r["sigma_star_from"] == "run":

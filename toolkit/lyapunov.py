@@ -24,6 +24,7 @@ interval of a count states its resolution, not a sampling guarantee.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -167,6 +168,16 @@ class Eq33Run:
     W_star_norm: np.ndarray
     u_error: float
     reading: str
+
+    def until(self, t_end: float) -> Eq33Run:
+        """The same evaluation restricted to the samples with t <= ``t_end`` [s] (the interior ones of
+        that stretch for V' and the inequalities)."""
+        m = int(np.searchsorted(self.t, t_end + 1e-12, side="right"))
+        if m < 3:
+            raise ValueError(f"fewer than 3 samples up to t = {t_end:g} s")
+        inner = {k: getattr(self, k)[: m - 2] for k in ("dV", "holds33", "excess33", "first31", "second31", "eps")}
+        outer = {k: getattr(self, k)[:m] for k in ("t", "V_s", "V_W", "V_sigma", "V", "env34")}
+        return dataclasses.replace(self, slack30=self.slack30[:, : m - 2], **inner, **outer)
 
     def summary(self, late: float = EQ33_LATE) -> dict:
         """The counts and numbers of the run (JSON-ready): eq. 33's count of samples where it holds
