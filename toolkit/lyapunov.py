@@ -1,4 +1,4 @@
-"""The full V of eq. 24 along a recorded BSMC run, and eqs. 23, 26, 30, 31, 33, 34 evaluated on it.
+"""The full V of eq. 24 along a recorded BSMC run, and eqs. 22, 23, 30, 31, 33, 34 evaluated on it.
 
 A run record (every sample traced) holds q, q', the reference and rho at every sample t_k, but
 not the network's weights W^(t_k) nor sigma^(t_k) (only their final values). The law's compiled
@@ -14,7 +14,11 @@ summed by eq. 23), its derivative V' by central differences of the samples, and 
 V' <= -C V + mu is counted at the interior samples (:func:`evaluate`), with C of eqs. 32-33 and mu
 of eq. 31 as the toolkit reads them: the gain c of eqs. 31-32 is the reaching gain k of eq. 27's
 -k rho s term, and the k_i of mu's sigma* k_i / rho_i is the same k (toolkit/PAPER.md §13); mu is
-taken at rho = rho_ss (its largest value: the constant eq. 33 needs).
+taken at rho = rho_ss (its largest value: the constant eq. 33 needs). V' is the central difference
+of the samples, not eq. 26 (:func:`toolkit.theory.eq26` is its derivative; eq. 26 needs s', which a
+record holds only through the same differences). The alternative reading of sigma*, the largest
+|eps| = |F_Lambda - W*^T Phi| along the run itself, is a fit with that ``eps_max``
+(``dataclasses.replace(fit, eps_max=...)``, as the audit does).
 
 The run is sampled (1 kHz) with the torque held between samples and the estimates advanced by
 explicit Euler, while eqs. 30-34 are continuous-time statements: the counts are what the sampled
