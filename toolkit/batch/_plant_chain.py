@@ -31,9 +31,12 @@ tau [N m].
 
 The functions the run loop calls (compiled into each generated loop, not cached on their own):
 ``workspace(pm)`` the scratch array the others use (allocated once per run);
-``accel(pm, ws, q, v, tau, out)`` q'' = M(q)^-1 (tau - C(q, v) v - G(q)) (RNEA for the bias,
-CRBA for M, Cholesky); ``gravity(pm, ws, q, out)`` G(q); ``inverse(pm, ws, q, v, a, out)``
-M a + C v + G (RNEA). None allocates.
+``accel(pm, ws, q, v, tau, out)`` q'' = M(q)^-1 (tau - C(q, v) v - G(q)) (the articulated-body
+algorithm, ABA); ``gravity(pm, ws, q, out)`` G(q); ``inverse(pm, ws, q, v, a, out)``
+M a + C v + G (the recursive Newton-Euler algorithm, RNEA). None allocates. The ABA measured
+faster than RNEA + CRBA + Cholesky at every n from 2 to 12 (analyses/bench_chain.py). For checks,
+:func:`chain_eval` gives M (by the composite-rigid-body algorithm, CRBA), C v + G and G at many
+states.
 """
 
 from __future__ import annotations
@@ -61,9 +64,12 @@ __all__ = [
 
 NHEAD = 4  # n and gravity (3)
 NJOINT = 22  # constants of one joint: R (9), p (3), m, h (3), J (6)
-NWORK = 22  # scratch of one joint in the workspace: Q (9), body force (6), bias (1), spare (6)
+NWORK = 50  # scratch of one joint in the workspace: Q (9), then the RNEA's body force (6) or the ABA's slots (41)
 
-_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+_REVOLUTE = (
+    "JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
+    "JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned",
+)  # fmt: skip
 
 
 def row_length(n: int) -> int:
@@ -75,17 +81,16 @@ def row_length(n: int) -> int:
 # The row of constants, from a Pinocchio model
 
 
-def _axis(model: pin.Model, j: int) -> np.ndarray | None:
-    """Unit axis of joint j in its own frame, or None if it is no 1-DoF revolute joint."""
-    kind = model.joints[j].shortname()
-    for prefix in ("JointModelR", "JointModelRUB"):
-        tail = kind[len(prefix) :]
-        if kind.startswith(prefix) and tail in _AXES:
-            return np.array(_AXES[tail])
-    if kind in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
-        axis = np.array(model.joints[j].extract().axis, dtype=float)
-        return axis / np.linalg.norm(axis)
-    return None
+def _axes(model: pin.Model) -> list[np.ndarray]:
+    """Unit axis of each joint in its own frame (the angular part of its motion subspace S,
+    Pinocchio's [linear; angular] order), the universe's first (unused)."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    out = [np.zeros(3)]
+    for j in range(1, model.njoints):
+        w = np.asarray(data.joints[j].S, dtype=float).reshape(6)[3:]
+        out.append(w / np.linalg.norm(w))
+    return out
 
 
 def _z_to(axis: np.ndarray) -> np.ndarray:
@@ -99,15 +104,15 @@ def _refuse(model: pin.Model, j: int) -> None:
     """Raise InputError unless joint j is a 1-DoF revolute joint whose parent is joint j - 1."""
     name, kind = model.names[j], model.joints[j].shortname()
     if kind == "JointModelFreeFlyer":
-        raise InputError(f"joint '{name}' is a free-flyer (a floating base, 6 DoF); the chain plant serves fixed-base arms")
+        raise InputError(f"joint '{name}' is a free-flyer (a floating base, 6 DoF); the plant serves fixed-base arms")
     if kind.startswith("JointModelP"):
-        raise InputError(f"joint '{name}' is prismatic (a length [m], not an angle [rad]); the chain plant needs revolute joints")
-    if _axis(model, j) is None:
+        raise InputError(f"joint '{name}' is prismatic (a length [m], not an angle [rad]), not revolute")
+    if kind not in _REVOLUTE:
         raise InputError(f"joint '{name}' is {kind} ({model.joints[j].nv} DoF), not a 1-DoF revolute joint")
     if model.parents[j] != j - 1:
         parent = model.names[model.parents[j]]
         raise InputError(
-            f"a tree with branches, not a serial chain: joint '{name}' hangs from '{parent}', not from the joint before it"
+            f"a tree with branches, not a serial chain: joint '{name}' hangs from '{parent}', not the joint before it"
         )
 
 
@@ -125,6 +130,7 @@ def chain_row(model: pin.Model) -> np.ndarray:
         _refuse(model, j)
     if not 1 <= n <= MAX_CHAIN_DOF:
         raise InputError(f"a chain of {n} joints; the chain plant serves 1 to {MAX_CHAIN_DOF}")
+    axes = _axes(model)
     g = model.gravity
     if np.any(g.angular != 0.0):
         raise InputError("model.gravity has an angular part; gravity is a linear acceleration [m/s^2]")
@@ -134,7 +140,7 @@ def chain_row(model: pin.Model) -> np.ndarray:
     turn_parent = np.eye(3)
     for i in range(n):
         j = i + 1
-        turn = _z_to(_axis(model, j))
+        turn = _z_to(axes[j])
         X, Y = model.jointPlacements[j], model.inertias[j]
         R = turn_parent.T @ X.rotation @ turn
         p = turn_parent.T @ X.translation
@@ -216,16 +222,25 @@ def _rotation(pm, i, qi):
 
 
 @njit(cache=False)
-def _load_q(ws, i):
-    k = NWORK * i
-    return (ws[k], ws[k + 1], ws[k + 2], ws[k + 3], ws[k + 4], ws[k + 5], ws[k + 6], ws[k + 7], ws[k + 8])
+def _load3(ws, k):
+    return ws[k], ws[k + 1], ws[k + 2]
 
 
 @njit(cache=False)
-def _store_q(ws, i, Q):
-    k = NWORK * i
-    for r in range(9):
-        ws[k + r] = Q[r]
+def _load6(ws, k):
+    return ws[k], ws[k + 1], ws[k + 2], ws[k + 3], ws[k + 4], ws[k + 5]
+
+
+@njit(cache=False)
+def _load9(ws, k):
+    return ws[k], ws[k + 1], ws[k + 2], ws[k + 3], ws[k + 4], ws[k + 5], ws[k + 6], ws[k + 7], ws[k + 8]
+
+
+@njit(cache=False)
+def _put(ws, k, x, add):
+    """ws[k : k + len(x)] = x (add: +=)."""
+    for r in range(len(x)):
+        ws[k + r] = ws[k + r] + x[r] if add else x[r]
 
 
 @njit(cache=False)
@@ -239,10 +254,9 @@ def _vec(pm, k):
 
 @njit(cache=False)
 def workspace(pm):
-    """Scratch of accel, gravity and inverse for the chain of pm: NWORK n + n^2 + n floats
-    (per joint: its rotation Q, the force on its body; the mass matrix; the bias)."""
-    n = int(pm[0])
-    return np.zeros(NWORK * n + n * n + n)
+    """Scratch of accel, gravity and inverse for the chain of pm: NWORK floats a joint (its
+    rotation Q, then what the RNEA or the ABA keeps of its body between passes)."""
+    return np.zeros(NWORK * int(pm[0]))
 
 
 @njit(cache=False)
@@ -257,7 +271,7 @@ def _rnea(pm, ws, q, v, a, with_a, out):
     for i in range(n):
         b = NHEAD + NJOINT * i
         Q = _rotation(pm, i, q[i])
-        _store_q(ws, i, Q)
+        _put(ws, NWORK * i, Q, False)
         p = _vec(pm, b + 9)
         qd = v[i]
         qdd = a[i] if with_a else 0.0
@@ -289,7 +303,7 @@ def _backward(pm, ws, n, out):
         tn = (ws[k] + cn[0], ws[k + 1] + cn[1], ws[k + 2] + cn[2])
         tf = (ws[k + 3] + cf[0], ws[k + 4] + cf[1], ws[k + 5] + cf[2])
         out[i] = tn[2]
-        Q = _load_q(ws, i)
+        Q = _load9(ws, NWORK * i)
         cf = _mul(Q, tf)
         cn = _add(_mul(Q, tn), _cross(_vec(pm, NHEAD + NJOINT * i + 9), cf))
 
@@ -303,7 +317,7 @@ def gravity(pm, ws, q, out):
     for i in range(n):
         b = NHEAD + NJOINT * i
         Q = _rotation(pm, i, q[i])
-        _store_q(ws, i, Q)
+        _put(ws, NWORK * i, Q, False)
         ac = _tmul(Q, ac)
         m, h = pm[b + 12], _vec(pm, b + 13)
         tn = _cross(h, ac)
@@ -337,12 +351,12 @@ def _crba(pm, ws, n, M):
         fn = (J[2], J[4], J[5])  # I_c [e_z; 0] = [J e_z; -h x e_z]
         ff = (-h[1], h[0], 0.0)
         for j in range(i, 0, -1):  # carry the column to joint j - 1
-            Q = _load_q(ws, j)
+            Q = _load9(ws, NWORK * j)
             ff = _mul(Q, ff)
             fn = _add(_mul(Q, fn), _cross(_vec(pm, NHEAD + NJOINT * j + 9), ff))
             M[i, j - 1] = fn[2]
         if i > 0:  # the composite inertia in the parent's frame, about the parent's origin
-            Q = _load_q(ws, i)
+            Q = _load9(ws, NWORK * i)
             p = _vec(pm, b + 9)
             hr = _mul(Q, h)
             h = (hr[0] + m * p[0], hr[1] + m * p[1], hr[2] + m * p[2])
@@ -382,35 +396,129 @@ def _shifted(J, hr, h, p):
     )
 
 
+# The articulated-body algorithm's slots of one joint in the workspace (after Q at 0..8): the
+# velocity-product acceleration c (6), the articulated inertia [A B; B^T C] (A, C symmetric 6, B
+# row-major 9), the bias force p (6), U = I S (6), D = S^T U and u = tau - S^T p.
+_C, _A, _B, _CC, _P, _U, _D, _UU = 9, 15, 21, 30, 36, 42, 48, 49
+
+
+@njit(cache=False)
+def _sym_full(S):
+    """The 9-tuple (row-major) of a symmetric 6-tuple (xx, xy, xz, yy, yz, zz)."""
+    return S[0], S[1], S[2], S[1], S[3], S[4], S[2], S[4], S[5]
+
+
+@njit(cache=False)
+def _rotated_full(Q, B):
+    """Q B Q^T of a 3x3 B (row-major 9-tuples)."""
+    a = (
+        Q[0] * B[0] + Q[1] * B[3] + Q[2] * B[6], Q[0] * B[1] + Q[1] * B[4] + Q[2] * B[7],
+        Q[0] * B[2] + Q[1] * B[5] + Q[2] * B[8], Q[3] * B[0] + Q[4] * B[3] + Q[5] * B[6],
+        Q[3] * B[1] + Q[4] * B[4] + Q[5] * B[7], Q[3] * B[2] + Q[4] * B[5] + Q[5] * B[8],
+        Q[6] * B[0] + Q[7] * B[3] + Q[8] * B[6], Q[6] * B[1] + Q[7] * B[4] + Q[8] * B[7],
+        Q[6] * B[2] + Q[7] * B[5] + Q[8] * B[8],
+    )  # fmt: skip
+    r0, r1, r2 = _mul(Q, (a[0], a[1], a[2])), _mul(Q, (a[3], a[4], a[5])), _mul(Q, (a[6], a[7], a[8]))
+    return r0[0], r0[1], r0[2], r1[0], r1[1], r1[2], r2[0], r2[1], r2[2]
+
+
+@njit(cache=False)
+def _skew_left(p, M):
+    """[p]x M of a 3x3 M (row-major 9-tuples)."""
+    return (
+        p[1] * M[6] - p[2] * M[3], p[1] * M[7] - p[2] * M[4], p[1] * M[8] - p[2] * M[5],
+        p[2] * M[0] - p[0] * M[6], p[2] * M[1] - p[0] * M[7], p[2] * M[2] - p[0] * M[8],
+        p[0] * M[3] - p[1] * M[0], p[0] * M[4] - p[1] * M[1], p[0] * M[5] - p[1] * M[2],
+    )  # fmt: skip
+
+
+@njit(cache=False)
+def _skew_right(M, p):
+    """M [p]x of a 3x3 M (row-major 9-tuples)."""
+    return (
+        M[1] * p[2] - M[2] * p[1], M[2] * p[0] - M[0] * p[2], M[0] * p[1] - M[1] * p[0],
+        M[4] * p[2] - M[5] * p[1], M[5] * p[0] - M[3] * p[2], M[3] * p[1] - M[4] * p[0],
+        M[7] * p[2] - M[8] * p[1], M[8] * p[0] - M[6] * p[2], M[6] * p[1] - M[7] * p[0],
+    )  # fmt: skip
+
+
 @njit(cache=False)
 def accel(pm, ws, q, v, tau, out):
-    """Forward dynamics out[:] = q'' = M(q)^-1 (tau - C(q, v) v - G(q)) [rad/s^2]: the bias
-    C v + G by the RNEA, M by the CRBA, the solve by Cholesky (M = L L^T, in place in ws)."""
+    """Forward dynamics out[:] = q'' = M(q)^-1 (tau - C(q, v) v - G(q)) [rad/s^2] by
+    Featherstone's articulated-body algorithm (O(n)): outwards the velocities, the
+    velocity-product accelerations c and the bias forces v x* I v; inwards the articulated
+    inertias I^A and bias forces p^A, each joint's articulated body passed to its parent without
+    the joint's own direction, I^a = I^A - U U^T / D, p^a = p^A + I^a c + U u / D; outwards the
+    accelerations, q''_i = (u_i - U_i^T a_i) / D_i, from the base's [0; -g]."""
     n = int(pm[0])
-    _rnea(pm, ws, q, v, v, False, out)
-    M = ws[NWORK * n : NWORK * n + n * n].reshape((n, n))
-    _crba(pm, ws, n, M)
-    for j in range(n):  # Cholesky: L in the lower triangle of M
-        d = M[j, j]
-        for k in range(j):
-            d -= M[j, k] * M[j, k]
-        d = math.sqrt(d)
-        M[j, j] = d
-        for i in range(j + 1, n):
-            s = M[i, j]
-            for k in range(j):
-                s -= M[i, k] * M[j, k]
-            M[i, j] = s / d
-    for i in range(n):  # L y = tau - bias
-        s = tau[i] - out[i]
-        for k in range(i):
-            s -= M[i, k] * out[k]
-        out[i] = s / M[i, i]
-    for i in range(n - 1, -1, -1):  # L^T q'' = y
-        s = out[i]
-        for k in range(i + 1, n):
-            s -= M[k, i] * out[k]
-        out[i] = s / M[i, i]
+    w, vo = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    for i in range(n):
+        b, k = NHEAD + NJOINT * i, NWORK * i
+        Q = _rotation(pm, i, q[i])
+        _put(ws, k, Q, False)
+        qd = v[i]
+        vo = _tmul(Q, _add(vo, _cross(w, _vec(pm, b + 9))))
+        w = _tmul(Q, w)
+        w = (w[0], w[1], w[2] + qd)
+        _put(ws, k + _C, (w[1] * qd, -w[0] * qd, 0.0, vo[1] * qd, -vo[0] * qd, 0.0), False)  # v x [e_z qd; 0]
+        m, h = pm[b + 12], _vec(pm, b + 13)
+        J = (pm[b + 16], pm[b + 17], pm[b + 18], pm[b + 19], pm[b + 20], pm[b + 21])
+        L = _add(_sym(J, w), _cross(h, vo))
+        P = _sub((m * vo[0], m * vo[1], m * vo[2]), _cross(h, w))
+        _put(ws, k + _A, J, False)  # the rigid body's inertia [J, [h]x; -[h]x, m 1]
+        _put(ws, k + _B, (0.0, -h[2], h[1], h[2], 0.0, -h[0], -h[1], h[0], 0.0), False)
+        _put(ws, k + _CC, (m, 0.0, 0.0, m, 0.0, m), False)
+        _put(ws, k + _P, _add(_cross(w, L), _cross(vo, P)) + _cross(w, P), False)
+    for i in range(n - 1, -1, -1):
+        k = NWORK * i
+        A, B, C = _load6(ws, k + _A), _load9(ws, k + _B), _load6(ws, k + _CC)
+        Ua, Ul = (A[2], A[4], A[5]), (B[6], B[7], B[8])  # U = I^A [e_z; 0]
+        D = A[5]
+        u = tau[i] - ws[k + _P + 2]
+        _put(ws, k + _U, Ua + Ul, False)
+        ws[k + _D], ws[k + _UU] = D, u
+        if i == 0:
+            break
+        r = 1.0 / D
+        A = (A[0] - Ua[0] * Ua[0] * r, A[1] - Ua[0] * Ua[1] * r, A[2] - Ua[0] * Ua[2] * r,
+             A[3] - Ua[1] * Ua[1] * r, A[4] - Ua[1] * Ua[2] * r, A[5] - Ua[2] * Ua[2] * r)  # fmt: skip
+        B = (B[0] - Ua[0] * Ul[0] * r, B[1] - Ua[0] * Ul[1] * r, B[2] - Ua[0] * Ul[2] * r,
+             B[3] - Ua[1] * Ul[0] * r, B[4] - Ua[1] * Ul[1] * r, B[5] - Ua[1] * Ul[2] * r,
+             B[6] - Ua[2] * Ul[0] * r, B[7] - Ua[2] * Ul[1] * r, B[8] - Ua[2] * Ul[2] * r)  # fmt: skip
+        C = (C[0] - Ul[0] * Ul[0] * r, C[1] - Ul[0] * Ul[1] * r, C[2] - Ul[0] * Ul[2] * r,
+             C[3] - Ul[1] * Ul[1] * r, C[4] - Ul[1] * Ul[2] * r, C[5] - Ul[2] * Ul[2] * r)  # fmt: skip
+        ca, cl = _load3(ws, k + _C), _load3(ws, k + _C + 3)
+        g = u * r
+        pn = _add(_add(_load3(ws, k + _P), _add(_sym(A, ca), _mul(B, cl))), (Ua[0] * g, Ua[1] * g, Ua[2] * g))
+        pf = _add(_add(_load3(ws, k + _P + 3), _add(_tmul(B, ca), _sym(C, cl))), (Ul[0] * g, Ul[1] * g, Ul[2] * g))
+        # I^a in the parent's frame: rotated by Q, then about the parent's origin (shifted by p):
+        # A + T + T^T - [p]x C [p]x, B + [p]x C, C, with T = [p]x B^T
+        Q, p = _load9(ws, k), _vec(pm, NHEAD + NJOINT * i + 9)
+        A, B, C = _rotated(Q, A), _rotated_full(Q, B), _rotated(Q, C)
+        pC = _skew_left(p, _sym_full(C))
+        T = _skew_left(p, (B[0], B[3], B[6], B[1], B[4], B[7], B[2], B[5], B[8]))
+        K = _skew_right(pC, p)
+        kp = NWORK * (i - 1)
+        At = (A[0] + 2.0 * T[0] - K[0], A[1] + T[1] + T[3] - K[1], A[2] + T[2] + T[6] - K[2],
+              A[3] + 2.0 * T[4] - K[4], A[4] + T[5] + T[7] - K[5], A[5] + 2.0 * T[8] - K[8])  # fmt: skip
+        _put(ws, kp + _A, At, True)
+        _put(ws, kp + _B, (B[0] + pC[0], B[1] + pC[1], B[2] + pC[2], B[3] + pC[3], B[4] + pC[4],
+                           B[5] + pC[5], B[6] + pC[6], B[7] + pC[7], B[8] + pC[8]), True)  # fmt: skip
+        _put(ws, kp + _CC, C, True)
+        ff = _mul(Q, pf)
+        _put(ws, kp + _P, _add(_mul(Q, pn), _cross(p, ff)) + ff, True)
+    al, ac = (0.0, 0.0, 0.0), (-pm[1], -pm[2], -pm[3])
+    for i in range(n):
+        k = NWORK * i
+        Q, p = _load9(ws, k), _vec(pm, NHEAD + NJOINT * i + 9)
+        ac = _add(_tmul(Q, _add(ac, _cross(al, p))), _load3(ws, k + _C + 3))
+        al = _add(_tmul(Q, al), _load3(ws, k + _C))
+        U = _load6(ws, k + _U)
+        qdd = (
+            ws[k + _UU] - (U[0] * al[0] + U[1] * al[1] + U[2] * al[2] + U[3] * ac[0] + U[4] * ac[1] + U[5] * ac[2])
+        ) / ws[k + _D]
+        out[i] = qdd
+        al = (al[0], al[1], al[2] + qdd)
 
 
 @njit(cache=True)
