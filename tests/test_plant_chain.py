@@ -215,3 +215,49 @@ def test_refusals(build, needle):
         plant.chain_row(build())
     msg = str(info.value)
     assert needle in msg and "\n" not in msg, f"one line naming the reason, got: {msg!r}"
+
+
+NO_ALLOCATION = """
+import numpy as np
+from numba import njit
+from numba.core.runtime import rtsys
+from toolkit.batch import _plant_chain as plant
+from test_plant_chain import random_chain
+
+pm = plant.chain_row(random_chain(7))
+ws = plant.workspace(pm)
+q, v, x, out = np.full(7, 0.3), np.full(7, -0.2), np.ones(7), np.zeros(7)
+
+
+@njit
+def loop(pm, ws, q, v, x, out, calls):
+    for _ in range(calls):
+        plant.accel(pm, ws, q, v, x, out)
+        plant.inverse(pm, ws, q, v, x, out)
+        plant.gravity(pm, ws, q, out)
+
+
+counts = []
+for calls in (1, 1000):
+    loop(pm, ws, q, v, x, out, calls)
+    before = rtsys.get_allocation_stats().alloc
+    loop(pm, ws, q, v, x, out, calls)
+    counts.append(rtsys.get_allocation_stats().alloc - before)
+print(counts[0], counts[1])
+"""
+
+
+def test_hot_functions_allocate_nothing():
+    """accel, inverse and gravity, 1000 times each in a compiled loop, make no more NRT
+    allocations than once each (numba's allocation statistics, in a subprocess that enables them)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    env = {**os.environ, "NUMBA_NRT_STATS": "1", "PYTHONPATH": os.pathsep.join((str(here.parent), str(here)))}
+    res = subprocess.run([sys.executable, "-c", NO_ALLOCATION], capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    once, many = (int(x) for x in res.stdout.split())
+    assert many == once, f"{many} allocations for 1000 calls each, {once} for one"

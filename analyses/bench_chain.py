@@ -1,0 +1,250 @@
+"""Benchmark of the compiled serial-chain plant (not a test: timings are reported, never asserted).
+
+Time per call of the plant's ``accel`` (ABA), ``gravity`` and ``inverse`` (RNEA), called from a
+compiled loop that copies each of 64 stored states into fixed buffers first (copy included), for a chain of n
+repeated links (n = 2, 4, 6, 7, 8, 10, 12; joint axes z, y, x in turn, 0.1 m apart, 1 kg links)
+and for the Panda (fingers locked) and the UR5; beside them the alternative forward dynamics
+RNEA (bias) + CRBA + Cholesky compiled the same way, Pinocchio's ``aba`` / ``rnea`` /
+``computeGeneralizedGravity`` called from Python once per state (the Python call overhead
+included), and, when MuJoCo is installed, MuJoCo's ``mj_step`` with the RK4 integrator on the
+same URDF (open loop, no control, contacts and constraints (joint limits) disabled, zero joint
+damping), whose step evaluates the forward dynamics four times. Medians over repeats; the growth
+of accel's cost with n is the least-squares slope of log(time) against log(n).
+
+    python analyses/bench_chain.py [--calls N] [--repeat R] [--out DIR]
+Writes ``results/bench/bench_chain.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from _timing import median_time
+from lxml import etree
+from numba import njit
+
+from toolkit.batch import _plant_chain as plant
+from toolkit.io import write_json
+from toolkit.model import load_model
+from toolkit.robots import example_robot_data_urdf
+
+SIZES = (2, 4, 6, 7, 8, 10, 12)
+ARMS = {
+    "panda": ("panda_description/urdf/panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
+}
+N_STORED = 64  # states the compiled loops cycle through
+AXES = ("0 0 1", "0 1 0", "1 0 0")
+
+
+def repeated_chain_urdf(n: int) -> str:
+    """A serial chain of n revolute joints, the same link repeated (axes z, y, x in turn)."""
+    links, joints = ['<link name="l0"/>'], []
+    for k in range(1, n + 1):
+        links.append(
+            f'<link name="l{k}"><inertial><origin xyz="0.05 0 0.02"/><mass value="1"/>'
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
+        )
+        joints.append(
+            f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
+            f'<origin xyz="0 0 0.1"/><axis xyz="{AXES[k % 3]}"/>'
+            '<limit lower="-3" upper="3" effort="10" velocity="3"/></joint>'
+        )
+    return '<robot name="chain">' + "".join(links) + "".join(joints) + "</robot>"
+
+
+@njit(cache=False)
+def _accel_crba(pm, ws, M, q, v, tau, out):
+    """The alternative forward dynamics: C v + G by the RNEA, M by the CRBA, Cholesky solve."""
+    n = int(pm[0])
+    plant._rnea(pm, ws, q, v, v, False, out)
+    plant._crba(pm, ws, n, M)
+    for j in range(n):
+        d = M[j, j]
+        for k in range(j):
+            d -= M[j, k] * M[j, k]
+        d = math.sqrt(d)
+        M[j, j] = d
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s -= M[i, k] * M[j, k]
+            M[i, j] = s / d
+    for i in range(n):
+        s = tau[i] - out[i]
+        for k in range(i):
+            s -= M[i, k] * out[k]
+        out[i] = s / M[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for k in range(i + 1, n):
+            s -= M[k, i] * out[k]
+        out[i] = s / M[i, i]
+
+
+@njit(cache=False)
+def _pick(src, s, dst):
+    """dst[:] = src[s] (the loops pass the plant fixed buffers, as a run loop does)."""
+    for j in range(dst.shape[0]):
+        dst[j] = src[s, j]
+
+
+@njit(cache=False)
+def _loop(which, pm, ws, Q, V, X, calls):
+    """calls calls of one function (0 accel, 1 RNEA + CRBA + Cholesky, 2 inverse, 3 gravity) at the
+    stored states Q [rad], V [rad/s], X (tau [N m] or a [rad/s^2]) in turn."""
+    n = int(pm[0])
+    q, v, x, out, M = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, n))
+    acc = 0.0
+    for k in range(calls):
+        s = k % Q.shape[0]
+        _pick(Q, s, q)
+        _pick(V, s, v)
+        _pick(X, s, x)
+        if which == 0:
+            plant.accel(pm, ws, q, v, x, out)
+        elif which == 1:
+            _accel_crba(pm, ws, M, q, v, x, out)
+        elif which == 2:
+            plant.inverse(pm, ws, q, v, x, out)
+        else:
+            plant.gravity(pm, ws, q, out)
+        acc += out[0]
+    return acc
+
+
+def mujoco_step_time(xml: str, repeat: int, steps: int) -> float | None:
+    """Wall time [s] of one mj_step (RK4, contacts and constraints off) of the URDF text, or None
+    without MuJoCo."""
+    try:
+        import mujoco
+    except ImportError:
+        return None
+    root = etree.fromstring(xml.encode())
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    for joint in root.findall("joint"):
+        for sub in ("dynamics", "mimic"):
+            for el in joint.findall(sub):
+                joint.remove(el)
+    extra = etree.SubElement(root, "mujoco")
+    etree.SubElement(extra, "compiler", discardvisual="true", fusestatic="false", balanceinertia="false",
+                     inertiafromgeom="false")  # fmt: skip
+    m = mujoco.MjModel.from_xml_string(etree.tostring(root, encoding="unicode"))
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    d = mujoco.MjData(m)
+
+    def run():
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_step(m, d, nstep=steps)
+
+    run()
+    return median_time(run, repeat) / steps
+
+
+def _locked_xml(rel: str, lock) -> str:
+    """The arm's URDF text with the locked joints fixed (a finger locked at 0 m is the identity)."""
+    root = etree.parse(str(example_robot_data_urdf(rel))).getroot()
+    for joint in root.findall("joint"):
+        if joint.get("name") in lock:
+            joint.set("type", "fixed")
+    return etree.tostring(root, encoding="unicode")
+
+
+def time_model(model: pin.Model, xml: str, calls: int, repeat: int) -> dict:
+    """Times per call [s] of every case on one model."""
+    n = model.nv
+    pm = plant.chain_row(model)
+    ws = plant.workspace(pm)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-np.pi, np.pi, (N_STORED, n))
+    v = rng.uniform(-3.0, 3.0, (N_STORED, n))
+    a = rng.uniform(-5.0, 5.0, (N_STORED, n))
+    d = model.createData()
+    tau = np.array([pin.rnea(model, d, q[s], v[s], a[s]) for s in range(N_STORED)])
+    res = {"n": n}
+    for which, (key, third) in enumerate(
+        (("accel (ABA)", tau), ("accel (RNEA+CRBA+Cholesky)", tau), ("inverse (RNEA)", a), ("gravity", a))
+    ):
+        _loop(which, pm, ws, q, v, third, 10)  # compile
+        res[key] = median_time(lambda: _loop(which, pm, ws, q, v, third, calls), repeat) / calls  # noqa: B023
+
+    def per_state(f):
+        def run():
+            for s in range(N_STORED):
+                f(s)
+
+        return run
+
+    py_calls = (
+        ("pin.aba from Python", lambda s: pin.aba(model, d, q[s], v[s], tau[s])),
+        ("pin.rnea from Python", lambda s: pin.rnea(model, d, q[s], v[s], a[s])),
+        ("pin.computeGeneralizedGravity from Python", lambda s: pin.computeGeneralizedGravity(model, d, q[s])),
+    )
+    for key, f in py_calls:
+        res[key] = median_time(per_state(f), repeat * 4) / N_STORED
+    res["mujoco mj_step RK4"] = mujoco_step_time(xml, repeat, max(1000, calls // 10))
+    return res
+
+
+COLUMNS = (
+    ("accel (ABA)", "accel"),
+    ("accel (RNEA+CRBA+Cholesky)", "CRBA+Chol"),
+    ("inverse (RNEA)", "inverse"),
+    ("gravity", "gravity"),
+    ("pin.aba from Python", "pin.aba*"),
+    ("pin.rnea from Python", "pin.rnea*"),
+    ("pin.computeGeneralizedGravity from Python", "pin.G*"),
+    ("mujoco mj_step RK4", "mj_step RK4"),
+)
+
+
+def growth(rows: list[dict], key: str) -> float:
+    """Least-squares slope of log(time) against log(n)."""
+    n = np.log([r["n"] for r in rows])
+    t = np.log([r[key] for r in rows])
+    return float(np.polyfit(n, t, 1)[0])
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--calls", type=int, default=100_000, help="compiled calls per timing (default 100000)")
+    p.add_argument("--repeat", type=int, default=7, help="timings per case; the median is reported (default 7)")
+    p.add_argument("--out", default="results/bench", help="output folder (default results/bench)")
+    args = p.parse_args(argv)
+    if args.calls < 1 or args.repeat < 1:
+        print("bench_chain: error: --calls and --repeat must be positive", file=sys.stderr)
+        return 2
+    rows = []
+    for n in SIZES:
+        xml = repeated_chain_urdf(n)
+        rows.append({"model": f"chain{n}", **time_model(pin.buildModelFromXML(xml), xml, args.calls, args.repeat)})
+    for name, (rel, lock) in ARMS.items():
+        robot = load_model(example_robot_data_urdf(rel), geometry=False, lock=list(lock), chain=True)
+        rows.append({"model": name, **time_model(robot.model, _locked_xml(rel, lock), args.calls, args.repeat)})
+    print("time per call [us]; * = called from Python once per state, the call overhead included;")
+    print("mj_step RK4: one step (4 forward dynamics), contacts and constraints off")
+    print(f"{'model':<8} {'n':>3} " + " ".join(f"{short:>11}" for _, short in COLUMNS) + f" {'mj_step/s':>11}")
+    for r in rows:
+        cells = " ".join("{:>11}".format("-" if r[k] is None else f"{r[k] * 1e6:.3f}") for k, _ in COLUMNS)
+        mj = r["mujoco mj_step RK4"]
+        print(f"{r['model']:<8} {r['n']:>3} {cells} {('-' if mj is None else f'{1 / mj:,.0f}'):>11}")
+    chains = [r for r in rows if r["model"].startswith("chain")]
+    slopes = {k: growth(chains, k) for k in ("accel (ABA)", "accel (RNEA+CRBA+Cholesky)", "inverse (RNEA)", "gravity")}
+    for k, s in slopes.items():
+        print(f"growth with n (repeated-link chains, n = {SIZES[0]}..{SIZES[-1]}): {k} ~ n^{s:.2f}")
+    write_json(Path(args.out) / "bench_chain.json", {"calls": args.calls, "repeat": args.repeat, "rows": rows,
+                                                      "growth_exponent": slopes})  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
