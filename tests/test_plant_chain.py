@@ -136,6 +136,21 @@ def test_gravity_written_into_the_row(models):
     assert np.all(plant.chain_eval(pm, q, np.zeros_like(q))[2] == 0.0), "no gravity, G = 0 N m"
 
 
+def test_padded_row_reads_the_same(models):
+    """A row padded to NPM (here with NaN) gives bit for bit what the exact row gives."""
+    pm = plant.chain_row(models["scorbot"])
+    padded = np.full(plant.NPM, np.nan)
+    padded[: len(pm)] = pm
+    q, v, a = states(2)
+    for x, y in zip(plant.chain_eval(pm, q, v), plant.chain_eval(padded, q, v), strict=True):
+        assert np.array_equal(x, y), "chain_eval of the padded row"
+    out, out_padded = np.empty(2), np.empty(2)
+    for s in range(N_STATES):
+        plant.accel(pm, plant.workspace(pm), q[s], v[s], a[s], out)
+        plant.accel(padded, plant.workspace(padded), q[s], v[s], a[s], out_padded)
+        assert np.array_equal(out, out_padded), f"state {s}: accel of the padded row"
+
+
 def continuous_urdf(axes) -> str:
     """A serial chain of continuous joints with the given axes, 0.1 m apart, 1 kg links."""
     links, joints = ['<link name="l0"/>'], []

@@ -13,7 +13,8 @@ Every joint frame is turned, once in :func:`chain_row`, so that its axis is its 
 joint's transform is then a rotation Rz(q) and its motion subspace S = [e_z; 0]. Gravity enters
 as an acceleration -g of the base (the world frame).
 
-The row of constants pm (float64, length :func:`row_length` (n) = NHEAD + NJOINT n):
+The row of constants pm (float64, length :func:`row_length` (n) = NHEAD + NJOINT n, at most
+:data:`NPM`; a longer array, padded with anything, is read the same):
 
 ====================  ==========================================================================
 pm[0]                 n, the number of joints
@@ -53,6 +54,7 @@ from ..errors import InputError
 __all__ = [
     "NHEAD",
     "NJOINT",
+    "NPM",
     "accel",
     "chain_eval",
     "chain_row",
@@ -75,6 +77,11 @@ _REVOLUTE = (
 def row_length(n: int) -> int:
     """Length of pm for a chain of n joints: NHEAD + NJOINT n."""
     return NHEAD + NJOINT * int(n)
+
+
+NPM = row_length(MAX_CHAIN_DOF)
+"""The longest row (MAX_CHAIN_DOF joints): the width of a matrix of rows of chains of any n (a row
+of a shorter chain padded with zeros; every function reads n from pm[0] and only its n joints)."""
 
 
 # ---------------------------------------------------------------------------------------------
