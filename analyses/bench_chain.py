@@ -1,15 +1,16 @@
 """Benchmark of the compiled serial-chain plant (not a test: timings are reported, never asserted).
 
-Time per call of the plant's ``accel`` (ABA), ``gravity`` and ``inverse`` (RNEA), called from a
-compiled loop that copies each of 64 stored states into fixed buffers first (copy included), for a chain of n
-repeated links (n = 2, 4, 6, 7, 8, 10, 12; joint axes z, y, x in turn, 0.1 m apart, 1 kg links)
-and for the Panda (fingers locked) and the UR5; beside them the alternative forward dynamics
-RNEA (bias) + CRBA + Cholesky compiled the same way, Pinocchio's ``aba`` / ``rnea`` /
-``computeGeneralizedGravity`` called from Python once per state (the Python call overhead
-included), and, when MuJoCo is installed, MuJoCo's ``mj_step`` with the RK4 integrator on the
-same URDF (open loop, no control, contacts and constraints (joint limits) disabled, zero joint
-damping), whose step evaluates the forward dynamics four times. Medians over repeats; the growth
-of accel's cost with n is the least-squares slope of log(time) against log(n).
+Time per call of the plant's ``accel`` (ABA), ``gravity`` and ``inverse`` (RNEA), called from
+a compiled loop that copies each of 64 stored states into fixed buffers first (copy included),
+for a chain of n repeated links (n = 2, 4, 6, 7, 8, 10, 12; joint axes z, y, x in turn, 0.1 m
+apart, 1 kg links) and for the Panda (fingers locked) and the UR5. Beside them: the alternative
+forward dynamics RNEA (bias) + CRBA + Cholesky, compiled the same way; Pinocchio's ``aba``,
+``rnea`` and ``computeGeneralizedGravity`` called from Python once per state (the Python call
+overhead included) and ``abaInParallel`` / ``rneaInParallel`` (its own C++ loop, 1 thread); and,
+when MuJoCo is installed, MuJoCo's ``mj_step`` with the RK4 integrator on the same URDF (open
+loop, no control, contacts and constraints (joint limits) disabled, zero joint damping), whose
+step evaluates the forward dynamics four times. Medians over repeats; the growth of each cost
+with n is the least-squares slope of log(time) against log(n) over the repeated-link chains.
 
     python analyses/bench_chain.py [--calls N] [--repeat R] [--out DIR]
 Writes ``results/bench/bench_chain.json``.
@@ -191,6 +192,15 @@ def time_model(model: pin.Model, xml: str, calls: int, repeat: int) -> dict:
     )
     for key, f in py_calls:
         res[key] = median_time(per_state(f), repeat * 4) / N_STORED
+    pool, reps = pin.ModelPool(model, 1), max(1, calls // (10 * N_STORED))
+    Qb, Vb, Tb, Ab = (np.tile(x, (reps, 1)).T.copy() for x in (q, v, tau, a))
+    batched = (
+        ("pin.abaInParallel, 1 thread", lambda: pin.abaInParallel(1, pool, Qb, Vb, Tb)),
+        ("pin.rneaInParallel, 1 thread", lambda: pin.rneaInParallel(1, pool, Qb, Vb, Ab)),
+    )
+    for key, f in batched:
+        f()
+        res[key] = median_time(f, repeat) / Qb.shape[1]
     res["mujoco mj_step RK4"] = mujoco_step_time(xml, repeat, max(1000, calls // 10))
     return res
 
@@ -203,6 +213,8 @@ COLUMNS = (
     ("pin.aba from Python", "pin.aba*"),
     ("pin.rnea from Python", "pin.rnea*"),
     ("pin.computeGeneralizedGravity from Python", "pin.G*"),
+    ("pin.abaInParallel, 1 thread", "pin.abaPar"),
+    ("pin.rneaInParallel, 1 thread", "pin.rneaPar"),
     ("mujoco mj_step RK4", "mj_step RK4"),
 )
 
@@ -231,6 +243,7 @@ def main(argv=None) -> int:
         robot = load_model(example_robot_data_urdf(rel), geometry=False, lock=list(lock), chain=True)
         rows.append({"model": name, **time_model(robot.model, _locked_xml(rel, lock), args.calls, args.repeat)})
     print("time per call [us]; * = called from Python once per state, the call overhead included;")
+    print("Par = Pinocchio's batched C++ loop (abaInParallel / rneaInParallel, 1 thread), per state;")
     print("mj_step RK4: one step (4 forward dynamics), contacts and constraints off")
     print(f"{'model':<8} {'n':>3} " + " ".join(f"{short:>11}" for _, short in COLUMNS) + f" {'mj_step/s':>11}")
     for r in rows:
