@@ -136,6 +136,15 @@ def test_gravity_written_into_the_row(models):
     assert np.all(plant.chain_eval(pm, q, np.zeros_like(q))[2] == 0.0), "no gravity, G = 0 N m"
 
 
+def test_armature(models):
+    """Pinocchio's model.armature (rotor inertia [kg m^2] on M's diagonal, in CRBA, ABA, RNEA)."""
+    model = pin.Model(models["panda"])
+    model.armature = np.linspace(0.05, 0.5, 7)
+    pm = plant.chain_row(model)
+    for key, e in errors(model, pm).items():
+        assert e < TOLS[key], f"armature: {key} vs Pinocchio: {e:.3e} relative"
+
+
 def test_padded_row_reads_the_same(models):
     """A row padded to NPM (here with NaN) gives bit for bit what the exact row gives."""
     pm = plant.chain_row(models["scorbot"])

@@ -19,11 +19,13 @@ The row of constants pm (float64, length :func:`row_length` (n) = NHEAD + NJOINT
 ====================  ==========================================================================
 pm[0]                 n, the number of joints
 pm[1:4]               gravity g in the world frame [m/s^2] (a caller may write another one)
-pm[4 + 22 i + 0:9]    R, joint i's frame (z = its axis) in its parent's at q = 0, row-major
-pm[4 + 22 i + 9:12]   p, the origin of joint i's frame in its parent's frame [m]
-pm[4 + 22 i + 12]     m, the mass of body i [kg]
-pm[4 + 22 i + 13:16]  h = m c, its first moment about joint i's origin, in its frame [kg m]
-pm[4 + 22 i + 16:22]  J, its rotational inertia about that origin: xx, xy, xz, yy, yz, zz [kg m^2]
+pm[4 + 23 i + 0:9]    R, joint i's frame (z = its axis) in its parent's at q = 0, row-major
+pm[4 + 23 i + 9:12]   p, the origin of joint i's frame in its parent's frame [m]
+pm[4 + 23 i + 12]     m, the mass of body i [kg]
+pm[4 + 23 i + 13:16]  h = m c, its first moment about joint i's origin, in its frame [kg m]
+pm[4 + 23 i + 16:22]  J, its rotational inertia about that origin: xx, xy, xz, yy, yz, zz [kg m^2]
+pm[4 + 23 i + 22]     the joint's armature (rotor inertia seen at the joint, Pinocchio's
+                      model.armature) [kg m^2], added to M[i, i]
 ====================  ==========================================================================
 
 Body i is what joint i carries (the links, fixed or locked, that Pinocchio folded into it); the
@@ -65,7 +67,7 @@ __all__ = [
 ]
 
 NHEAD = 4  # n and gravity (3)
-NJOINT = 22  # constants of one joint: R (9), p (3), m, h (3), J (6)
+NJOINT = 23  # constants of one joint: R (9), p (3), m, h (3), J (6), armature
 NWORK = 50  # scratch of one joint in the workspace: Q (9), then the RNEA's body force (6) or the ABA's slots (41)
 
 _REVOLUTE = (
@@ -128,7 +130,8 @@ def chain_row(model: pin.Model) -> np.ndarray:
     MAX_CHAIN_DOF 1-DoF revolute joints (RX, RY, RZ, RevoluteUnaligned, and their unbounded
     forms RUBX, RUBY, RUBZ, RevoluteUnboundedUnaligned, whose (cos, sin) pair the plant takes as
     the angle q [rad]) forming one serial chain. Reads model.jointPlacements, model.inertias
-    (what Pinocchio folded in from fixed and locked links included) and model.gravity [m/s^2].
+    (what Pinocchio folded in from fixed and locked links included), model.armature and
+    model.gravity [m/s^2].
     Raises :class:`InputError` (one line) on anything else: a free-flyer, a prismatic or
     multi-DoF joint, a branched tree, too many joints, an angular gravity, a non-finite constant.
     """
@@ -160,6 +163,7 @@ def chain_row(model: pin.Model) -> np.ndarray:
         pm[b + 12] = m
         pm[b + 13 : b + 16] = m * c
         pm[b + 16 : b + 22] = J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2]
+        pm[b + 22] = model.armature[model.joints[j].idx_v]
         turn_parent = turn
     if not np.all(np.isfinite(pm)):
         raise InputError("the model has a non-finite placement, inertia or gravity")
@@ -268,8 +272,9 @@ def workspace(pm):
 
 @njit(cache=False)
 def _rnea(pm, ws, q, v, a, with_a, out):
-    """Featherstone's recursive Newton-Euler algorithm: out[:] = M a + C v + G [N m]; with_a False
-    takes a = 0 (a is then not read), giving C v + G. Leaves each joint's rotation Q in ws."""
+    """Featherstone's recursive Newton-Euler algorithm: out[:] = M a + C v + G [N m] (the
+    armature's moment included); with_a False takes a = 0 (a is then not read), giving C v + G.
+    Leaves each joint's rotation Q in ws."""
     n = int(pm[0])
     # the body's spatial velocity [w; u] and acceleration [al; ac], in its frame; the base's: 0 and
     # [0; -g] (gravity as an acceleration of the base)
@@ -297,6 +302,9 @@ def _rnea(pm, ws, q, v, a, with_a, out):
         k = NWORK * i + 9
         ws[k], ws[k + 1], ws[k + 2], ws[k + 3], ws[k + 4], ws[k + 5] = tn[0], tn[1], tn[2], tf[0], tf[1], tf[2]
     _backward(pm, ws, n, out)
+    if with_a:
+        for i in range(n):
+            out[i] += pm[NHEAD + NJOINT * i + 22] * a[i]
 
 
 @njit(cache=False)
@@ -354,7 +362,7 @@ def _crba(pm, ws, n, M):
         h = _add(h, _vec(pm, b + 13))
         J = (J[0] + pm[b + 16], J[1] + pm[b + 17], J[2] + pm[b + 18],
              J[3] + pm[b + 19], J[4] + pm[b + 20], J[5] + pm[b + 21])  # fmt: skip
-        M[i, i] = J[5]
+        M[i, i] = J[5] + pm[b + 22]
         fn = (J[2], J[4], J[5])  # I_c [e_z; 0] = [J e_z; -h x e_z]
         ff = (-h[1], h[0], 0.0)
         for j in range(i, 0, -1):  # carry the column to joint j - 1
@@ -455,8 +463,9 @@ def accel(pm, ws, q, v, tau, out):
     Featherstone's articulated-body algorithm (O(n)): outwards the velocities, the
     velocity-product accelerations c and the bias forces v x* I v; inwards the articulated
     inertias I^A and bias forces p^A, each joint's articulated body passed to its parent without
-    the joint's own direction, I^a = I^A - U U^T / D, p^a = p^A + I^a c + U u / D; outwards the
-    accelerations, q''_i = (u_i - U_i^T a_i) / D_i, from the base's [0; -g]."""
+    the joint's own direction, I^a = I^A - U U^T / D, p^a = p^A + I^a c + U u / D, with U = I^A S,
+    D = S^T U + armature, u = tau - S^T p^A; outwards the accelerations,
+    q''_i = (u_i - U_i^T a_i) / D_i, from the base's [0; -g]."""
     n = int(pm[0])
     w, vo = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     for i in range(n):
@@ -480,7 +489,7 @@ def accel(pm, ws, q, v, tau, out):
         k = NWORK * i
         A, B, C = _load6(ws, k + _A), _load9(ws, k + _B), _load6(ws, k + _CC)
         Ua, Ul = (A[2], A[4], A[5]), (B[6], B[7], B[8])  # U = I^A [e_z; 0]
-        D = A[5]
+        D = A[5] + pm[NHEAD + NJOINT * i + 22]  # + the armature
         u = tau[i] - ws[k + _P + 2]
         _put(ws, k + _U, Ua + Ul, False)
         ws[k + _D], ws[k + _UU] = D, u
