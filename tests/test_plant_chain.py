@@ -143,6 +143,13 @@ def test_armature(models):
     pm = plant.chain_row(model)
     for key, e in errors(model, pm).items():
         assert e < TOLS[key], f"armature: {key} vs Pinocchio: {e:.3e} relative"
+    ws, (q, v, a) = plant.workspace(pm), (x[0] for x in states(7))
+    tau = pin.rnea(model, model.createData(), q, v, a)
+    for name, call, x in (("inverse", plant.inverse, a), ("accel", plant.accel, tau)):
+        out, inout = np.empty(7), x.copy()
+        call(pm, ws, q, v, x, out)
+        call(pm, ws, q, v, inout, inout)
+        assert np.array_equal(out, inout), f"{name} with out the same array as its last input"
 
 
 def test_padded_row_reads_the_same(models):

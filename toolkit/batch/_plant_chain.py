@@ -36,7 +36,8 @@ The functions the run loop calls (compiled into each generated loop, not cached 
 ``workspace(pm)`` the scratch array the others use (allocated once per run);
 ``accel(pm, ws, q, v, tau, out)`` q'' = M(q)^-1 (tau - C(q, v) v - G(q)) (the articulated-body
 algorithm, ABA); ``gravity(pm, ws, q, out)`` G(q); ``inverse(pm, ws, q, v, a, out)``
-M a + C v + G (the recursive Newton-Euler algorithm, RNEA). None allocates. The ABA measured
+M a + C v + G (the recursive Newton-Euler algorithm, RNEA). None allocates; out may be the same
+array as tau (accel) or a (inverse): each reads its inputs before it writes out. The ABA measured
 faster than RNEA + CRBA + Cholesky at every n from 2 to 12 (analyses/bench_chain.py). For checks,
 :func:`chain_eval` gives M (by the composite-rigid-body algorithm, CRBA), C v + G and G at many
 states.
@@ -68,7 +69,8 @@ __all__ = [
 
 NHEAD = 4  # n and gravity (3)
 NJOINT = 23  # constants of one joint: R (9), p (3), m, h (3), J (6), armature
-NWORK = 50  # scratch of one joint in the workspace: Q (9), then the RNEA's body force (6) or the ABA's slots (41)
+NWORK = 50  # scratch of one joint in the workspace: Q (9), then the RNEA's body force (6) and armature
+# moment (1), or the ABA's slots (41)
 
 _REVOLUTE = (
     "JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
@@ -301,10 +303,11 @@ def _rnea(pm, ws, q, v, a, with_a, out):
         tf = _add(_sub((m * ac[0], m * ac[1], m * ac[2]), _cross(h, al)), _cross(w, P))
         k = NWORK * i + 9
         ws[k], ws[k + 1], ws[k + 2], ws[k + 3], ws[k + 4], ws[k + 5] = tn[0], tn[1], tn[2], tf[0], tf[1], tf[2]
+        ws[k + 6] = pm[b + 22] * qdd  # the armature's moment [N m]
     _backward(pm, ws, n, out)
-    if with_a:
+    if with_a:  # read from ws, not a: out may be a
         for i in range(n):
-            out[i] += pm[NHEAD + NJOINT * i + 22] * a[i]
+            out[i] += ws[NWORK * i + 15]
 
 
 @njit(cache=False)
