@@ -9,8 +9,10 @@ forward dynamics RNEA (bias) + CRBA + Cholesky, compiled the same way; Pinocchio
 overhead included) and ``abaInParallel`` / ``rneaInParallel`` (its own C++ loop, 1 thread); and,
 when MuJoCo is installed, MuJoCo's ``mj_step`` with the RK4 integrator on the same URDF (open
 loop, no control, contacts and constraints (joint limits) disabled, zero joint damping), whose
-step evaluates the forward dynamics four times. Medians over repeats; the growth of each cost
-with n is the least-squares slope of log(time) against log(n) over the repeated-link chains.
+step evaluates the forward dynamics four times. Medians over repeats, the cases timed in turn in
+each repeat; the shortest of the repeats too (the machine is shared: the least disturbed). The
+growth of each cost with n is the least-squares slope of log(time) against log(n) over the
+repeated-link chains.
 
     python analyses/bench_chain.py [--calls N] [--repeat R] [--out DIR]
 Writes ``results/bench/bench_chain.json``.
@@ -20,12 +22,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from _timing import median_time
 from lxml import etree
 from numba import njit
 
@@ -119,9 +122,9 @@ def _loop(which, pm, ws, Q, V, X, calls):
     return acc
 
 
-def mujoco_step_time(xml: str, repeat: int, steps: int) -> float | None:
-    """Wall time [s] of one mj_step (RK4, contacts and constraints off) of the URDF text, or None
-    without MuJoCo."""
+def mujoco_step(xml: str, steps: int):
+    """A function making ``steps`` mj_step calls (RK4, contacts and constraints off) from rest on
+    the URDF text, or None without MuJoCo."""
     try:
         import mujoco
     except ImportError:
@@ -147,8 +150,7 @@ def mujoco_step_time(xml: str, repeat: int, steps: int) -> float | None:
         mujoco.mj_resetData(m, d)
         mujoco.mj_step(m, d, nstep=steps)
 
-    run()
-    return median_time(run, repeat) / steps
+    return run
 
 
 def _locked_xml(rel: str, lock) -> str:
@@ -161,7 +163,7 @@ def _locked_xml(rel: str, lock) -> str:
 
 
 def time_model(model: pin.Model, xml: str, calls: int, repeat: int) -> dict:
-    """Times per call [s] of every case on one model."""
+    """Median times per call [s] of every case on one model, and under "best" the shortest."""
     n = model.nv
     pm = plant.chain_row(model)
     ws = plant.workspace(pm)
@@ -171,12 +173,11 @@ def time_model(model: pin.Model, xml: str, calls: int, repeat: int) -> dict:
     a = rng.uniform(-5.0, 5.0, (N_STORED, n))
     d = model.createData()
     tau = np.array([pin.rnea(model, d, q[s], v[s], a[s]) for s in range(N_STORED)])
-    res = {"n": n}
+    cases = []  # (key, function, calls it makes)
     for which, (key, third) in enumerate(
         (("accel (ABA)", tau), ("accel (RNEA+CRBA+Cholesky)", tau), ("inverse (RNEA)", a), ("gravity", a))
     ):
-        _loop(which, pm, ws, q, v, third, 10)  # compile
-        res[key] = median_time(lambda: _loop(which, pm, ws, q, v, third, calls), repeat) / calls  # noqa: B023
+        cases.append((key, lambda w=which, x=third: _loop(w, pm, ws, q, v, x, calls), calls))
 
     def per_state(f):
         def run():
@@ -185,23 +186,36 @@ def time_model(model: pin.Model, xml: str, calls: int, repeat: int) -> dict:
 
         return run
 
-    py_calls = (
-        ("pin.aba from Python", lambda s: pin.aba(model, d, q[s], v[s], tau[s])),
-        ("pin.rnea from Python", lambda s: pin.rnea(model, d, q[s], v[s], a[s])),
-        ("pin.computeGeneralizedGravity from Python", lambda s: pin.computeGeneralizedGravity(model, d, q[s])),
-    )
-    for key, f in py_calls:
-        res[key] = median_time(per_state(f), repeat * 4) / N_STORED
+    cases += [
+        ("pin.aba from Python", per_state(lambda s: pin.aba(model, d, q[s], v[s], tau[s])), N_STORED),
+        ("pin.rnea from Python", per_state(lambda s: pin.rnea(model, d, q[s], v[s], a[s])), N_STORED),
+        (
+            "pin.computeGeneralizedGravity from Python",
+            per_state(lambda s: pin.computeGeneralizedGravity(model, d, q[s])),
+            N_STORED,
+        ),
+    ]
     pool, reps = pin.ModelPool(model, 1), max(1, calls // (10 * N_STORED))
     Qb, Vb, Tb, Ab = (np.tile(x, (reps, 1)).T.copy() for x in (q, v, tau, a))
-    batched = (
-        ("pin.abaInParallel, 1 thread", lambda: pin.abaInParallel(1, pool, Qb, Vb, Tb)),
-        ("pin.rneaInParallel, 1 thread", lambda: pin.rneaInParallel(1, pool, Qb, Vb, Ab)),
-    )
-    for key, f in batched:
-        f()
-        res[key] = median_time(f, repeat) / Qb.shape[1]
-    res["mujoco mj_step RK4"] = mujoco_step_time(xml, repeat, max(1000, calls // 10))
+    cases += [
+        ("pin.abaInParallel, 1 thread", lambda: pin.abaInParallel(1, pool, Qb, Vb, Tb), Qb.shape[1]),
+        ("pin.rneaInParallel, 1 thread", lambda: pin.rneaInParallel(1, pool, Qb, Vb, Ab), Qb.shape[1]),
+    ]
+    steps = max(1000, calls // 10)
+    step = mujoco_step(xml, steps)
+    if step is not None:
+        cases.append(("mujoco mj_step RK4", step, steps))
+    times = {key: [] for key, _, _ in cases}
+    for _, f, _ in cases:
+        f()  # compile, warm up
+    for _ in range(repeat):  # round robin: a busy spell of the machine hits every case alike
+        for key, f, count in cases:
+            t0 = time.perf_counter()
+            f()
+            times[key].append((time.perf_counter() - t0) / count)
+    res = {"n": n, "best": {key: min(t) for key, t in times.items()}}
+    res.update({key: statistics.median(t) for key, t in times.items()})
+    res.setdefault("mujoco mj_step RK4", None)
     return res
 
 
@@ -250,12 +264,22 @@ def main(argv=None) -> int:
         cells = " ".join("{:>11}".format("-" if r[k] is None else f"{r[k] * 1e6:.3f}") for k, _ in COLUMNS)
         mj = r["mujoco mj_step RK4"]
         print(f"{r['model']:<8} {r['n']:>3} {cells} {('-' if mj is None else f'{1 / mj:,.0f}'):>11}")
+    own = [k for k, _ in COLUMNS[:4]]
+    print("shortest of the repeats [us]:")
+    print(f"{'model':<8} {'n':>3} " + " ".join(f"{short:>11}" for _, short in COLUMNS[:4]))
+    for r in rows:
+        print(f"{r['model']:<8} {r['n']:>3} " + " ".join(f"{r['best'][k] * 1e6:>11.3f}" for k in own))
     chains = [r for r in rows if r["model"].startswith("chain")]
-    slopes = {k: growth(chains, k) for k in ("accel (ABA)", "accel (RNEA+CRBA+Cholesky)", "inverse (RNEA)", "gravity")}
-    for k, s in slopes.items():
-        print(f"growth with n (repeated-link chains, n = {SIZES[0]}..{SIZES[-1]}): {k} ~ n^{s:.2f}")
+    slopes = {k: growth(chains, k) for k in own}
+    slopes_best = {k: growth([{"n": r["n"], k: r["best"][k]} for r in chains], k) for k in own}
+    for k in own:
+        print(
+            f"growth with n (repeated-link chains, n = {SIZES[0]}..{SIZES[-1]}): {k} ~ n^{slopes[k]:.2f} "
+            f"(medians), n^{slopes_best[k]:.2f} (shortest)"
+        )
     write_json(Path(args.out) / "bench_chain.json", {"calls": args.calls, "repeat": args.repeat, "rows": rows,
-                                                      "growth_exponent": slopes})  # fmt: skip
+                                                      "growth_exponent": slopes,
+                                                      "growth_exponent_shortest": slopes_best})  # fmt: skip
     return 0
 
 
