@@ -354,9 +354,10 @@ def inverse(pm, ws, q, v, a, out):
 @njit(cache=False)
 def _crba(pm, ws, n, M):
     """Featherstone's composite-rigid-body algorithm: the lower triangle and diagonal of M(q)
-    [kg m^2] into M (n x n), from the rotations Q the RNEA left in ws. The composite inertia of
-    bodies i..n-1 (m, h, J about joint i's origin) is carried from the tip inwards; its column
-    F = I_c S is carried back to each joint j < i, whose z moment is M[i, j]."""
+    [kg m^2] (the armature on the diagonal) into M (n x n), from the rotations Q the RNEA left in
+    ws. The composite inertia of bodies i..n-1 (m, h, J about joint i's origin) is carried from
+    the tip inwards; its column F = I_c S is carried back to each joint j < i, whose z moment is
+    M[i, j]."""
     m, h = 0.0, (0.0, 0.0, 0.0)
     J = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for i in range(n - 1, -1, -1):
@@ -416,7 +417,7 @@ def _shifted(J, hr, h, p):
 
 # The articulated-body algorithm's slots of one joint in the workspace (after Q at 0..8): the
 # velocity-product acceleration c (6), the articulated inertia [A B; B^T C] (A, C symmetric 6, B
-# row-major 9), the bias force p (6), U = I S (6), D = S^T U and u = tau - S^T p.
+# row-major 9), the bias force p (6), U = I S (6), D = S^T U + armature and u = tau - S^T p.
 _C, _A, _B, _CC, _P, _U, _D, _UU = 9, 15, 21, 30, 36, 42, 48, 49
 
 
