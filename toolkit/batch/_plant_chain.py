@@ -38,9 +38,9 @@ The functions the run loop calls (compiled into each generated loop, not cached 
 algorithm, ABA); ``gravity(pm, ws, q, out)`` G(q); ``inverse(pm, ws, q, v, a, out)``
 M a + C v + G (the recursive Newton-Euler algorithm, RNEA). None allocates; out may be the same
 array as tau (accel) or a (inverse): each reads its inputs before it writes out. The ABA measured
-faster than RNEA + CRBA + Cholesky at every n from 2 to 12 (analyses/bench_chain.py). For checks,
-:func:`chain_eval` gives M (by the composite-rigid-body algorithm, CRBA), C v + G and G at many
-states.
+faster than RNEA + CRBA + Cholesky at every n from 2 to 12, by 4 % (n = 6, 7) to 25 % (n = 2)
+(analyses/bench_chain.py). For checks, :func:`chain_eval` gives M (by the composite-rigid-body
+algorithm, CRBA), C v + G and G at many states.
 """
 
 from __future__ import annotations
