@@ -111,7 +111,7 @@ def _loop(which, pm, ws, Q, V, X, calls):
         _pick(V, s, v)
         _pick(X, s, x)
         if which == 0:
-            plant.accel(pm, ws, q, v, x, out)
+            plant.aba(pm, ws, q, v, x, out)
         elif which == 1:
             _accel_crba(pm, ws, M, q, v, x, out)
         elif which == 2:

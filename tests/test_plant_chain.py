@@ -96,7 +96,7 @@ def errors(model: pin.Model, pm: np.ndarray) -> dict[str, float]:
         G_ref = pin.computeGeneralizedGravity(model, d, q[s])
         tau = pin.rnea(model, d, q[s], v[s], a[s])
         got = {"M": (M[s], M_ref), "C v + G": (nle[s], pin.nonLinearEffects(model, d, q[s], v[s])), "G": (G[s], G_ref)}
-        plant.accel(pm, ws, q[s], v[s], tau, out)
+        plant.aba(pm, ws, q[s], v[s], tau, out)
         got["aba"] = (out.copy(), pin.aba(model, d, q[s], v[s], tau))
         plant.inverse(pm, ws, q[s], v[s], a[s], out)
         got["rnea"] = (out.copy(), tau)
@@ -145,7 +145,7 @@ def test_armature(models):
         assert e < TOLS[key], f"armature: {key} vs Pinocchio: {e:.3e} relative"
     ws, (q, v, a) = plant.workspace(pm), (x[0] for x in states(7))
     tau = pin.rnea(model, model.createData(), q, v, a)
-    for name, call, x in (("inverse", plant.inverse, a), ("accel", plant.accel, tau)):
+    for name, call, x in (("inverse", plant.inverse, a), ("accel", plant.aba, tau)):
         out, inout = np.empty(7), x.copy()
         call(pm, ws, q, v, x, out)
         call(pm, ws, q, v, inout, inout)
@@ -162,8 +162,8 @@ def test_padded_row_reads_the_same(models):
         assert np.array_equal(x, y), "chain_eval of the padded row"
     out, out_padded = np.empty(2), np.empty(2)
     for s in range(N_STATES):
-        plant.accel(pm, plant.workspace(pm), q[s], v[s], a[s], out)
-        plant.accel(padded, plant.workspace(padded), q[s], v[s], a[s], out_padded)
+        plant.aba(pm, plant.workspace(pm), q[s], v[s], a[s], out)
+        plant.aba(padded, plant.workspace(padded), q[s], v[s], a[s], out_padded)
         assert np.array_equal(out, out_padded), f"state {s}: accel of the padded row"
 
 
@@ -200,7 +200,7 @@ def test_unbounded_joints_take_the_angle():
         assert rel(M[s], pin.crba(model, d, qp)) < TOL_M, f"state {s}: M"
         assert rel(nle[s], pin.nonLinearEffects(model, d, qp, v[s])) < TOL_RNEA, f"state {s}: C v + G"
         tau = pin.rnea(model, d, qp, v[s], a[s])
-        plant.accel(pm, ws, q[s], v[s], tau, out)
+        plant.aba(pm, ws, q[s], v[s], tau, out)
         assert rel(out, pin.aba(model, d, qp, v[s], tau)) < TOL_ABA, f"state {s}: q''"
 
 
@@ -263,7 +263,7 @@ q, v, x, out = np.full(7, 0.3), np.full(7, -0.2), np.ones(7), np.zeros(7)
 @njit
 def loop(pm, ws, q, v, x, out, calls):
     for _ in range(calls):
-        plant.accel(pm, ws, q, v, x, out)
+        plant.aba(pm, ws, q, v, x, out)
         plant.inverse(pm, ws, q, v, x, out)
         plant.gravity(pm, ws, q, out)
 

@@ -173,7 +173,7 @@ def plant_step(x, fr, period, substeps, refine, v_small, dv_rel):
 def plant_scratch(pm, fp):
     """A fresh x (NX,) holding the plant's constants pm and the LuGre rows fp (NJ, 6)."""
     x = np.zeros(NX)
-    for i in range(pm.shape[0]):
+    for i in range(min(pm.shape[0], _WS - _PM)):  # a padded row: its first row_length(NJ) entries
         x[_PM + i] = pm[i]
     for i in range(NJ):
         for j in range(6):

@@ -34,8 +34,9 @@ tau [N m].
 
 The functions the run loop calls (compiled into each generated loop, not cached on their own):
 ``workspace(pm)`` the scratch array the others use (allocated once per run);
-``accel(pm, ws, q, v, tau, out)`` q'' = M(q)^-1 (tau - C(q, v) v - G(q)) (the articulated-body
-algorithm, ABA); ``gravity(pm, ws, q, out)`` G(q); ``inverse(pm, ws, q, v, a, out)``
+``aba(pm, ws, q, v, tau, out)`` q'' = M(q)^-1 (tau - C(q, v) v - G(q)) (the articulated-body
+algorithm, ABA; the run loop's ``accel`` and ``prepare`` call it on its flat array,
+toolkit/batch/_loop.py); ``gravity(pm, ws, q, out)`` G(q); ``inverse(pm, ws, q, v, a, out)``
 M a + C v + G (the recursive Newton-Euler algorithm, RNEA). None allocates; out may be the same
 array as tau (accel) or a (inverse): each reads its inputs before it writes out. The ABA measured
 faster than RNEA + CRBA + Cholesky at every n from 2 to 12, by 4 % (n = 6, 7) to 25 % (n = 2)
@@ -58,6 +59,7 @@ __all__ = [
     "NHEAD",
     "NJOINT",
     "NPM",
+    "aba",
     "accel",
     "chain_eval",
     "chain_row",
@@ -462,7 +464,7 @@ def _skew_right(M, p):
 
 
 @njit(cache=False)
-def accel(pm, ws, q, v, tau, out):
+def aba(pm, ws, q, v, tau, out):
     """Forward dynamics out[:] = q'' = M(q)^-1 (tau - C(q, v) v - G(q)) [rad/s^2] by
     Featherstone's articulated-body algorithm (O(n)): outwards the velocities, the
     velocity-product accelerations c and the bias forces v x* I v; inwards the articulated
@@ -539,6 +541,30 @@ def accel(pm, ws, q, v, tau, out):
         ) / ws[k + _D]
         out[i] = qdd
         al = (al[0], al[1], al[2] + qdd)
+
+
+def scratch_length(n: int) -> int:
+    """The solve's scratch in the run loop's flat array: the ABA's workspace, then q + off (n)."""
+    return (NWORK + 1) * int(n)
+
+
+@njit(cache=False)
+def prepare(x, ipm, iws, iq):
+    """Nothing to keep of q: the ABA turns its own joint frames."""
+
+
+@njit(cache=False)
+def accel(x, ipm, iws, iq, ioff, iv, itau, iout):
+    """The run loop's forward dynamics (toolkit/batch/_plant_cf.py's interface): :func:`aba` at
+    q + off into x[iout : iout + n], the arguments at their offsets in the loop's flat array x
+    (constants at x[ipm], scratch at x[iws])."""
+    n = int(x[ipm])
+    pm = x[ipm : ipm + NHEAD + NJOINT * n]
+    ws = x[iws : iws + NWORK * n]
+    qq = x[iws + NWORK * n : iws + (NWORK + 1) * n]
+    for i in range(n):
+        qq[i] = x[iq + i] + x[ioff + i]
+    aba(pm, ws, qq, x[iv : iv + n], x[itau : itau + n], x[iout : iout + n])
 
 
 @njit(cache=True)

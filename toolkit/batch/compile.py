@@ -27,7 +27,7 @@ __all__ = ["loop_module", "kernel_dir", "catching_signals", "PLANTS"]
 
 _HERE = Path(__file__).resolve().parent
 _PKG = _HERE.parent
-PLANTS = {"cf": "_plant_cf", "pin": "_plant_pin"}
+PLANTS = {"cf": "_plant_cf", "chain": "_plant_chain", "pin": "_plant_pin"}
 _LAW_LINE = "from ..controllers.base import _zero_step as law_step  # <law>"
 _INIT_LINE = "from ..controllers.base import no_state as law_init  # <init>"
 _FINAL_LINE = "from ..controllers.base import no_final as law_final  # <final>"
@@ -94,9 +94,10 @@ def _text(law, plant: str, n: int) -> str:
 
 def loop_module(law, plant: str = "cf", n: int = 2):
     """The compiled run loop of ``law`` (a :class:`toolkit.controllers.base.Law`; None: the
-    template's placeholder law, for the plant alone) on ``plant`` ("cf": the closed form; "pin":
-    Pinocchio's ABA) for ``n`` joints, generated and imported on first use. Says so on stderr when its cache is
-    empty (the first use compiles it: seconds) and stderr is a terminal (or SCORBOT_COMPILE_NOTICE=1)."""
+    template's placeholder law, for the plant alone) on ``plant`` ("cf": the planar 2R closed form;
+    "chain": the compiled serial chain; "pin": Pinocchio's ABA) for ``n`` joints, generated and
+    imported on first use. Says so on stderr when its cache is empty (the first use compiles it:
+    seconds) and stderr is a terminal (or SCORBOT_COMPILE_NOTICE=1)."""
     what = "the plant" if law is None else f"the kernels of {law.name}"
     if law is None:
         from ..controllers.base import LAW as law
@@ -125,7 +126,7 @@ def loop_module(law, plant: str = "cf", n: int = 2):
         sys.modules[spec.name] = mod
         spec.loader.exec_module(mod)
         if not _is_cached(mod.run_one) and _tell():
-            where = "the closed form" if plant == "cf" else "Pinocchio's ABA"
+            where = {"cf": "the closed form", "chain": "the serial-chain plant"}.get(plant, "Pinocchio's ABA")
             print(f"compiling {what} on {where} (first use)...", file=sys.stderr, flush=True)
         _LOADED[key] = mod
         return mod

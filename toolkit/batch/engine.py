@@ -4,10 +4,11 @@
 
 Both engines run the same compiled loop (toolkit/batch/_loop.py): the law's step from its own file,
 the physics of toolkit/physics.py, the metrics of toolkit/metric_defs.py. They differ only in the
-rigid-body solve: ``"numba"`` the planar 2R closed form (checked against Pinocchio when a batch
-starts), parallel over runs; ``"pinocchio"`` Pinocchio's ABA through numba's object mode, run by
-run (the reference path, and the path of a 2-DoF model the closed form does not cover).
-``engine="auto"`` picks the first when the model allows it.
+rigid-body solve: ``"numba"`` the planar 2R closed form, or on any other serial chain of 1-12
+revolute joints the compiled serial chain (toolkit/batch/_plant_chain.py: Featherstone's ABA and
+RNEA; either checked against Pinocchio when a batch starts), parallel over runs; ``"pinocchio"``
+Pinocchio's ABA through numba's object mode, run by run (the reference path).
+``engine="auto"`` is ``"numba"``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, ModelStructureError
+from ..errors import InputError
 from ..metric_defs import HF_WINDOW, JUMP_THRESHOLD, WINDOW_START, metric_columns
 from . import _loop as lp
 from ._plant_cf import cf_eval
@@ -257,6 +258,20 @@ def _pack_cf(structure, full, N, prefix=""):
     return out
 
 
+def _pack_chain(structure, full, N, prefix=""):
+    """Rows of the compiled serial chain (toolkit/batch/_plant_chain.py) of the structure's robot,
+    its gravity per run: the magnitude ``gravity`` [m/s^2] along the model's own direction (the
+    world's -z when the model has none)."""
+    from ._plant_chain import chain_row
+
+    row = chain_row(structure.robot.model)
+    g0 = np.asarray(structure.robot.model.gravity.linear, dtype=float)
+    unit = g0 / np.linalg.norm(g0) if np.linalg.norm(g0) > 0 else np.array([0.0, 0.0, -1.0])
+    out = np.tile(row, (N, 1))
+    out[:, 1:4] = np.asarray(full[prefix + "gravity"], dtype=float)[:, None] * unit[None, :]
+    return out
+
+
 def _pack_law(law, full, N, nj) -> np.ndarray:
     """The law's columns (N, leaves x nj): leaf j, joint i at column j nj + i."""
     infos, _ = _law_names(law)
@@ -325,11 +340,10 @@ def simulate_batch(
     full = resolve_params(structure, params or {}, law, n)
     N = len(full["K"])
     if engine == "auto":
-        engine = "numba" if structure.planar is not None else "pinocchio"
+        engine = "numba"
     if engine not in ("numba", "pinocchio"):
         raise InputError(f"engine must be 'numba', 'pinocchio' or 'auto', got {engine!r}")
-    if engine == "numba" and structure.planar is None:
-        raise ModelStructureError(f"the numba engine needs a planar 2R model: {structure.reason}")
+    kind = "pin" if engine == "pinocchio" else ("cf" if structure.planar is not None else "chain")
     every, tidx = _trace_index(N, traces, trace_runs)
     if structure.planar is not None and check_runs > 0 and engine == "numba":
         _check_rows(structure, full, N, check_runs)
@@ -345,7 +359,7 @@ def simulate_batch(
     J = int(full["K"].max()) // every + 1 if every and R else 1
     trx = np.full((max(R, 1), J, 6 * nj), np.nan)
     trs = np.full((max(R, 1), J, nj * (3 + nsig)), np.nan)
-    mod = loop_module(law, "pin" if engine == "pinocchio" else "cf", nj)
+    mod = loop_module(law, kind, nj)
     P = _pack_common(mod, full, N)
     L = _pack_law(law, full, N, nj)
     K = full["K"]
@@ -356,7 +370,10 @@ def simulate_batch(
         used = 1
         _run_pinocchio(mod, structure, full, N, P, L, args, tidx, poll)
     else:
-        PM, CM = _pack_cf(structure, full, N), _pack_cf(structure, full, N, "model_")
+        if kind == "cf":
+            PM, CM = _pack_cf(structure, full, N), _pack_cf(structure, full, N, "model_")
+        else:
+            PM, CM = _pack_chain(structure, full, N), _pack_chain(structure, full, N, "model_")
         used = 1 if N == 1 else max(1, min(int(threads) if threads is not None else get_threads(), N))
         if used == 1:
             with catching_signals():

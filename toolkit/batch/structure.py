@@ -15,7 +15,10 @@ from ..errors import InputError, ModelStructureError, ToolkitError
 from ..model import RobotModel, load_model
 from ._plant_cf import cf_derive, cf_eval
 
-__all__ = ["BatchStructure", "batch_structure", "check_closed_form", "CHECK_RTOL", "plane_basis", "model_variant"]
+__all__ = [
+    "BatchStructure", "batch_structure", "check_closed_form", "check_chain", "CHECK_RTOL", "CHAIN_RTOL",
+    "plane_basis", "model_variant",
+]  # fmt: skip
 
 CHECK_RTOL = 1e-10  # closed form against Pinocchio, relative to the largest entry
 
@@ -28,7 +31,8 @@ class BatchStructure:
     """One robot for a batch. planar: its closed form (None if the model is not a planar 2R: the
     batch then runs through Pinocchio); g_down: world -z projected on the plane [1] (gravity of
     magnitude g is g * g_down); rbf_grid: RBF lattice points per axis (one per batch); check:
-    max relative error of the closed form against Pinocchio at the check states (M, C v + G, G);
+    max relative error of the closed form (or, without one, of the compiled serial chain) against
+    Pinocchio at the check states (M, C v + G, G);
     reason: why the closed form does not apply (None if it does)."""
 
     robot: RobotModel
@@ -81,6 +85,42 @@ def check_closed_form(robot: RobotModel, cf: dict, g_down, gravity: float, state
     return out
 
 
+CHAIN_RTOL = 1e-12  # the compiled serial chain against Pinocchio, relative to the largest entry
+
+
+def check_chain(robot: RobotModel, states: int = 32, seed: int = 0) -> dict:
+    """Compare the compiled serial-chain plant (toolkit/batch/_plant_chain.py) of ``robot`` with
+    Pinocchio's CRBA, C v + G (nonLinearEffects) and G at ``states`` seeded random states (q inside
+    the joint limits, |v| <= 3 rad/s). Returns {"M", "nle", "G"}: max |difference| / max
+    |Pinocchio| [1]; raises ModelStructureError above CHAIN_RTOL."""
+    from ._plant_chain import chain_eval, chain_row
+
+    m = robot.model
+    d = m.createData()
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    q = rng.uniform(lo, hi, size=(states, m.nv))
+    v = rng.uniform(-3.0, 3.0, size=(states, m.nv))
+    M, nle, G = chain_eval(chain_row(m), q, v)
+    ref = {"M": np.empty_like(M), "nle": np.empty_like(nle), "G": np.empty_like(G)}
+    for i in range(states):
+        ref["M"][i] = pin.crba(m, d, q[i])
+        ref["M"][i] = np.triu(ref["M"][i]) + np.triu(ref["M"][i], 1).T
+        ref["nle"][i] = pin.nonLinearEffects(m, d, q[i], v[i])
+        ref["G"][i] = pin.computeGeneralizedGravity(m, d, q[i])
+    out = {}
+    for k, ours in (("M", M), ("nle", nle), ("G", G)):
+        scale = max(float(np.max(np.abs(ref[k]))), 1e-300)
+        out[k] = float(np.max(np.abs(ours - ref[k]))) / scale
+        if out[k] > CHAIN_RTOL:
+            raise ModelStructureError(
+                f"{robot.urdf_path.name}: the compiled serial chain differs from Pinocchio's {k} by "
+                f"{out[k]:.2e} (relative; tolerance {CHAIN_RTOL:g})"
+            )
+    return out
+
+
 def batch_structure(robot: RobotModel | None = None, *, rbf_grid: int = 5, check_states: int = 32) -> BatchStructure:
     """The batch structure of ``robot`` (default: the bundled Scorbot). A planar 2R arm gets its
     closed form, read off the model and checked against Pinocchio's M, C v + G and G (raises
@@ -96,11 +136,12 @@ def batch_structure(robot: RobotModel | None = None, *, rbf_grid: int = 5, check
     if not (isinstance(rbf_grid, (int, np.integer)) and 2 <= rbf_grid <= 30):
         raise InputError(f"rbf_grid must be an integer in [2, 30], got {rbf_grid!r}")
     if m.nv != 2:
-        return BatchStructure(robot, None, None, int(rbf_grid), {}, f"{m.nv} joints, not a planar 2R")
+        reason = f"{m.nv} joints, not a planar 2R"
+        return BatchStructure(robot, None, None, int(rbf_grid), check_chain(robot, check_states), reason)
     try:
         planar = planar2r_from_model(robot)
     except ToolkitError as exc:
-        return BatchStructure(robot, None, None, int(rbf_grid), {}, str(exc))
+        return BatchStructure(robot, None, None, int(rbf_grid), check_chain(robot, check_states), str(exc))
     _, e1, e2, _ = plane_basis(robot)
     down = np.array([0.0, 0.0, -1.0])
     g_down = np.array([down @ e1, down @ e2])
