@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from toolkit.batch import batch_structure, simulate_batch
-from toolkit.batch.engine import reference_offset
 from toolkit.batch.structure import CHAIN_RTOL
+from toolkit.loading import reference_offset
 from toolkit.model import load_model
 from toolkit.robots import ERD_ARMS, example_robot_data_urdf
 from toolkit.spec import extend_joints
@@ -70,3 +70,62 @@ def test_defaults_for_another_arm_follow_the_declared_rules(panda):
     r = simulate_batch(panda, {"duration": 0.01}, "pd")
     assert float(r.params["friction"][0]) == 0.0, "no friction on an arm the scenario gives none for"
     np.testing.assert_allclose(r.params["q0"][0] - r.params["ref_offset"][0], extend_joints([-0.05, 0.05], 7))
+
+
+def _panda_scenario(law="pd", duration=0.2):
+    from toolkit.scenario import paper_scenario
+
+    rel = next(p for n, p, _ in ERD_ARMS if n == "panda")
+    sc = paper_scenario(law).set("robot.urdf", str(example_robot_data_urdf(rel)))
+    for j in ("panda_finger_joint1", "panda_finger_joint2"):
+        sc = sc.set(f"robot.lock.{j}", 0.0)
+    return sc.set("duration", duration)
+
+
+def test_a_scenario_runs_on_the_panda_on_both_engines_with_its_rules_recorded():
+    """scorbot simulate's path (toolkit.runner.run) on the Panda, fingers locked by robot.lock: the
+    record has 7 joints, both engines agree to 1e-10 rad, and the scenario in the record states the
+    rules that gave the other arm its values (the Scorbot's two-joint values extended, the
+    reference's offset inside the limits, no friction)."""
+    from toolkit.runner import run
+
+    sc = _panda_scenario()
+    a, b = run(sc, engine="kernels"), run(sc, engine="pinocchio")
+    assert a.q.shape == b.q.shape == (201, 7), f"record shapes {a.q.shape}, {b.q.shape}"
+    dq = float(np.max(np.abs(a.q - b.q)))
+    assert dq <= 1e-10, f"max |q_kernels - q_reference| = {dq:.2e} rad"
+    recorded = a.meta["scenario"]
+    assert "serial chain" in a.meta["integrator"]["engine"], a.meta["integrator"]["engine"]
+    assert recorded["plant"]["friction"]["model"]["source"].startswith("choice: no friction"), "friction rule"
+
+    def source(leaf, i):  # one string when every joint's is the same
+        s = leaf["source"]
+        return s if isinstance(s, str) else s[i]
+
+    assert "for 7 joints" in source(recorded["initial"]["q"], 6), source(recorded["initial"]["q"], 6)
+    assert "reference_offset" in source(recorded["reference"]["offset"], 3), "the offset rule is named"
+    assert set(recorded["robot"]["lock"]) == {"panda_finger_joint1", "panda_finger_joint2"}, "locks recorded"
+
+
+def test_a_per_joint_value_of_the_wrong_length_is_refused_in_one_line():
+    """Per-joint keys take 1 to 12 values when set; building the run for its arm refuses a count
+    that is neither 1, the arm's n, nor a two-joint default to extend."""
+    from toolkit.errors import InputError
+    from toolkit.runner import build
+    from toolkit.scenario import paper_scenario
+
+    with pytest.raises(InputError, match=r"initial\.q: 3 values for an arm of 2 joints"):
+        build(paper_scenario("pd").set("initial.q", [0.01, 0.02, 0.03]))
+    with pytest.raises(InputError, match=r"initial\.q: 2 values for an arm of 7 joints"):
+        build(_panda_scenario().set("initial.q", [0.01, 0.02]))
+
+
+def test_the_replay_loads_the_arm_with_the_records_locks(tmp_path):
+    """A record of the Panda replays on its 7-joint model: the locked fingers come from the
+    record's scenario (robot.lock), the model from the URDF whose SHA-256 it recorded."""
+    from toolkit.replay import model_for_records
+    from toolkit.runner import run
+
+    rec = run(_panda_scenario(duration=0.01), engine="kernels")
+    robot = model_for_records({"panda": rec})
+    assert robot.model.nq == 7 and robot.urdf_sha256 == rec.meta["plant"]["urdf_sha256"], "the recorded arm"

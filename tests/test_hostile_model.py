@@ -186,17 +186,19 @@ def _chain(n_moving: int, n_fixed: int = 0, bad_mass: str | None = None) -> str:
     return "\n".join(parts)
 
 
-@pytest.mark.parametrize("cmd", [DYN, ("model", "--states", "10")])
+_SIM = ("simulate", "--duration", "0.01")
+
+
+@pytest.mark.parametrize("cmd", [DYN, ("model", "--states", "10"), _SIM])
 def test_six_dof_arm_with_bad_mass_is_told_its_mass(tmp_path, cmd):
-    """The model commands serve a 6-joint chain: its negative mass is what they refuse."""
+    """The model commands and the simulation serve a 6-joint chain: its negative mass is what they refuse."""
     refused(tmp_path, _chain(6, bad_mass="-1"), ["negative mass"], args=cmd)
 
 
-@pytest.mark.parametrize("cmd", [DYN, ("model", "--states", "10"), ("simulate", "--duration", "0.01")])
+@pytest.mark.parametrize("cmd", [DYN, ("model", "--states", "10"), _SIM])
 def test_structure_is_said_before_a_bad_mass(tmp_path, cmd):
-    """13 joints (the model commands) or 6 (the 2-DoF simulation): the structure, not the mass."""
-    n, needles = (6, ["not a 2-DoF chain", "6 degrees of freedom"]) if cmd[0] == "simulate" else (13, ["cap of 12"])
-    refused(tmp_path, _chain(n, bad_mass="-1"), needles, args=cmd)
+    """13 joints: the structure (above the cap of 12 joints), not the mass."""
+    refused(tmp_path, _chain(13, bad_mass="-1"), ["cap of 12"], args=cmd)
 
 
 def test_prismatic_refused_for_units(tmp_path):

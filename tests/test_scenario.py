@@ -42,7 +42,7 @@ def test_json_round_trip_is_exact(name):
         ("controller.varsigm", 3, "unknown key 'controller.varsigm'"),
         ("controller.varsigma", -1, "must be positive"),
         ("controller.varsigma", "3 rad", "unit 'rad'"),
-        ("initial.q", [0.1, 0.2, 0.3], "expected 2 values"),
+        ("initial.q", [0.1] * 13, "1 to 12 values"),
         ("initial.q", "x", "expected a number"),
         ("funnel.rho_ss", [0.5, 0.5], "rho_0 >= rho_ss"),
         ("controller.form", "printed", "takes no controller.form"),
@@ -169,7 +169,7 @@ def test_smc_forms_differ_and_say_which_ran(tmp_path):
         (["simulate", "--controller", "pd", "--varsigma", "3"], "unknown key 'controller.varsigma'"),
         (["simulate", "--controller", "pd", "--reading", "printed"], "pd has a single form"),
         (["simulate", "--controller", "ftsmc", "--set", "controller.eta_s=0.1"], "unknown key 'controller.eta_s'"),
-        (["scenario", "--set", "initial.q=[1,2,3]"], "expected 2 values"),
+        (["scenario", "--set", "initial.q=[1,2,3]"], "initial.q: 3 values for an arm of 2 joints"),
         (["scenario", "--set", "novalue"], "KEY=VALUE"),
     ],
 )

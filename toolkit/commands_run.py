@@ -120,11 +120,13 @@ MAX_SCENARIO_BYTES = 1_000_000  # choice: a scenario is a few kB
 
 
 def cmd_scenario(args) -> dict:
+    from .loading import fit_to_robot
     from .runner import load_robot
     from .scenario import keys_markdown
 
     sc = scenario_from_args(args)
-    load_robot(sc)  # refuses a missing URDF, a changed file or an unknown link before the scenario is shown
+    # refuses a missing URDF, a changed file, an unknown link or a per-joint value of the wrong count
+    sc = fit_to_robot(sc, load_robot(sc))
     out = sc.to_dict()
     if args.keys:
         print(keys_markdown(), end="")

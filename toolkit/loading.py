@@ -14,12 +14,14 @@ import pinocchio as pin
 
 from .errors import InputError
 from .friction import LuGre, LuGreParams
-from .model import RobotModel, load_model, require_revolute_2dof
+from .model import RobotModel, load_model, require_serial_chain
 from .params import Param
 from .scenario import BUNDLED, Scenario
 
 __all__ = [
     "load_robot",
+    "fit_to_robot",
+    "reference_offset",
     "set_link_masses",
     "lugre_params",
     "rule_grid",
@@ -38,9 +40,11 @@ RK4's real stability bound (2.79), and accurate (analyses/bench_simulate.py)."""
 
 
 def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
-    """The scenario's robot: its URDF (checked against the recorded SHA-256), link masses and gravity."""
+    """The scenario's robot: its URDF (checked against the recorded SHA-256) with the joints of
+    ``robot.lock`` held fixed, its link masses and gravity."""
     urdf = scenario.robot.urdf.value
-    robot = _load_cached(None if urdf == BUNDLED else Path(urdf), geometry)
+    lock = tuple((k, float(p.value)) for k, p in scenario.robot.lock)
+    robot = _load_cached(None if urdf == BUNDLED else Path(urdf), geometry, lock)
     sha = scenario.robot.sha256
     if sha is not None and sha.value != robot.urdf_sha256:
         raise InputError(
@@ -57,9 +61,10 @@ def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
 _LOADED: dict = {}
 
 
-def _load_cached(path: Path | None, geometry: bool) -> RobotModel:
-    """load_model of a 2-DoF revolute chain, reused while the file's bytes are the same (keyed by the
-    resolved path and the SHA-256 of its bytes: an edited file is loaded and checked again)."""
+def _load_cached(path: Path | None, geometry: bool, lock: tuple = ()) -> RobotModel:
+    """load_model of a serial chain of 1-12 revolute joints (after ``lock``: (joint, position)
+    pairs), reused while the file's bytes are the same (keyed by the resolved path, the SHA-256 of
+    its bytes and the locks: an edited file is loaded and checked again)."""
     import hashlib
 
     from .model import bundled_urdf
@@ -67,20 +72,117 @@ def _load_cached(path: Path | None, geometry: bool) -> RobotModel:
     p = bundled_urdf() if path is None else path
     try:
         if p.is_file() and p.stat().st_size <= 8 * 2**20:
-            key = (str(p.resolve()), hashlib.sha256(p.read_bytes()).hexdigest(), geometry)
+            key = (str(p.resolve()), hashlib.sha256(p.read_bytes()).hexdigest(), geometry, lock)
         else:
             key = None
     except OSError:
         key = None  # load_model reports the problem
     if key is not None and key in _LOADED:
         return _LOADED[key]
-    robot = load_model(path, geometry=geometry, dof=2)
-    require_revolute_2dof(robot)  # a prismatic joint would be written in rad and N m
+    robot = load_model(path, geometry=geometry, lock=dict(lock) or None, chain=True)
+    require_serial_chain(robot)  # a prismatic joint would be written in rad and N m
     if key is not None and key[1] == robot.urdf_sha256:
         if len(_LOADED) > 16:
             _LOADED.clear()
         _LOADED[key] = robot
     return robot
+
+
+def reference_offset(robot: RobotModel, amplitude, margin) -> np.ndarray:
+    """The default offset of q_d per joint [rad] on an arm other than the Scorbot: 0 where the sine
+    and the funnel around it stay inside the joint's limits (0 within [lower + m, upper - m],
+    m = amplitude + margin [rad]), else the middle of the limits (choice)."""
+    lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    m = np.asarray(amplitude, dtype=float) + np.asarray(margin, dtype=float)
+    inside = ~(np.isfinite(lo) & (lo + m > 0.0)) & ~(np.isfinite(hi) & (hi - m < 0.0))
+    mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    return np.where(inside, 0.0, mid)
+
+
+OFFSET_RULE = (
+    "choice: 0 where q_d and the funnel stay inside the joint's limits, else their middle "
+    "(toolkit.loading.reference_offset)"
+)
+NO_FRICTION = "choice: no friction on an arm the paper's Table 1 is not for (set plant.friction.model to use it)"
+
+
+def _joint_leaves(obj, prefix: str):
+    from .spec import keys
+
+    for key, info, v in keys(obj, prefix):
+        if info.kind == "joint" and isinstance(v, tuple):
+            yield key, v
+
+
+def fit_to_robot(scenario: Scenario, robot: RobotModel) -> Scenario:
+    """The scenario with every per-joint value for the n joints of ``robot``: n values are kept; one
+    value is every joint's; on n != 2 joints, two values left at the default (or equal) follow
+    :data:`toolkit.spec.EXTEND_RULE`, the default reference offset :data:`OFFSET_RULE` (the initial
+    angles keep their offset from it), and the default LuGre friction is off (:data:`NO_FRICTION`);
+    the provenance says so. Any other count is refused with one line."""
+    from .controllers import LAWS
+    from .funnel import Funnel
+    from .scenario import InitialSpec, PlantSpec, ReferenceSpec
+    from .spec import EXTEND_RULE, extend_joints, get_leaf, put_leaf
+
+    n = robot.model.nv
+    where = robot.urdf_path.name if robot.urdf_path else "the model"
+    law = LAWS[scenario.controller_name.value]
+    defaults = {
+        "reference": ReferenceSpec(),
+        "initial": InitialSpec(),
+        "funnel": Funnel(),
+        "plant": PlantSpec(),
+        "controller": law.params(),
+    }
+    changed: dict[str, dict] = {h: {} for h in defaults}
+    for head, default in defaults.items():
+        obj = getattr(scenario, head)
+        if obj is None:
+            continue
+        for key, v in _joint_leaves(obj, ""):
+            if len(v) == n:
+                continue
+            try:
+                d = get_leaf(default, key)
+            except KeyError:
+                d = None
+            same = isinstance(d, tuple) and [float(p) for p in d] == [float(p) for p in v]
+            if len(v) == 1 or (n != 2 and len(v) == 2 and (same or float(v[0]) == float(v[1]))):
+                vals = extend_joints([float(p) for p in v], n)
+                srcs = extend_joints([p.source for p in v], n)
+                note = "" if len(v) == 1 else f"; for {n} joints: {EXTEND_RULE}"
+                changed[head][key] = tuple(Param(x, v[0].unit, src + note) for x, src in zip(vals, srcs, strict=True))
+            else:
+                raise InputError(f"{head}.{key}: {len(v)} values for an arm of {n} joints ({where})")
+    sc = scenario
+    if n != 2:
+        ref, init = sc.reference, sc.initial
+        if [float(p) for p in ref.offset] == [float(p) for p in ReferenceSpec().offset]:
+            amp = [float(p) for p in changed["reference"].get("amplitude", ref.amplitude)]
+            r0 = [float(p) for p in changed["funnel"].get("rho_0", sc.funnel.rho_0)]
+            off = reference_offset(robot, extend_joints(amp, n), extend_joints(r0, n))
+            changed["reference"]["offset"] = tuple(Param(float(x), "rad", OFFSET_RULE) for x in off)
+            q = changed["initial"].get("q", init.q)
+            if [float(p) for p in init.q] == [float(p) for p in InitialSpec().q] and len(q) == n:
+                changed["initial"]["q"] = tuple(
+                    Param(float(p) + float(o), "rad", f"{p.source}; plus the offset of q_d ({OFFSET_RULE})")
+                    for p, o in zip(q, off, strict=True)
+                )
+        fm = sc.plant.friction.model
+        if fm.value == PlantSpec().friction.model.value and fm.source == PlantSpec().friction.model.source:
+            changed["plant"]["friction.model"] = Param("none", fm.unit, NO_FRICTION)
+    for head, keys_ in changed.items():
+        if not keys_:
+            continue
+        obj = getattr(sc, head)
+        if head == "funnel":  # one replace: the funnel checks its three leaves together
+            obj = dataclasses.replace(obj, **keys_)
+        else:
+            for key, val in keys_.items():
+                obj = put_leaf(obj, key, val)
+        sc = dataclasses.replace(sc, **{head: obj})
+    return sc
 
 
 def set_link_masses(model: pin.Model, robot: RobotModel, masses: dict) -> None:
@@ -187,8 +289,16 @@ def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> t
         return 1, "choice: 1 substep (no friction: no stiff term)"
     m = robot.model
     d = m.createData()
-    g1, g2 = rule_grid(robot)
-    Ms = np.array([pin.crba(m, d, np.array([a, b])) for a in g1 for b in g2])
+    if m.nv == 2:
+        g1, g2 = rule_grid(robot)
+        Qs = [np.array([a, b]) for a in g1 for b in g2]
+    else:  # choice: 256 seeded configurations inside the limits, joint 1 at its middle (M does not depend on it)
+        ranged = np.isfinite(robot.lower) & np.isfinite(robot.upper) & (robot.upper > robot.lower)
+        lo, hi = np.where(ranged, robot.lower, -np.pi), np.where(ranged, robot.upper, np.pi)
+        Qs = np.random.default_rng(0).uniform(lo, hi, size=(256, m.nv))
+        Qs[:, 0] = 0.5 * (lo[0] + hi[0])
+    Ms = np.array([pin.crba(m, d, np.asarray(qq)) for qq in Qs])
+    Ms = np.triu(Ms) + np.swapaxes(np.triu(Ms, 1), 1, 2)
     lam = float(np.linalg.eigvalsh(Ms)[:, 0].min())
     if not lam > 0:
         raise InputError(

@@ -80,8 +80,11 @@ class Plant:
         self.settings = settings or IntegratorSettings()
         self.substeps_rule = substeps_rule
         self.n = self.model.nv
-        if self.n != 2:
-            raise ModelStructureError(f"the plant integrates 2-DoF arms; {robot.urdf_path.name} has {self.n} DoF")
+        if self.model.nq != self.n or not 1 <= self.n <= 12:
+            raise ModelStructureError(
+                f"the plant integrates 1-12 revolute joints; {robot.urdf_path.name} has nq = {self.model.nq}, "
+                f"nv = {self.n}"
+            )
         self.refined_steps = 0  # counted by toolkit.simulate.step_plant
 
     # -- full ODE (reference integrators, tests) -------------------------------------------------

@@ -111,16 +111,31 @@ class SceneRecorder:
         raise ToolkitError("an offline scene has no image")
 
 
+def _locked(rec: RunRecord) -> dict:
+    """The joints the record's scenario held fixed: {name: position [rad]} (``robot.lock``)."""
+    lock = ((rec.meta.get("scenario") or {}).get("robot") or {}).get("lock") or {}
+    try:
+        return {str(k): float(v["value"]) for k, v in dict(lock).items()}
+    except (TypeError, ValueError, KeyError) as exc:
+        raise RecordError(f"the record's robot.lock is not {{joint: {{'value': position}}}}: {exc}") from None
+
+
 def model_for_records(records: dict[str, RunRecord]) -> RobotModel:
     """The model all records were run on (same URDF SHA-256), loaded with its geometry."""
     hashes = {name: rec.meta.get("plant", {}).get("urdf_sha256") for name, rec in records.items()}
     if len(set(hashes.values())) != 1 or None in hashes.values():
         raise RecordError(f"runs of different (or unknown) models cannot be replayed together: {hashes}")
     sha = next(iter(hashes.values()))
+    locks = {name: _locked(rec) for name, rec in records.items()}
+    if len({tuple(sorted(v.items())) for v in locks.values()}) != 1:
+        raise RecordError(f"runs with different locked joints cannot be replayed together: {locks}")
+    lock = next(iter(locks.values()))
     candidates = [bundled_urdf()] + [Path(r.meta["plant"].get("urdf", "")) for r in records.values()]
+    import hashlib
+
     for path in candidates:
-        if path.is_file():
-            robot = load_model(path)
+        if path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == sha:
+            robot = load_model(path, lock=lock or None)
             if robot.urdf_sha256 == sha:
                 return robot
     raise RecordError(f"the model of the runs (URDF sha256 {sha[:12]}...) was not found")

@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import InputError
 from .friction import LuGre
-from .loading import auto_substeps, load_robot, lugre_params
+from .loading import auto_substeps, fit_to_robot, load_robot, lugre_params
 from .model import RobotModel
 from .plant import IntegratorSettings, Plant
 from .reference import SineReference
@@ -65,10 +65,7 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
     """Everything a run needs, from the scenario. robot: an already loaded robot of the scenario
     (as :func:`load_robot` returns it), to skip loading."""
     robot = robot or load_robot(scenario)
-    if robot.model.nq != 2 or robot.model.nv != 2:
-        raise InputError(
-            f"{robot.urdf_path.name}: a run needs a 2-DoF arm (nq = {robot.model.nq}, nv = {robot.model.nv})"
-        )
+    scenario = fit_to_robot(scenario, robot)  # every per-joint value for the arm's n joints
     fr = scenario.plant.friction
     friction = None
     if fr.model.value == "lugre":
@@ -115,7 +112,8 @@ def run(scenario: Scenario, *, robot: RobotModel | None = None, engine: str = "p
     (the error leaves the funnel, a numerical failure, Ctrl-C or SIGTERM) keeps what it computed.
 
     engine: "pinocchio" (the reference path: Pinocchio's ABA as the plant's rigid-body solve) or
-    "kernels" (the planar closed form read off the model, checked against Pinocchio). Both run the
+    "kernels" (the planar closed form read off the model, or on any other serial chain the compiled
+    ABA, each checked against Pinocchio). Both run the
     same compiled loop, law and physics (toolkit.batch); they agree to 1e-12 rad (FTSMC to 1e-9,
     its non-Lipschitz |e'|^(gamma - 1) term), tests/test_engines.py."""
     if engine not in ENGINES:
@@ -140,8 +138,6 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
 
     steps_for(b.duration, b.period)  # a bad duration or period in the words of every run
     structure, law, variant, params = batch_inputs([b.scenario])
-    if engine == "kernels" and structure.planar is None:
-        raise InputError(f"engine 'kernels' needs a planar 2R model ({structure.reason}); use engine 'pinocchio'")
     t0 = time.perf_counter()
     res = simulate_batch(
         structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0,
@@ -160,7 +156,11 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
         stop_time,
     )  # fmt: skip
     meta["integrator"]["engine"] = (
-        "kernels: the compiled loop on the planar closed form (checked against Pinocchio)"
+        (
+            "kernels: the compiled loop on the planar closed form (checked against Pinocchio)"
+            if structure.planar is not None
+            else "kernels: the compiled loop on the compiled serial chain, ABA (checked against Pinocchio)"
+        )
         if engine == "kernels"
         else "pinocchio: the compiled loop with Pinocchio's ABA as the rigid-body solve (the reference path)"
     )

@@ -45,7 +45,9 @@ _S4 = "paper: Section 4"
 @dataclass(frozen=True)
 class RobotSpec:
     """urdf: path of the URDF, or "bundled"; sha256: of its bytes (hex; set by run());
-    link_mass: per-link mass overrides [kg] (the link's inertia tensor is scaled with it)."""
+    link_mass: per-link mass overrides [kg] (the link's inertia tensor is scaled with it); lock:
+    joints held fixed at a position [rad] (the moving ones must form one serial chain of 1-12
+    revolute joints)."""
 
     urdf: Param = leaf(
         Param(BUNDLED, "path", "paper: the Scorbot ER-II of Section 4 (bundled urdf/scorbot_er2_2dof.urdf, eq. 40)"),
@@ -58,6 +60,14 @@ class RobotSpec:
     )
     link_mass: tuple = leaf(
         (), "kg", "map", "positive", doc="robot.link_mass.<link>: mass of a link [kg], its inertia scaled with it"
+    )
+    lock: tuple = leaf(
+        (),
+        "rad",
+        "map",
+        "any",
+        doc="robot.lock.<joint>: hold a joint fixed at this position [rad; m for a prismatic joint] "
+        "(Pinocchio's buildReducedModel), e.g. the Panda's finger joints",
     )
 
 

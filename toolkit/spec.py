@@ -29,7 +29,8 @@ __all__ = [
     "extend_joints", "EXTEND_RULE",
 ]  # fmt: skip
 
-N_JOINTS = 2
+N_JOINTS = 2  # the Scorbot's: a scalar given for a per-joint key is stored twice
+MAX_JOINTS = 12  # the longest serial chain served (toolkit.chain.MAX_CHAIN_DOF)
 USER = "choice: user (--set {key})"
 
 _CHECKS = {
@@ -193,10 +194,12 @@ def make_leaf(key: str, info: LeafInfo, raw, source: str):
             try:
                 raw = load_json(raw, key)
             except InputError as exc:
-                raise InputError(f"{key}: expected a number or a list of {N_JOINTS} numbers ({exc})") from None
+                raise InputError(f"{key}: expected a number or a list of numbers ({exc})") from None
         vals = raw if isinstance(raw, (list, tuple)) else [raw] * N_JOINTS
-        if len(vals) != N_JOINTS:
-            raise InputError(f"{key}: expected {N_JOINTS} values (one per joint) [{info.unit}], got {len(vals)}")
+        if not 1 <= len(vals) <= MAX_JOINTS:
+            raise InputError(
+                f"{key}: expected a number or 1 to {MAX_JOINTS} values (one per joint) [{info.unit}], got {len(vals)}"
+            )
         return tuple(Param(_number(key, v, info), info.unit, source) for v in vals)
     if info.kind == "scalar":
         return Param(_number(key, raw, info), info.unit, source)

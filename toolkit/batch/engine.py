@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
+from ..loading import reference_offset
 from ..metric_defs import HF_WINDOW, JUMP_THRESHOLD, WINDOW_START, metric_columns
 from . import _loop as lp
 from ._plant_cf import cf_eval
@@ -79,17 +80,6 @@ def law_of(law):
 # ------------------------------------------------------------------------------------------------
 # parameters
 # ------------------------------------------------------------------------------------------------
-def reference_offset(robot, amplitude, margin) -> np.ndarray:
-    """The default offset of q_d per joint [rad]: 0 where the sine and the funnel around it stay
-    inside the joint's limits (0 within [lower + m, upper - m], m = amplitude + margin), else the
-    middle of the limits (choice, for arms other than the Scorbot, whose reference is the paper's)."""
-    lo, hi = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
-    m = np.asarray(amplitude, dtype=float) + np.asarray(margin, dtype=float)
-    inside = ~(np.isfinite(lo) & (lo + m > 0.0)) & ~(np.isfinite(hi) & (hi - m < 0.0))
-    mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
-    return np.where(inside, 0.0, mid)
-
-
 def _defaults(structure: BatchStructure) -> dict:
     """Defaults of every plant and run parameter (one run) from the toolkit's dataclasses; on an arm
     of n != 2 joints the Scorbot's per-joint values by :func:`toolkit.spec.extend_joints`, the
