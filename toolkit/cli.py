@@ -94,7 +94,18 @@ def build_parser() -> argparse.ArgumentParser:
             "keys: scorbot scenario --keys, README 'Scenario keys'",
         )
         a.add_argument("--scenario", metavar="FILE.json", help=f"start from a scenario file ({what})")
-        a.add_argument("--urdf", help="URDF of a 2-DoF arm (shorthand for robot.urdf; default: the bundled Scorbot)")
+        a.add_argument(
+            "--urdf",
+            help="URDF of a serial arm of 1-12 revolute joints after --lock (shorthand for robot.urdf; default: "
+            "the bundled Scorbot)",
+        )
+        a.add_argument(
+            "--lock",
+            action="append",
+            metavar="JOINT[=VALUE]",
+            help="hold a joint fixed (repeatable; shorthand for robot.lock.JOINT): at 0 clipped into its limits, "
+            "or at VALUE [rad, or m for a prismatic joint]",
+        )
 
     sc = sub.add_parser("scenario", help="print a scenario (the paper's, changed by --set), or list its keys")
     scenario_options(sc, "e.g. scorbot inspect RUN --scenario --json > FILE.json")

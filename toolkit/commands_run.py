@@ -108,12 +108,29 @@ def scenario_from_args(args):
             shorthands.append((key, v, f"choice: user (--{opt.replace('_', '-')})"))
     if getattr(args, "no_friction", False):
         shorthands.append(("plant.friction.model", "none", "choice: user (--no-friction)"))
+    if getattr(args, "lock", None):
+        shorthands.extend(_lock_shorthands(sc, args.lock))
     for key, v, src in shorthands:
         sc = sc.set(key, v, src)
     for k, v in sets:
         if k != "controller.name":
             sc = sc.set(k, v)
     return sc
+
+
+def _lock_shorthands(sc, lock) -> list:
+    """robot.lock.JOINT for each --lock JOINT[=VALUE]; a joint given without a value at its
+    default position (0 clipped into its limits), read off the URDF."""
+    from .chain import parse_locks
+    from .model import load_model
+    from .scenario import BUNDLED
+
+    wanted = parse_locks(lock)
+    if any(v is None for v in wanted.values()):
+        urdf = sc.robot.urdf.value
+        resolved = dict(load_model(None if urdf == BUNDLED else urdf, geometry=False, lock=wanted, chain=True).locked)
+        wanted = {k: resolved[k] if v is None else v for k, v in wanted.items()}
+    return [(f"robot.lock.{k}", float(v), "choice: user (--lock)") for k, v in wanted.items()]
 
 
 MAX_SCENARIO_BYTES = 1_000_000  # choice: a scenario is a few kB
