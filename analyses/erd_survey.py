@@ -12,9 +12,10 @@ and, if so, with how many joints n, which closed form applies and whether its me
 resolve; else the one-line refusal; whether that refusal is structural (the honest kind for
 a model Pinocchio loads); for the arms of :data:`toolkit.robots.ERD_ARMS` that need locks
 (the Panda's fingers), the same with those locks, and for any other URDF refused for a
-prismatic or mimic joint, the same with every prismatic and mimic joint locked; whether the simulation commands, which
-still serve 2-DoF arms only, take it; and what the toolkit's checks say of the file without
-any structural requirement (numbers, inertias, limits).
+prismatic or mimic joint, the same with every prismatic and mimic joint locked; whether the simulation
+(``scorbot simulate``, studies: the batch engine's structure, with those locks) takes it, and on
+which compiled plant; and what the toolkit's checks say of the file without any structural
+requirement (numbers, inertias, limits).
 
 Writes ``results/erd_survey/survey.csv`` and ``survey.json``, and prints a markdown table.
 
@@ -35,7 +36,7 @@ from toolkit import ToolkitError, load_model
 from toolkit.consistency import closed_form_for
 from toolkit.errors import ModelStructureError
 from toolkit.io import write_csv, write_json
-from toolkit.model import require_revolute_2dof, require_serial_chain
+from toolkit.model import require_serial_chain
 from toolkit.robots import ERD_ARMS, erd_relative
 
 COLUMNS = [
@@ -53,7 +54,7 @@ COLUMNS = [
     "reason",
     "refusal_is_structural",
     "with_locks",
-    "simulate_2dof",
+    "simulate",
     "checks_without_structure",
 ]
 
@@ -124,11 +125,17 @@ def toolkit_row(path: Path) -> dict:
             row["meshes"] = f"refused: {exc}"
             if locks:
                 row["with_locks"] = f"refused: {exc}"
-    try:
-        require_revolute_2dof(load_model(path, geometry=False, dof=2))
-        row["simulate_2dof"] = "yes"
+    try:  # what a scenario's robot goes through: the chain loader, then the batch structure
+        from toolkit.batch import batch_structure
+
+        robot = load_model(path, geometry=False, lock=list(locks) or None, chain=True)
+        require_serial_chain(robot)
+        st = batch_structure(robot)
+        plant = "the planar 2R closed form" if st.planar is not None else "the compiled serial chain"
+        row["simulate"] = f"yes, n = {robot.n}" + (f" (--lock {' --lock '.join(locks)})" if locks else "")
+        row["simulate"] += f"; kernels on {plant}"
     except ToolkitError as exc:
-        row["simulate_2dof"] = f"no: {exc}"
+        row["simulate"] = f"no: {exc}"
     try:
         load_model(path, geometry=False)
         row["checks_without_structure"] = "pass"
@@ -208,7 +215,7 @@ def main(argv=None) -> int:
     n_pin = sum(r["pinocchio_loads"] is True for r in rows)
     n_ok = sum(r["toolkit"] == "loaded" for r in rows)
     n_lock = sum(r["with_locks"].startswith("loaded") for r in rows)
-    n_sim = sum(r["simulate_2dof"] == "yes" for r in rows)
+    n_sim = sum(r["simulate"].startswith("yes") for r in rows)
     dishonest = [r["urdf"] for r in rows if r["pinocchio_loads"] is True and r["refusal_is_structural"] is False]
     reasons = {}
     for r in rows:
@@ -217,7 +224,7 @@ def main(argv=None) -> int:
             reasons[key] = reasons.get(key, 0) + 1
     print(
         f"\n{len(rows)} URDFs: Pinocchio loads {n_pin}, the model commands load {n_ok} as serial chains (and "
-        f"{n_lock} more with their stated locks), the simulation commands (2 DoF) {n_sim}; refusals by reason: "
+        f"{n_lock} more with their stated locks), the simulation {n_sim} (with the same locks); refusals by reason: "
         f"{reasons}; refusals of a model Pinocchio loads that are not structural: {len(dishonest)} {dishonest}"
     )
     return 0

@@ -171,10 +171,12 @@ def test_survey_script(tmp_path):
     assert (rows["double_pendulum_continuous.urdf"]["pinocchio_nq"], rows["panda.urdf"]["pinocchio_nv"]) == (4, 9)
     assert rows["TwoDofs.urdf"]["toolkit"] == "loaded" and rows["TwoDofs.urdf"]["closed_form"] == "general"
     assert rows["double_pendulum_continuous.urdf"]["toolkit"] == "loaded"
-    assert rows["TwoDofs.urdf"]["n"] == 2 and rows["TwoDofs.urdf"]["simulate_2dof"] == "yes"
+    assert rows["TwoDofs.urdf"]["n"] == 2 and rows["TwoDofs.urdf"]["simulate"].startswith("yes, n = 2"), rows
+    assert "planar 2R closed form" in rows["TwoDofs.urdf"]["simulate"], rows["TwoDofs.urdf"]["simulate"]
     panda = rows["panda.urdf"]
     assert panda["toolkit"] == "refused" and panda["refusal_is_structural"] is True
     assert "joint 'panda_finger_joint1' is prismatic" in panda["reason"], panda["reason"]
     assert panda["with_locks"].startswith("loaded, n = 7 (--lock panda_finger_joint1"), panda["with_locks"]
     assert panda["meshes"] == "11 visual, 17 collision", panda["meshes"]
-    assert "not a 2-DoF chain (9 degrees of freedom" in panda["simulate_2dof"], panda["simulate_2dof"]
+    assert panda["simulate"].startswith("yes, n = 7 (--lock panda_finger_joint1"), panda["simulate"]
+    assert "compiled serial chain" in panda["simulate"], panda["simulate"]
