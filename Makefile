@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(PY) analyses/bench_replay.py
 	$(PY) analyses/bench_study.py
 	$(PY) analyses/bench_dask.py
+	$(PY) analyses/bench_chain_engine.py
 
 clean:
 	rm -rf results

@@ -426,3 +426,16 @@ def test_traces_of_refused_and_stopped_runs_are_the_same_on_both_engines(st):
                 np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-12, err_msg=f"{law} run {i}: {name}")
         rec = b.record_arrays(0)
         assert np.isfinite(rec["q_des"]).all(), f"{law}: the stopped run's record has its reference"
+
+
+def test_a_derived_default_follows_the_runs_own_leaves(st):
+    """PD's kp, kd = M_ii(0) omega_n^2, 2 M_ii(0) omega_n are derived from each run's omega_n when
+    omega_n is given per run (reference: Pinocchio's CRBA at q = 0 of the bundled model)."""
+    import pinocchio as pin
+
+    m = st.robot.model
+    M0 = np.diag(pin.crba(m, m.createData(), np.zeros(2)))
+    r = simulate_batch(st, {"omega_n": [5.0, 10.0], "duration": 0.01}, "pd", n=2)
+    for i, w in enumerate((5.0, 10.0)):
+        np.testing.assert_allclose(r.params["kp"][i], M0 * w**2, rtol=1e-12, err_msg=f"kp of run {i}")
+        np.testing.assert_allclose(r.params["kd"][i], 2 * M0 * w, rtol=1e-12, err_msg=f"kd of run {i}")

@@ -207,12 +207,31 @@ def resolve_params(structure: BatchStructure, params: dict, law, n: int | None =
         out["rms_window"] = np.stack([WINDOW_START * dur, dur], axis=1)
     out["hf_window_samples"] = 2 * np.floor(out["hf_window"] / (2 * T) + 1e-9).astype(np.int64) + 1
     M0 = _m0(structure, out, N)
-    for i in range(N):  # the law's derived defaults, from the controller's model
-        for name, val in law.derived(lobj, M0[i]).items():
+    given = [k for k in params if k in infos] if law.derive is not None else []
+    for i in range(N):  # the law's derived defaults, from the controller's model and the run's own leaves
+        obj = _run_params(lobj, infos, out, given, i) if given else lobj
+        for name, val in law.derived(obj, M0[i]).items():
             if name not in params:
                 out.setdefault(name, np.zeros((N, nj)))
                 out[name][i] = val
     return out
+
+
+def _run_params(lobj, infos, out, given, i):
+    """The law's parameter object with run i's values of the leaves ``given`` per run (what a
+    derived default such as PD's kp = M_ii(0) omega_n^2 reads)."""
+    from ..params import Param
+    from ..spec import put_leaf
+
+    for name in given:
+        v, unit = out[name][i], infos[name].unit
+        leaf = (
+            tuple(Param(float(x), unit, "batch") for x in v)
+            if infos[name].kind == "joint"
+            else Param(float(v), unit, "batch")
+        )
+        lobj = put_leaf(lobj, name, leaf)
+    return lobj
 
 
 def _m0(structure: BatchStructure, out: dict, N: int) -> np.ndarray:
