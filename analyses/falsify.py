@@ -1,8 +1,9 @@
 """Counterexamples searched for (toolkit.falsify): each universal claim of toolkit.falsify.problems()
 decided by a search for its worst case, the robustness r = 1 - max_t |ξ(t)| minimised by scipy's
 differential evolution on the batch engine for a declared budget of runs. Writes, per claim,
-``--out/<claim>/``: search.json (every evaluated point and its robustness, in order; the budget;
-runs to the first counterexample), worst.json (the worst case as a scenario: ``scorbot simulate
+``--out/<claim>/``: runs/ (the search's runs, a study store: one row per evaluated point, in
+order, with its robustness; ``scorbot study show runs/`` reads it), search.json (the budget, runs
+to the first counterexample, the worst point), worst.json (the worst case as a scenario: ``scorbot simulate
 --scenario worst.json --engine kernels`` runs it), worst.npz (its run record) and replay.json (the
 worst case run again from worst.json: the same max |ξ| to 1e-9, checked here).
 

@@ -130,6 +130,21 @@ def _python() -> str:
     return rel if not rel.startswith("..") else sys.executable
 
 
+def _search(path: Path):
+    """A search's search.json with its runs' points and robustness read from its store (the folder
+    beside it, toolkit.falsify.write_store); without a readable store, search.json alone (the claim
+    is then not decided)."""
+    from toolkit import falsify
+
+    s = _json(path)
+    if isinstance(s, dict) and "points" not in s:
+        try:
+            s["points"] = falsify.store_points(path.parent / falsify.STORE)
+        except ToolkitError:
+            pass
+    return s
+
+
 def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
     results = Path(results)
     if not results.is_dir():
@@ -145,7 +160,7 @@ def build(results: Path, fps: float = 30.0, command: str | None = None) -> Path:
                 records[name] = load_record(runs_dir / f"{name}.npz")
     maps = _json(results / "robustness" / "maps.json")
     searches = {
-        p.relative_to(results).as_posix(): _json(p) for p in sorted((results / "falsify").glob("*/search.json"))
+        p.relative_to(results).as_posix(): _search(p) for p in sorted((results / "falsify").glob("*/search.json"))
     }
     audited = claims_mod.audit_claims(audit) if audit else []
     paper = claims_mod.merge(claims_mod.reproduction_claims(metrics, records) if metrics else [], audited)

@@ -158,7 +158,10 @@ def test_falsify_stores_a_replayable_worst_case(tmp_path):
     out = tmp_path / "fals"
     assert falsify_script.main(["--out", str(out), "--budget", "12", "--claim", "bsmc-every-start-search"]) == 0
     d = json.loads((out / "bsmc-every-start-search" / "search.json").read_text())
-    assert d["runs"] == 12 and len(d["points"]) == 12, d["runs"]
+    assert d["runs"] == 12 and "points" not in d, d["runs"]
+    from toolkit.falsify import store_points
+
+    assert len(store_points(out / "bsmc-every-start-search" / "runs")) == 12, "the store does not hold every run"
     rep = json.loads((out / "bsmc-every-start-search" / "replay.json").read_text())
     assert abs(rep["max_abs_xi_replay"] - rep["max_abs_xi_search"]) <= 1e-9 * max(1.0, rep["max_abs_xi_search"])
     assert (out / "bsmc-every-start-search" / "worst.npz").is_file()

@@ -282,3 +282,33 @@ def test_the_store_reads_as_one_table_and_foreign_folders_are_refused(tmp_path):
     with pytest.raises(Exception, match="not empty and not a study store"):
         run_study(st, tmp_path / "mine", chunk_size=1)
     assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"], "nothing written into the folder"
+
+
+def test_points_are_the_slowest_grid_axis_and_zipped():
+    """Reference: the spec's own lists: grid point g is point g // 2 with the grid's value g % 2;
+    lists of different lengths are refused; the spec reads back from its TOML."""
+    from toolkit.errors import InputError
+    from toolkit.study import StudySpec
+
+    text = """[study]
+name = "pts"
+runs = 1
+[base]
+duration = 0.05
+[grid]
+"controller.varsigma" = [3.0, 10.0]
+[points]
+"initial.q" = [[0.1, -0.1], [0.05, 0.02], [0.0, 0.0]]
+"robot.link_mass.forearm" = [3.0, 3.5, 4.0]
+"""
+    st = StudySpec.from_toml(text)
+    assert st.grid_points == 6 and st.total == 6, (st.grid_points, st.total)
+    for g in range(6):
+        v = st.axis_values(g)
+        assert v["initial.q"] == [[0.1, -0.1], [0.05, 0.02], [0.0, 0.0]][g // 2], (g, v)
+        assert v["robot.link_mass.forearm"] == [3.0, 3.5, 4.0][g // 2], (g, v)
+        assert v["controller.varsigma"] == [3.0, 10.0][g % 2], (g, v)
+    again = StudySpec.from_toml(st.to_toml())
+    assert again.points == st.points and again.grid == st.grid, "points do not read back from TOML"
+    with pytest.raises(InputError, match="one length"):
+        StudySpec.from_toml(text.replace("[3.0, 3.5, 4.0]", "[3.0, 3.5]"))

@@ -123,8 +123,8 @@ for _key, _name, _dom in (
         "eq. 8, Theorem 1",
         _dom,
         f"{NOMINAL} (plant masses on the domain), Section 4's gains, 10 s",
-        f"falsify/{_key}/search.json (scipy differential_evolution on r = 1 - max_t |ξ(t)|; worst case stored "
-        "as a scenario and a record)",
+        f"falsify/{_key}/runs/ (the search's runs, a study store; scipy differential_evolution on "
+        "r = 1 - max_t |ξ(t)|; worst case stored as a scenario and a record)",
         Every("points", "runs of the search", "differential evolution, the declared budget"),
         {"points": [{"point": "e(0) = (0.1, -0.1) rad", "robustness": 0.3}]},
     )

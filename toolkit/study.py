@@ -14,6 +14,14 @@ A study spec is a TOML file::
     "controller.varsigma" = [3.0, 10.0]
     [random]            # key = { uniform = [lo, hi] } | { normal = [mean, sd] } | { loguniform = [lo, hi] }
     "robot.link_mass.forearm" = { uniform = [1.795, 5.385] }
+    [points]            # key = [value per point]: given points, every list of one length (zipped)
+    "initial.q" = [[0.1, -0.1], [0.05, 0.02]]
+
+Given points (``[points]``, e.g. the runs of a search, :mod:`toolkit.falsify`) are one more axis of
+the grid, its slowest: grid point g is point g // P (P: the product of the grid axes' lengths) with
+the grid axes' combination g % P, so the grid axes' values of a grid point read as without points.
+A study with points has one more column, ``robustness`` = 1 - max_t max_i |ξ_i(t)| [1]
+(:func:`toolkit.falsify.robustness`: at most 0 for a run that stopped, -1 where |ξ| is not finite).
 
 Run k (0 <= k < grid points x runs) is grid point k // runs, draw k % runs; its random values come
 from ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(k,)))``, one draw per random axis in
@@ -48,8 +56,9 @@ MAX_CHECKED_POINTS = 10_000  # choice: checks before a study (~0.4 ms each, ~4 s
 
 @dataclasses.dataclass(frozen=True)
 class StudySpec:
-    """name; runs: draws per grid point; seed; base, grid, random: as in the module docstring
-    (tuples of (key, value) in the spec's order); text: the TOML as given."""
+    """name; runs: draws per grid point; seed; base, grid, random, points: as in the module docstring
+    (tuples of (key, value) in the spec's order; points: (key, (value per point))); text: the TOML
+    as given."""
 
     name: str
     runs: int
@@ -58,6 +67,7 @@ class StudySpec:
     grid: tuple
     random: tuple
     text: str
+    points: tuple = ()
 
     # -- parsing ------------------------------------------------------------------------------------
     @classmethod
@@ -67,9 +77,9 @@ class StudySpec:
             d = tomllib.loads(text)
         except (tomllib.TOMLDecodeError, RecursionError) as exc:
             raise InputError(f"{where}: not valid TOML ({exc})") from None
-        unknown = sorted(set(d) - {"study", "base", "grid", "random"})
+        unknown = sorted(set(d) - {"study", "base", "grid", "random", "points"})
         if unknown:
-            raise InputError(f"{where}: unknown table [{unknown[0]}] (expected study, base, grid, random)")
+            raise InputError(f"{where}: unknown table [{unknown[0]}] (expected study, base, grid, random, points)")
         st = d.get("study")
         if not isinstance(st, dict):
             raise InputError(f"{where}: needs a [study] table with name, runs, seed")
@@ -105,11 +115,18 @@ class StudySpec:
             if dist == "loguniform" and not a > 0:
                 raise InputError(f"{where}: [random] {k}: loguniform needs lo > 0, got {a}")
             rnd.append((k, dist, (a, b)))
-        keys = [k for k, _ in grid] + [k for k, _, _ in rnd]
+        points = []
+        for k, v in _flatten(d.get("points", {}), where, "points"):
+            if not isinstance(v, list) or not v or not all(_is_value(x) for x in v):
+                raise InputError(f"{where}: [points] {k} must be a non-empty list of numbers or of lists of numbers")
+            points.append((k, tuple(v)))
+        if len({len(v) for _, v in points}) > 1:
+            raise InputError(f"{where}: the [points] lists must all have one length (one value per point)")
+        keys = [k for k, _ in grid] + [k for k, _, _ in rnd] + [k for k, _ in points]
         dup = {k for k in keys if keys.count(k) > 1}
         if dup:
             raise InputError(f"{where}: key '{sorted(dup)[0]}' is on more than one axis")
-        out = cls(name, runs, seed, base, tuple(grid), tuple(rnd), text)
+        out = cls(name, runs, seed, base, tuple(grid), tuple(rnd), text, tuple(points))
         if out.total > MAX_RUNS:
             raise InputError(f"{where}: {out.total} runs exceed the limit of {MAX_RUNS:.0e} per study")
         if check:
@@ -130,13 +147,14 @@ class StudySpec:
     def with_changes(self, runs: int | None = None, sets=()) -> StudySpec:
         """A copy with ``runs`` draws per grid point and extra base keys ("KEY=VALUE")."""
         base = list(self.base)
-        axes = {k for k, _ in self.grid} | {k for k, _, _ in self.random}
+        axes = {k: "random" for k, _, _ in self.random} | {k: "points" for k, _ in self.points}
+        axes |= {k: "grid" for k, _ in self.grid}
         for c in sets:
             k, sep, v = c.partition("=")
             if not sep:
                 raise InputError(f"--set needs KEY=VALUE, got {c!r}")
             if k.strip() in axes:
-                kind = "grid" if k.strip() in dict(self.grid) else "random"
+                kind = axes[k.strip()]
                 raise InputError(f"--set {k.strip()}: that key is a {kind} axis of the study; change it in the spec")
             base.append((k.strip(), _parse(v.strip())))
         if runs is not None and (isinstance(runs, bool) or runs < 1):
@@ -170,12 +188,21 @@ class StudySpec:
         lines += [f"{_toml_str(k)} = {val(list(v))}" for k, v in self.grid]
         lines.append("[random]")
         lines += [f"{_toml_str(k)} = {{ {d} = {val(list(p))} }}" for k, d, p in self.random]
+        if self.points:
+            lines.append("[points]")
+            lines += [f"{_toml_str(k)} = {val(list(v))}" for k, v in self.points]
         text = "\n".join(lines) + "\n"
         try:  # what is stored must read back as this spec
             again = StudySpec.from_toml(text, check=False)
         except InputError as exc:
             raise InputError(f"the changed spec cannot be written as TOML ({exc})") from None
-        if (again.name, again.base, again.grid, again.random) != (self.name, self.base, self.grid, self.random):
+        if (again.name, again.base, again.grid, again.random, again.points) != (
+            self.name,
+            self.base,
+            self.grid,
+            self.random,
+            self.points,
+        ):
             raise InputError("the changed spec does not read back as itself from TOML; refused")
         return text
 
@@ -189,7 +216,7 @@ class StudySpec:
         would be more than MAX_CHECKED_POINTS checks). What only a run finds (a normal draw refused) is
         stored as a failed row."""
         n = self.grid_points
-        sizes = [len(v) for _, v in self.grid]
+        sizes = self._sizes()
         if n <= MAX_CHECKED_POINTS:
             points = range(n)
         else:
@@ -224,13 +251,27 @@ class StudySpec:
         return sc
 
     def _point_text(self, g: int) -> str:
-        js = _unravel(g, [len(v) for _, v in self.grid])
-        return ", ".join(f"{k}={v[j]}" for (k, v), j in zip(self.grid, js, strict=True)) or "the base"
+        return ", ".join(f"{k}={v}" for k, v in self._grid_axes(g).items()) or "the base"
+
+    def _sizes(self) -> list[int]:
+        """The lengths of the grid's axes, the points' first (the slowest) when there are points."""
+        return ([len(self.points[0][1])] if self.points else []) + [len(v) for _, v in self.grid]
+
+    def _grid_axes(self, g: int) -> dict:
+        """{key: value} of grid point g on the points' keys and the grid axes."""
+        js = _unravel(g, self._sizes())
+        out = {}
+        if self.points:
+            out = {k: v[js[0]] for k, v in self.points}
+            js = js[1:]
+        for (k, v), j in zip(self.grid, js, strict=True):
+            out[k] = v[j]
+        return out
 
     # -- the runs -----------------------------------------------------------------------------------
     @property
     def grid_points(self) -> int:
-        return math.prod(len(v) for _, v in self.grid) if self.grid else 1
+        return math.prod(self._sizes())
 
     @property
     def total(self) -> int:
@@ -257,9 +298,7 @@ class StudySpec:
         if not (0 <= index < self.total):
             raise InputError(f"run index {index} is outside the study's 0..{self.total - 1}")
         g, _ = divmod(index, self.runs)
-        vals = {}
-        for (k, values), j in zip(self.grid, _unravel(g, [len(v) for _, v in self.grid]), strict=True):
-            vals[k] = values[j]
+        vals = self._grid_axes(g)
         if self.random:
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(index,)))
             kinds = _kinds(self._base_scenario())
@@ -281,7 +320,7 @@ class StudySpec:
         one is refused)."""
         axes = self.axis_values(index)
         if not draws:
-            axes = {k: v for k, v in axes.items() if k in dict(self.grid)}
+            axes = {k: v for k, v in axes.items() if k in dict(self.grid) or k in dict(self.points)}
         if "controller.name" in axes:
             from .scenario import paper_scenario
 
@@ -309,6 +348,11 @@ def _kinds(sc) -> dict:
 
 def _is_num(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _is_value(x) -> bool:
+    """A point's value: a number, or a non-empty list of numbers (one per joint)."""
+    return _is_num(x) or (isinstance(x, list) and bool(x) and all(_is_num(y) for y in x))
 
 
 def _parse(text):

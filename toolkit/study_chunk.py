@@ -9,7 +9,7 @@ import re
 from .errors import ToolkitError
 from .study import StudySpec
 
-__all__ = ["run_chunk", "row_columns", "XI_METRIC"]
+__all__ = ["run_chunk", "row_columns", "run_row", "XI_METRIC"]
 
 # The engine's per-run result, read here and nowhere else: run_scenarios gives (completed, stop
 # time [s], stop reason, simulated s, {metric: [joint 1, joint 2]}, engine); the funnel verdict
@@ -54,6 +54,13 @@ def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads:
     return [rows[k] for k in indices]
 
 
+def run_row(st: StudySpec, k: int, res, error: str | None = None) -> dict:
+    """The store's row of run k of the study from its engine result ``res`` (one row of
+    :func:`toolkit.study_engine.run_scenarios`), or of a run that could not be made (res None,
+    ``error`` its reason)."""
+    return _row(st, k, res, error)
+
+
 def _row(st: StudySpec, k: int, res, error) -> dict:
     g, r = divmod(k, st.runs)
     row = {"run": k, "grid_point": g, "draw": r}
@@ -67,6 +74,8 @@ def _row(st: StudySpec, k: int, res, error) -> dict:
     if res is None:
         row.update(completed=False, left_funnel=False, failed=True, error=error, stop_time=0.0, stop_reason="",
                    sim_seconds=0.0, engine="")  # fmt: skip
+        if st.points:
+            row["robustness"] = None
         return row
     completed, stop_time, reason, sim, metrics, engine = res
     xi = [x for x in metrics.get(XI_METRIC, []) if x is not None]
@@ -76,6 +85,10 @@ def _row(st: StudySpec, k: int, res, error) -> dict:
     for name, per_joint in metrics.items():
         for i, v in enumerate(per_joint, 1):
             row[f"{name}_{i}"] = v
+    if st.points:  # a study of given points (a search's runs): its objective
+        from .falsify import robustness
+
+        row["robustness"] = float(robustness([res])[0])
     return row
 
 
@@ -93,4 +106,6 @@ def row_columns(st: StudySpec) -> list[tuple[str, str]]:
     cols += [("completed", "bool"), ("left_funnel", "bool"), ("failed", "bool"), ("error", "string")]
     cols += [("stop_time", "float64"), ("stop_reason", "string"), ("sim_seconds", "float64"), ("engine", "string")]
     cols += [(f"{m}_{i}", "float64") for m in METRIC_NAMES for i in (1, 2)]
+    if st.points:
+        cols.append(("robustness", "float64"))
     return cols
