@@ -10,8 +10,9 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
   forms, objective (2), LuGre stick-slip, BSMC's bursts, the log-type BLF of Remark 1;
 * ``audit_hypotheses``: plant hypotheses (a) printed, (b) horizontal, (c) gravity compensated
   outside, (d) motor side, against Figs. 3-6; the FTSMC droop;
-* ``audit_calibrate``: the figure fits calibrated: each hypothesis' free parameters (adaptation
-  gain scales, a gear ratio) searched within declared ranges for the best fit of Figs. 3-6;
+* ``audit_calibrate``: the figure fits calibrated: each hypothesis' free parameters (gravity
+  scale, friction scale, RBF lattice and width, adaptation gain scales, a gear ratio) searched
+  within declared ranges for the best fit of Figs. 3-6 (``--full``: a ten times larger search);
 * ``audit_gains``: the gain readings of Section 4, the SMC/FTSMC gain rules, varsigma chosen by a
   stated criterion;
 * ``audit_chatter``: three chattering measures, the "less chattering" claim per measure;
@@ -23,8 +24,8 @@ Items, by module (each runnable alone: ``--item NAME``, or ``--module NAME``):
 Writes ``results/audit/``: audit.json (every item: what it checks, measured, the registry claims
 it decides with their evidence numbers, and the computed sentences), audit.csv (item, claim,
 sentences), plant_hypotheses.csv/json, figure_fits.csv, figure_fit_summary.csv,
-figure_calibration.csv (Fig. 6's gear ratio), figure_calibration_search.csv (every hypothesis'
-family searched),
+figure_calibration.csv (Fig. 6's gear ratio), figure_calibration_search.csv (every figure's and
+hypothesis' best parameters in its family), figure_calibration_sets.csv (every set evaluated),
 gain_readings.csv, varsigma.csv/json (+ varsigma.png/svg), chattering.csv, network_fit.csv,
 theory_known_model.json, eq33_bsmc.csv and theory_bsmc_V.json (eqs. 30-34 along BSMC),
 READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and corrections"). The variant runs
@@ -32,7 +33,7 @@ READINGS.md (a copy of toolkit/PAPER.md §13, "Readings and corrections"). The v
 made first over ``--workers`` forked processes; the known-model runs last 0.5 s at 10 kHz.
 
     python analyses/audit.py [--reproduction DIR] [--out DIR] [--duration S] [--workers N]
-                             [--item NAME] [--module NAME] [--list]
+                             [--item NAME] [--module NAME] [--list] [--full]
 """
 
 from __future__ import annotations
@@ -70,12 +71,13 @@ def all_items() -> dict:
 
 
 def run(
-    repro="results/reproduction", out="results/audit", duration=10.0, only=None, quiet=False, workers=2
+    repro="results/reproduction", out="results/audit", duration=10.0, only=None, quiet=False, workers=2, full=False
 ) -> list[dict]:
     """Run the items (``only``: a list of function names; default all) and write the outputs.
     duration [s]: of the variant runs (and of the reproduction, if its records are missing);
-    workers: forked processes that make the variant runs of the selected items' modules first."""
-    ctx = Context(Path(repro), Path(out), float(duration), quiet)
+    workers: forked processes that make the variant runs of the selected items' modules first;
+    full: the larger searches (the figure calibration's BUDGET_FULL sets per hypothesis)."""
+    ctx = Context(Path(repro), Path(out), float(duration), quiet, full=bool(full))
     ctx.out.mkdir(parents=True, exist_ok=True)
     funcs = all_items()
     chosen = list(funcs) if not only else only
@@ -109,6 +111,11 @@ def main(argv=None) -> int:
     p.add_argument("--item", action="append", help="run only this item function (repeatable); see --list")
     p.add_argument("--module", choices=sorted(MODULES), help="run only this module's items")
     p.add_argument("--list", action="store_true", help="list the item functions and exit")
+    p.add_argument(
+        "--full",
+        action="store_true",
+        help="the larger searches: the figure calibration at 480 sets per hypothesis (about 70 s of CPU more)",
+    )
     args = p.parse_args(argv)
     if args.list:
         for name, f in all_items().items():
@@ -120,7 +127,7 @@ def main(argv=None) -> int:
             raise ToolkitError(f"--duration must be positive, got {args.duration}")
         if args.workers < 1:
             raise ToolkitError(f"--workers must be at least 1, got {args.workers}")
-        items = run(args.reproduction, args.out, args.duration, only, workers=args.workers)
+        items = run(args.reproduction, args.out, args.duration, only, workers=args.workers, full=args.full)
     except ToolkitError as exc:
         print(f"audit: error: {exc}", file=sys.stderr)
         return 2

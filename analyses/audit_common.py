@@ -54,12 +54,14 @@ def _worker(sc_json: str) -> Run:
 
 @dataclass
 class Context:
-    """repro: the reproduction's folder; out: the audit's; duration: of the variant runs [s]."""
+    """repro: the reproduction's folder; out: the audit's; duration: of the variant runs [s];
+    full: the larger searches (audit_calibrate.BUDGET_FULL)."""
 
     repro: Path
     out: Path
     duration: float = 10.0
     quiet: bool = False
+    full: bool = False
     _robot: object = None
     _repro_runs: dict | None = None
     _cache: dict = field(default_factory=dict)

@@ -157,7 +157,9 @@ for _fig in (*FIGURES[:4], "Fig. 6 (a-c)"):
         f"Some parameters of each plant hypothesis' family put {_fig}'s curves on its printed axes (every curve "
         "inside, the widest filling at least half)",
         _fig,
-        "for some parameters: eta_f, eta_sigma scales 0.01-10 (log), one gear ratio N 1-100 on the inputs",
+        "for some parameters of the family: gravity scale 0.5-1.5 (hypothesis a), friction scale 0.25-4 (log), "
+        "RBF grid 3-9 and width scale 0.25-4 (log), eta_f, eta_sigma scales 0.01-10 (log), one gear ratio N 1-100 "
+        "on the inputs",
         f"{PAPER_RUN}; inputs over t >= 0.2 T (2 s of 10 s), the rest over the whole run; each plant hypothesis",
         "audit/figure_calibration_search.csv (audit_calibrate: differential evolution, the declared budget)",
         Across(
