@@ -75,6 +75,15 @@ def test_search_runs_are_a_study_in_the_store(tmp_path, capsys):
     assert main(["study", "show", str(tmp_path / key / falsify.STORE), "--json"]) == 0
     js = __import__("json").loads(capsys.readouterr().out)
     assert js["runs_done"] == 8 and "robustness" in js["columns"], js["columns"][-3:]
+    # a study like any other: a chunk deleted is run again by the study runner, to the same rows
+    from toolkit.study_run import run_study
+
+    store = tmp_path / key / falsify.STORE
+    chunk = sorted((store / "chunks").glob("chunk-*.parquet"))[-1]
+    chunk.unlink()
+    assert run_study(st, store).runs_new >= 1, "the deleted chunk was not run again"
+    _, _, again = read_store(store)
+    assert again.column("robustness").to_pylist() == res.r.tolist(), "the study's own runs differ from the search's"
 
 
 def test_a_store_of_another_search_is_replaced(tmp_path):
