@@ -35,7 +35,7 @@ from numba import njit
 from toolkit.batch import _plant_chain as plant
 from toolkit.io import write_json
 from toolkit.model import load_model
-from toolkit.robots import example_robot_data_urdf
+from toolkit.robots import example_robot_data_urdf, repeated_chain_urdf
 
 SIZES = (2, 4, 6, 7, 8, 10, 12)
 ARMS = {
@@ -43,23 +43,6 @@ ARMS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
 }
 N_STORED = 64  # states the compiled loops cycle through
-AXES = ("0 0 1", "0 1 0", "1 0 0")
-
-
-def repeated_chain_urdf(n: int) -> str:
-    """A serial chain of n revolute joints, the same link repeated (axes z, y, x in turn)."""
-    links, joints = ['<link name="l0"/>'], []
-    for k in range(1, n + 1):
-        links.append(
-            f'<link name="l{k}"><inertial><origin xyz="0.05 0 0.02"/><mass value="1"/>'
-            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
-        )
-        joints.append(
-            f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
-            f'<origin xyz="0 0 0.1"/><axis xyz="{AXES[k % 3]}"/>'
-            '<limit lower="-3" upper="3" effort="10" velocity="3"/></joint>'
-        )
-    return '<robot name="chain">' + "".join(links) + "".join(joints) + "</robot>"
 
 
 @njit(cache=False)

@@ -54,30 +54,12 @@ import numpy as np
 from toolkit.batch import batch_structure, simulate_batch
 from toolkit.io import write_json
 from toolkit.model import load_model
-from toolkit.robots import ERD_ARMS, example_robot_data_urdf
+from toolkit.robots import ERD_ARMS, example_robot_data_urdf, mujoco_urdf, repeated_chain_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 LAWS = ("bsmc", "smc", "ftsmc", "logblf", "known_model", "ftsmc_model", "pd", "zero")
 ARMS = ("ur5", "panda")
 MARGIN = 20  # steps before the earlier stop left out of the deviation
-AXES = ("0 0 1", "0 1 0", "1 0 0")
-
-
-def chain_urdf(n: int) -> str:
-    """A serial chain of n revolute joints (axes z, y, x in turn, 0.1 m apart, 1 kg links with
-    0.01 kg m^2 inertia): tests/test_hostile_chain.py's ``chain_urdf(n)``."""
-    links, joints = ['<link name="l0"/>'], []
-    for k in range(1, n + 1):
-        links.append(
-            f'<link name="l{k}"><inertial><origin xyz="0.05 0 0.02"/><mass value="1"/>'
-            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
-        )
-        joints.append(
-            f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
-            f'<origin xyz="0 0 0.1"/><axis xyz="{AXES[k % 3]}"/>'
-            '<limit lower="-3" upper="3" effort="10" velocity="3"/></joint>'
-        )
-    return '<robot name="chain">' + "".join(links) + "".join(joints) + "</robot>"
 
 
 def arm(name: str):
@@ -201,26 +183,7 @@ def mujoco_model(path: Path, lock=()):
         import mujoco
     except ImportError:
         return None
-    from lxml import etree
-
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, remove_comments=True, load_dtd=False)
-    root = etree.parse(str(path), parser).getroot()
-    for link in root.findall("link"):
-        for tag in ("visual", "collision"):
-            for el in link.findall(tag):
-                link.remove(el)
-    for joint in root.findall("joint"):
-        if joint.get("name") in lock:
-            joint.set("type", "fixed")
-        for sub in ("dynamics", "mimic"):
-            for el in joint.findall(sub):
-                joint.remove(el)
-    for el in root.findall("mujoco"):
-        root.remove(el)
-    extra = etree.SubElement(root, "mujoco")
-    etree.SubElement(extra, "compiler", discardvisual="true", fusestatic="false", balanceinertia="false",
-                     inertiafromgeom="false")  # fmt: skip
-    m = mujoco.MjModel.from_xml_string(etree.tostring(root, encoding="unicode"))
+    m = mujoco.MjModel.from_xml_string(mujoco_urdf(path, lock))
     m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     m.opt.timestep = 1e-3
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
@@ -327,7 +290,7 @@ def part_scaling(sizes, law, duration, runs, repeat, omega_n) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             f = Path(tmp) / f"chain{n}.urdf"
-            f.write_text(chain_urdf(n))
+            f.write_text(repeated_chain_urdf(n))
             st = batch_structure(load_model(f, geometry=False, chain=True))
             r0 = simulate_batch(st, {"duration": 0.01}, law, threads=1)  # compile / load
             p = {"duration": duration, "friction": 0.0}  # a 2-joint arm gets LuGre by default

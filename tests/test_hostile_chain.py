@@ -11,41 +11,9 @@ import sys
 import pytest
 
 from toolkit.model import load_model
-from toolkit.robots import example_robot_data_urdf
+from toolkit.robots import example_robot_data_urdf, repeated_chain_urdf
 
-AXES = ("0 0 1", "0 1 0", "1 0 0")
-
-
-def chain_urdf(n, *, branch=False, floating=False, first_limits=(-3.0, 3.0)):
-    """A serial chain of n revolute joints j1..jn (axes z, y, x in turn, 0.1 m apart, 1 kg
-    links with 0.01 kg m^2 inertia); branch: a revolute joint jb off link l1; floating: a
-    floating joint between a world link and the base."""
-    links = ['<link name="l0"/>']
-    joints = []
-    for k in range(1, n + 1):
-        links.append(
-            f'<link name="l{k}"><inertial><origin xyz="0.05 0 0.02"/><mass value="1"/>'
-            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
-        )
-        lo, hi = first_limits if k == 1 else (-3.0, 3.0)
-        joints.append(
-            f'<joint name="j{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
-            f'<origin xyz="0 0 0.1"/><axis xyz="{AXES[k % 3]}"/>'
-            f'<limit lower="{lo}" upper="{hi}" effort="10" velocity="3"/></joint>'
-        )
-    if branch:
-        links.append(
-            '<link name="lb"><inertial><mass value="1"/>'
-            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
-        )
-        joints.append(
-            '<joint name="jb" type="revolute"><parent link="l1"/><child link="lb"/><axis xyz="0 0 1"/>'
-            '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-        )
-    if floating:
-        links.append('<link name="world"/>')
-        joints.append('<joint name="free" type="floating"><parent link="world"/><child link="l0"/></joint>')
-    return '<robot name="chain">' + "".join(links) + "".join(joints) + "</robot>"
+chain_urdf = repeated_chain_urdf
 
 
 def run(*args, cwd=None):
@@ -132,11 +100,10 @@ def test_boundaries_load(files):
     assert res.returncode == 0 and res.stderr == "", res.stderr
 
 
-@pytest.mark.parametrize("which", ["ur5", "panda"])
-def test_simulation_commands_still_refuse_n_joints(which, tmp_path):
-    """Until the engines generalise, simulate and scenario refuse any arm but a 2-DoF one."""
-    path = str(example_robot_data_urdf(ERD[which]))
-    n = {"ur5": 6, "panda": 9}[which]
+def test_simulation_commands_refuse_the_panda_with_its_fingers_moving(tmp_path):
+    """simulate and scenario serve the chains the model commands serve: the Panda's prismatic
+    fingers must be locked, said in one line (exit 2), and no record is written."""
+    path = str(example_robot_data_urdf(ERD["panda"]))
     for args in (["simulate", "--duration", "0.01", "--out", str(tmp_path / "r.npz")], ["scenario"]):
-        one_line_exit2(run(*args, "--urdf", path), f"not a 2-DoF chain ({n} degrees of freedom")
+        one_line_exit2(run(*args, "--urdf", path), "joint 'panda_finger_joint1' is prismatic")
     assert not (tmp_path / "r.npz").exists()

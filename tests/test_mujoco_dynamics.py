@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from lxml import etree
 
 from toolkit.dynamics import Dynamics
 from toolkit.model import load_model
-from toolkit.robots import ERD_ARMS, example_robot_data_urdf
+from toolkit.robots import ERD_ARMS, example_robot_data_urdf, mujoco_urdf
 
 mujoco = pytest.importorskip("mujoco", reason="MuJoCo is in the test extras (pip install mujoco)")
 
@@ -29,30 +28,7 @@ ARMS = [a for a in ERD_ARMS if a[0] in ("ur5", "xarm7", "panda", "z1", "so101")]
 
 def mujoco_model(path, lock=()):
     """A MuJoCo model of the URDF at ``path`` (see the module docstring), joints in ``lock`` fixed."""
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, remove_comments=True, load_dtd=False)
-    root = etree.parse(str(path), parser).getroot()
-    for link in root.findall("link"):
-        for tag in ("visual", "collision"):
-            for el in link.findall(tag):
-                link.remove(el)
-    for joint in root.findall("joint"):
-        if joint.get("name") in lock:
-            joint.set("type", "fixed")
-        for sub in ("dynamics", "mimic"):
-            for el in joint.findall(sub):
-                joint.remove(el)
-    for el in root.findall("mujoco"):
-        root.remove(el)
-    extra = etree.SubElement(root, "mujoco")
-    etree.SubElement(
-        extra,
-        "compiler",
-        discardvisual="true",
-        fusestatic="false",
-        balanceinertia="false",
-        inertiafromgeom="false",
-    )
-    return mujoco.MjModel.from_xml_string(etree.tostring(root, encoding="unicode"))
+    return mujoco.MjModel.from_xml_string(mujoco_urdf(path, lock))
 
 
 @pytest.mark.parametrize("name,rel,lock", ARMS, ids=[a[0] for a in ARMS])
