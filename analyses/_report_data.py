@@ -143,6 +143,47 @@ def model_check_section(page: Page) -> str:
     )
 
 
+def _arms_table(page: Page) -> str:
+    """The coupling R_i against tau_i per joint on example-robot-data's serial arms (coupling/arms.csv,
+    analyses/coupling.py): how decentralized a real arm is along its per-joint reference."""
+    import csv
+
+    path = page.results / "coupling" / "arms.csv"
+    if not path.is_file():
+        return ""
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    cols = (
+        ("peak_tau_N_m", "peak |τ_i| [N m]", 1.0),
+        ("peak_R_N_m", "peak |R_i| [N m]", 1.0),
+        ("peak_ratio_R_tau", "peak |R_i| / peak |τ_i| [%]", 100.0),
+        ("rms_tau_N_m", "RMS τ_i [N m]", 1.0),
+        ("rms_R_N_m", "RMS R_i [N m]", 1.0),
+        ("rms_ratio_R_tau", "RMS R_i / RMS τ_i [%]", 100.0),
+        ("lambda_l_kg_m2", "λ_l [kg m²] (eq. 4)", 1.0),
+        ("lambda_h_kg_m2", "λ_h [kg m²] (eq. 4)", 1.0),
+        ("rho_u_rad_s2", "ρ_u [rad/s²] (eq. 5)", 1.0),
+    )
+
+    def num(r, k, scale):
+        try:
+            return _fmt(float(r[k]) * scale)
+        except (KeyError, TypeError, ValueError):
+            return ""
+
+    body = [
+        [_esc(r.get("arm", "")), _esc(r.get("joint", "")), *[num(r, k, sc) for k, _, sc in cols],
+         _esc(r.get("dominant_part", ""))]
+        for r in rows
+    ]  # fmt: skip
+    return (
+        "<h3>Serial arms: R<sub>i</sub> against τ<sub>i</sub> per joint (eq. 3), along each arm's "
+        "per-joint sinusoidal reference</h3>"
+        + _table(["arm", "joint", *[h for _, h, _ in cols], "dominant part of R_i"], body, numeric=set(range(2, 11)))
+        + page.sources("coupling/arms.csv", "coupling/arms.json")
+    )
+
+
 def coupling_section(page: Page) -> str:
     d = _json(page.results / "coupling" / "reference.json")
     if not d:
@@ -205,6 +246,7 @@ def coupling_section(page: Page) -> str:
             )
             + page.sources("coupling/bounds.json")
         )
+    parts.append(_arms_table(page))
     for stem, cap in (
         ("coupling_joint1", "joint 1: τ, R and its parts"),
         ("coupling_joint2", "joint 2: τ, R and its parts"),
