@@ -20,9 +20,21 @@ compile of the one law a run needs, on a fresh kernel folder, in a fresh process
    per run, peak resident memory (resource.getrusage ru_maxrss; dominated by the imports) and the
    batch's own peak allocation (tracemalloc, numpy buffers).
 
-    python analyses/bench_study.py [--runs N] [--threads T] [--repeat R] [--ref-runs M] [--with-1e5] [--out DIR]
+4. ``--study`` (alone): what the documented study path costs beyond the kernels. The study of
+   :data:`STUDY_SPEC` (1000 BSMC runs x 10 s, forearm mass U(1.795, 5.385) kg, friction scale
+   U(0.5, 2), varsigma log-uniform on [3, 30] 1/s) through ``scorbot study run`` (a fresh process,
+   a new store, ``NUMBA_NUM_THREADS=--threads``) against ``simulate_batch`` of the same runs' batch
+   parameters in this process (made once, outside the timer, as the study makes them), alternately,
+   ``--repeat`` times; medians of the study's own wall time (its JSON ``wall_time``: the store, the
+   runs' parameters, the batches, the chunks' saves), of the process (imports, the spec's checks
+   and the store) and of the batch, their differences, the load average, and whether the store's
+   rows hold the batch's numbers. Also once on a local Dask cluster (``--workers 2``).
 
-Writes ``results/bench/study.json``. The machine is shared: quote medians and ratios of one run.
+    python analyses/bench_study.py [--runs N] [--threads T] [--repeat R] [--ref-runs M] [--with-1e5] [--out DIR]
+    python analyses/bench_study.py --study [--threads T] [--repeat R] [--out DIR]
+
+Writes ``results/bench/study.json`` (``study_path.json`` with ``--study``). The machine is shared:
+quote medians and ratios of one run.
 """
 
 from __future__ import annotations
@@ -43,6 +55,19 @@ import numpy as np
 from toolkit.io import write_json
 
 ROOT = Path(__file__).resolve().parent.parent
+
+STUDY_SPEC = """[study]
+name = "bench-study-path"
+runs = {runs}
+seed = 3
+[base]
+"controller.name" = "bsmc"
+duration = 10.0
+[random]
+"robot.link_mass.forearm" = {{ uniform = [1.795, 5.385] }}
+"plant.friction.scale" = {{ uniform = [0.5, 2.0] }}
+"controller.varsigma" = {{ loguniform = [3.0, 30.0] }}
+"""
 
 
 def study_params(n: int, seed: int = 1, duration: float = 10.0) -> dict:
@@ -248,6 +273,86 @@ def run(
     return out
 
 
+def study_path(runs=1000, threads=2, repeat=3, dask=True) -> dict:
+    """Item 4 of the module docstring: ``scorbot study run`` against ``simulate_batch`` of the same runs."""
+    import shutil
+    import tempfile
+
+    from toolkit.batch import simulate_batch
+    from toolkit.store import read_store
+    from toolkit.study import StudySpec
+    from toolkit.study_chunk import _batch_rows
+
+    text = STUDY_SPEC.format(runs=runs)
+    st = StudySpec.from_toml(text)
+    made = list(_batch_rows(st, list(range(st.total))))  # the runs' batch parameters, as the study makes them
+    makers = {id(m): m for _, _, (m, _, _) in made}
+    assert len(makers) == 1 and all(e is None for _, _, (_, _, e) in made), "one batch, every run made"
+    maker = next(iter(makers.values()))
+    rows = [r for _, _, (_, r, _) in made]
+    params = {k: np.asarray([r[k] for r in rows], dtype=float) for k in rows[0]}
+    args = (maker.structure, params, maker.law, maker.variant)
+    simulate_batch(maker.structure, {k: v[:4] for k, v in params.items()} | {"duration": 0.01}, maker.law,
+                   maker.variant, threads=threads)  # fmt: skip
+    tmp = Path(tempfile.mkdtemp(prefix="bench_study_path_"))
+    spec = tmp / "spec.toml"
+    spec.write_text(text)
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads), "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "toolkit.cli", "study", "run", str(spec), "--json"]
+    out: dict = {"spec": text, "runs": st.total, "threads": threads, "repeat": repeat, "trials": []}
+    res = None
+    try:
+        subprocess.run([*cmd, "--out", str(tmp / "warm"), "--runs", "2"], env=env, check=True, capture_output=True)
+        for i in range(repeat):
+            load = os.getloadavg()[0]
+            c0 = time.process_time()
+            t0 = time.perf_counter()
+            res = simulate_batch(*args, threads=threads, check_runs=2)
+            batch, batch_cpu = time.perf_counter() - t0, time.process_time() - c0
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            p = subprocess.run([*cmd, "--out", str(tmp / f"st{i}")], env=env, capture_output=True, text=True)
+            proc = time.perf_counter() - t0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            if p.returncode != 0:
+                raise RuntimeError(f"scorbot study run failed: {p.stderr.strip()}")
+            j = json.loads(p.stdout)
+            out["trials"].append({
+                "load_average_1min_before": load, "batch_wall_s": batch, "batch_cpu_s": batch_cpu,
+                "study_wall_s": j["wall_time"], "process_wall_s": proc,
+                "process_cpu_s": (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime),
+                "scheduler": j["scheduler"], "runs_done": j["runs_done"],
+            })  # fmt: skip
+        table = read_store(tmp / "st0")[2]
+        same = all(
+            np.array_equal(
+                np.asarray(table.column(f"max_abs_xi_{i}"), dtype=float), res.metrics["max_abs_xi"][:, i - 1]
+            )
+            for i in (1, 2)
+        )
+        out["store_holds_the_batch_numbers"] = bool(same)
+        if dask:
+            t0 = time.perf_counter()
+            p = subprocess.run([*cmd, "--out", str(tmp / "dask"), "--workers", str(threads)], env=env,
+                               capture_output=True, text=True, check=True)  # fmt: skip
+            j = json.loads(p.stdout)
+            out["local_dask_cluster"] = {
+                "workers": threads, "study_wall_s": j["wall_time"], "process_wall_s": time.perf_counter() - t0,
+                "scheduler": j["scheduler"], "load_average_1min_before": out["trials"][-1]["load_average_1min_before"],
+                "same_rows_as_in_process": read_store(tmp / "dask")[2].equals(table),
+            }  # fmt: skip
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    med = {
+        k: statistics.median(t[k] for t in out["trials"]) for k in ("batch_wall_s", "study_wall_s", "process_wall_s")
+    }
+    out["median"] = med | {
+        "study_minus_batch_s": statistics.median(t["study_wall_s"] - t["batch_wall_s"] for t in out["trials"]),
+        "process_minus_batch_s": statistics.median(t["process_wall_s"] - t["batch_wall_s"] for t in out["trials"]),
+    }
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000)
@@ -259,8 +364,33 @@ def main(argv=None) -> int:
     ap.add_argument("--scaling", default="100,1000,10000", help="comma-separated run counts")
     ap.add_argument("--with-1e5", action="store_true", help="add 100000 runs to the scaling")
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"))
+    ap.add_argument("--study", action="store_true", help="only item 4: scorbot study run against simulate_batch")
+    ap.add_argument("--no-dask", action="store_true", help="with --study: skip the local Dask cluster's run")
     ap.add_argument("--_scale-child", type=int, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.study:
+        out = study_path(a.runs, a.threads, a.repeat, not a.no_dask)
+        path = write_json(Path(a.out) / "study_path.json", out)
+        m = out["median"]
+        for t in out["trials"]:
+            print(
+                f"  load {t['load_average_1min_before']:.1f}: batch {t['batch_wall_s']:.2f} s "
+                f"({t['batch_cpu_s']:.2f} s CPU), study {t['study_wall_s']:.2f} s, process {t['process_wall_s']:.2f} s "
+                f"({t['process_cpu_s']:.2f} s CPU), {t['scheduler']}"
+            )
+        print(
+            f"{out['runs']} BSMC runs x 10 s on {out['threads']} threads, median of {out['repeat']}: "
+            f"scorbot study run {m['study_wall_s']:.2f} s (process {m['process_wall_s']:.2f} s), simulate_batch "
+            f"{m['batch_wall_s']:.2f} s: the study path adds {m['study_minus_batch_s']:.2f} s "
+            f"({m['process_minus_batch_s']:.2f} s with the process's start); store = batch numbers: "
+            f"{out['store_holds_the_batch_numbers']}"
+        )
+        if "local_dask_cluster" in out:
+            d = out["local_dask_cluster"]
+            print(f"  --workers {d['workers']} (local Dask cluster): study {d['study_wall_s']:.2f} s, "
+                  f"process {d['process_wall_s']:.2f} s, same rows: {d['same_rows_as_in_process']}")  # fmt: skip
+        print(f"wrote {path}")
+        return 0
     if a._scale_child is not None:
         _scale_child(a._scale_child, a.threads)
         return 0

@@ -10,7 +10,7 @@ axis so that the nominal points of the axes are independent draws (pooled in map
 ``nominal``). And the varsigma front (TV(u) against max |xi|) of BSMC over varsigma in
 [0.3, 100] 1/s, both readings.
 
-Every map is a study (toolkit.study) run on Dask into a Parquet store under ``--out``; a study
+Every map is a study (toolkit.study) run in this process (numba's threads) into a Parquet store under ``--out``; a study
 already in its store is not run again (delete the folder to rerun). Writes ``--out``:
   <axis>/ (the stores), maps.json, maps.csv (per law and axis value: runs, leaving runs, P(leave)
   with its 95 % interval, median RMS error of the runs that completed), robustness.png/svg,
@@ -229,13 +229,13 @@ def _figures(maps, out):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(
         description="Robustness maps of the funnel guarantee (P(leave), RMS error) under mass, friction, period and "
-        "disturbance mismatch, and BSMC's varsigma front, as Dask studies into Parquet stores."
+        "disturbance mismatch, and BSMC's varsigma front, as studies into Parquet stores."
     )
     p.add_argument("--out", default="results/robustness", help="output folder (default results/robustness)")
     p.add_argument(
         "--full", action="store_true", help="1000/500 draws per point (default 100/50); 10 s runs either way"
     )
-    p.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+    p.add_argument("--workers", type=int, help="a local Dask cluster of this many workers (default: in-process)")
     p.add_argument("--draws", type=int, help="draws per point on every axis (a short check; default 100/50)")
     p.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s] (default 10)")
     args = p.parse_args(argv)

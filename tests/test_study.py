@@ -221,6 +221,38 @@ def test_sigterm_keeps_finished_chunks_and_a_restart_completes(tmp_path):
     assert read_store(tmp_path / "st")[2].equals(read_store(tmp_path / "ref")[2])
 
 
+def test_ctrl_c_during_a_one_run_chunk_stops_the_in_process_study_at_once(tmp_path):
+    """Ctrl-C while a chunk of one long run runs in the calling process (the batch engine's serial
+    path, which holds Ctrl-C for its own runs): the study stops at once with exit status 3, keeps the
+    chunks saved before, drops the running one, and a resume completes it to the uninterrupted rows."""
+    import time
+
+    text = "\n".join(["[study]", 'name = "long runs"', "runs = 4", "seed = 7", "[base]", '"controller.varsigma" = 10.0',
+                      "duration = 1500.0", "[random]", '"initial.q" = { uniform = [-0.05, 0.05] }', ""])  # fmt: skip
+    # run 0 leaves the funnel at 7 s; runs 1-3 complete their 1500 s, about 1 s each
+    (tmp_path / "s.toml").write_text(text)
+    cmd = [sys.executable, "-m", "toolkit.cli", "study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"),
+           "--chunk-size", "1", "--json"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    chunks = tmp_path / "st" / "chunks"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and not (chunks.is_dir() and any(chunks.glob("chunk-*.parquet"))):
+        time.sleep(0.01)
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    elapsed = time.monotonic() - t0
+    done = len(list(chunks.glob("chunk-*.parquet")))
+    assert proc.returncode == 3, f"exit {proc.returncode}: {err}"
+    d = json.loads(out)
+    assert d["interrupted"] and d["runs_done"] == done and 1 <= done < 4, (d, done)
+    assert elapsed < 10.0, f"stopped {elapsed:.1f} s after Ctrl-C (a run of this study takes about 1 s)"
+    res = cli("study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "st"), "--chunk-size", "1", "--json")
+    assert res.returncode == 0 and json.loads(res.stdout)["runs_new"] == 4 - done, res.stderr
+    ref = run_study(StudySpec.from_toml(text), tmp_path / "ref", chunk_size=1)
+    assert ref.runs_done == 4 and read_store(tmp_path / "st")[2].equals(read_store(tmp_path / "ref")[2])
+
+
 @pytest.mark.parametrize(
     "args,needle",
     [

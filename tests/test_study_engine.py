@@ -80,3 +80,64 @@ def test_run_on_the_kernels_is_the_batch_bit_for_bit(name, variant):
         assert int(res.stop_step[i]) == K
         assert np.array_equal(res.traces.q[i, : K + 1], rk.q), f"{sc.name}: batch and run(kernels) differ"
         assert np.array_equal(res.traces.u[i, :K], rk.u), f"{sc.name}: torques differ"
+
+
+ROWS_SPEC = """
+[study]
+name = "rows"
+runs = 60
+seed = 5
+[base]
+"controller.name" = "bsmc"
+"robot.link_mass.upper_arm" = 11.0
+"plant.friction.scale" = 1.3
+duration = 0.5
+[grid]
+"controller.reading" = ["printed", "consistent"]
+[random]
+"robot.link_mass.forearm" = { uniform = [1.0, 6.0] }
+"plant.friction.scale" = { loguniform = [0.1, 3e4] }
+"plant.friction.sigma1" = { normal = [5.0, 2.5] }
+"plant.friction.Fs" = { uniform = [0.05, 0.08] }
+"controller.varsigma" = { loguniform = [1.0, 100.0] }
+"controller.M_n" = { uniform = [0.5, 3.0] }
+"controller.rbf.q_scale" = { normal = [0.2, 0.08] }
+"funnel.rho_ss" = { uniform = [0.001, 0.21] }
+"initial.q" = { uniform = [-0.1, 0.1] }
+"reference.omega" = { uniform = [1.0, 3.0] }
+"plant.disturbance.amplitude" = { uniform = [0.0, 2.0] }
+"plant.integrator.v_small" = { uniform = [0.01, 0.03] }
+"plant.integrator.dv_rel" = { uniform = [0.1, 0.5] }
+"""
+
+
+def test_study_rows_without_a_scenario_per_run_equal_the_scenarios_rows():
+    """A study's runs reach the batch from their grid point's scenario and their drawn values
+    (toolkit.study_engine.RowMaker, no Scenario per run): every batch parameter equals, bit for bit,
+    the one of the run's own scenario (StudySpec.scenario, toolkit.study_engine.scenario_row), and a
+    run either path refuses is refused by both with the same message (here: negative sigma1 and
+    rbf.q_scale draws, rho_ss above rho_0, a friction scale past the substeps cap), over every kind
+    of key RowMaker takes."""
+    from toolkit.errors import ToolkitError
+    from toolkit.study import StudySpec
+    from toolkit.study_chunk import _batch_rows
+    from toolkit.study_engine import RowMaker, scenario_row
+
+    st = StudySpec.from_toml(ROWS_SPEC, check=False)
+    assert all(RowMaker(st.scenario(0, draws=False)).supports(k) for k, _, _ in st.random), "the premise"
+    made = list(_batch_rows(st, list(range(st.total))))
+    errors = set()
+    for k, _, (_, row, error) in made:
+        try:
+            want = scenario_row(st.scenario(k), RowMaker(st.scenario(k)).structure)
+        except ToolkitError as exc:
+            assert error == str(exc), f"run {k}: refused with {error!r}, its scenario with {str(exc)!r}"
+            errors.add(str(exc).split(" ")[0])
+            continue
+        assert error is None, f"run {k}: refused ({error}), its scenario is not"
+        assert sorted(row) == sorted(want), f"run {k}: parameters {sorted(set(row) ^ set(want))}"
+        for name, v in want.items():
+            a, b = np.asarray(row[name], dtype=float), np.asarray(v, dtype=float)
+            assert np.array_equal(a, b), f"run {k}: {name} = {a} without a scenario, {b} from its scenario"
+    assert len(errors) >= 4, f"the premise: refusals of four kinds, {errors}"
+    assert sum(e is None for _, _, (_, _, e) in made) >= st.total // 2, "the premise: most runs can be made"

@@ -10,7 +10,7 @@ __all__ = ["cmd_study_run", "cmd_study_example", "cmd_study_show", "add_study_pa
 
 
 def add_study_parser(sub, parser_class) -> None:
-    st = sub.add_parser("study", help="studies of many runs on Dask, into a resumable Parquet store")
+    st = sub.add_parser("study", help="studies of many runs (in-process or on Dask), into a resumable Parquet store")
     ss = st.add_subparsers(
         dest="study_command", required=True, parser_class=parser_class, metavar="{run,example,show}",
         title="subcommands",
@@ -21,8 +21,13 @@ def add_study_parser(sub, parser_class) -> None:
     r.add_argument("--runs", type=int, help="draws of the random axes per grid point (overrides [study] runs)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="change a base scenario key")
     r.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://HOST:8786")
-    r.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
-    r.add_argument("--chunk-size", type=int, help="runs per Dask task (default: about 20 s of work per task)")
+    r.add_argument(
+        "--workers", type=int, metavar="N",
+        help="run on a local Dask cluster of N worker processes (default: in this process, on numba's threads)",
+    )  # fmt: skip
+    r.add_argument(
+        "--chunk-size", type=int, help="runs per chunk (default: about 2 s of one core's work, at most 1/8 of the runs)"
+    )
     r.add_argument("--json", action="store_true", help="print one JSON object (no progress bar)")
     r.set_defaults(func=cmd_study_run)
     e = ss.add_parser("example", help="print a commented study spec that runs in under a minute")

@@ -1,5 +1,6 @@
 """Studies: many runs of one base scenario over grid axes (every combination) and random axes
-(independent seeded draws), executed in chunks on Dask and streamed to a resumable Parquet store.
+(independent seeded draws), executed in chunks (in the calling process, or on Dask) and streamed to
+a resumable Parquet store.
 
 A study spec is a TOML file::
 
@@ -21,15 +22,16 @@ the spec's order (two per axis for a per-joint key), so every run can be rebuilt
 (:meth:`StudySpec.scenario`) and ``scorbot simulate --scenario`` reproduces its metrics.
 
 The store (a folder of one Parquet file per finished chunk, with the study's identity and every
-chunk's runs and checksum) is :mod:`toolkit.store`; running the chunks on Dask is
-:mod:`toolkit.study_run`. Parquet through pyarrow was chosen for the per-run table: columnar,
-compressed, read by pandas, polars, DuckDB and Spark alike, and a chunk is one self-contained file,
-so a stopped study keeps every finished chunk and a restart runs only the missing ones.
+chunk's runs and checksum) is :mod:`toolkit.store`; running the chunks is :mod:`toolkit.study_run`.
+Parquet through pyarrow was chosen for the per-run table: columnar, compressed, read by pandas,
+polars, DuckDB and Spark alike, and a chunk is one self-contained file, so a stopped study keeps
+every finished chunk and a restart runs only the missing ones.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from pathlib import Path
@@ -236,8 +238,18 @@ class StudySpec:
     def total(self) -> int:
         return self.grid_points * self.runs
 
+    @functools.cached_property
+    def _base_key(self) -> str:
+        return json.dumps(self.base, sort_keys=True, default=str)  # base values may be lists
+
+    @functools.cached_property
+    def _random_plan(self) -> list:
+        """(key, distribution, (a, b), draws per run) of every random axis (two draws for a per-joint key)."""
+        kinds = _kinds(self._base_scenario())
+        return [(k, d, p, 2 if kinds.get(k) == "joint" else 1) for k, d, p in self.random]
+
     def _base_scenario(self):
-        key = json.dumps(self.base, sort_keys=True, default=str)  # base values may be lists
+        key = self._base_key
         if key not in _BASES:
             if len(_BASES) > 32:
                 _BASES.clear()
@@ -262,9 +274,7 @@ class StudySpec:
             vals[k] = values[j]
         if self.random:
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(index,)))
-            kinds = _kinds(self._base_scenario())
-            for k, dist, (a, b) in self.random:
-                n = 2 if kinds.get(k) == "joint" else 1
+            for k, dist, (a, b), n in self._random_plan:
                 if dist == "uniform":
                     x = rng.uniform(a, b, n)
                 elif dist == "normal":

@@ -1,9 +1,10 @@
-"""One chunk of a study's runs (what a Dask task does) and the columns of its rows: the one place
-that reads the engine's per-run result (:func:`toolkit.study_engine.run_scenarios`) and its metric
-names, so that a rename there is one edit here."""
+"""One chunk of a study's runs (what a Dask task, or the calling process, does) and the columns of
+its rows: the one place that reads the engine's per-run result (:func:`toolkit.study_engine.run_rows`)
+and its metric names, so that a rename there is one edit here."""
 
 from __future__ import annotations
 
+import itertools
 import re
 
 from .errors import ToolkitError
@@ -11,20 +12,24 @@ from .study import StudySpec
 
 __all__ = ["run_chunk", "row_columns", "XI_METRIC"]
 
-# The engine's per-run result, read here and nowhere else: run_scenarios gives (completed, stop
+# The engine's per-run result, read here and nowhere else: run_rows gives (completed, stop
 # time [s], stop reason, simulated s, {metric: [joint 1, joint 2]}, engine); the funnel verdict
 # reads the metric below.
 XI_METRIC = "max_abs_xi"
 
 
-def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1, files=None):
+def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1, files=None, spec=None):
     """Rows (one per run) of the runs ``indices`` of the study: its axis values, whether it left the
     funnel or failed (an error: the run could not be made, with the reason), stop time and reason,
     and the run's metrics per joint, from the batch engine. Pure: the same indices give the same
     rows. threads: numba threads (1 inside a Dask worker). files: {path: sha256} of the files the
-    runs read (the study's identity): a file that changed since the study started stops the chunk."""
-    from .study_engine import run_scenarios
+    runs read (the study's identity): a file that changed since the study started stops the chunk.
+    spec: the StudySpec of ``spec_text`` when the caller has it (the in-process path).
 
+    A run's batch parameters come from its grid point's scenario, made once per grid point, with
+    the run's random values set as the scenario would set them (:class:`toolkit.study_engine.RowMaker`:
+    the same checks and messages, no Scenario per run); a study with a random axis that is not a
+    plain parameter (period, duration, gravity, ...) makes each run's Scenario."""
     if files:
         from .identity import file_sha256
 
@@ -32,33 +37,71 @@ def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads:
             now = file_sha256(path)
             if now != sha:
                 raise ToolkitError(f"{path} changed while the study ran (sha256 {sha[:12]}... -> {str(now)[:12]}...)")
-    st = StudySpec.from_toml(spec_text, check=False)
-    scs, ok, rows = [], [], {}
-    for k in indices:
-        try:
-            scs.append(st.scenario(k))
-            ok.append(k)
-        except ToolkitError as exc:  # e.g. a drawn value the scenario refuses: a failed run, kept
-            rows[k] = _row(st, k, None, str(exc))
-    try:
-        results = list(zip(ok, run_scenarios(scs, threads=threads, engine=engine), strict=True)) if scs else []
-    except ToolkitError:  # one run the batch refuses (e.g. a drawn value past a limit): run them one by one
-        results = []
-        for k, sc in zip(ok, scs, strict=True):
-            try:
-                results.append((k, run_scenarios([sc], threads=threads, engine=engine)[0]))
-            except ToolkitError as exc:
-                rows[k] = _row(st, k, None, re.sub(r"^run 0: ", "", str(exc)))  # the batch of one's index
-    for k, res in results:
-        rows[k] = _row(st, k, res, None)
+    st = spec if spec is not None else StudySpec.from_toml(spec_text, check=False)
+    rows, batches = {}, {}
+    for k, vals, (maker, row, error) in _batch_rows(st, indices):
+        if error is not None:  # e.g. a drawn value the scenario refuses: a failed run, kept
+            rows[k] = _row(st, k, vals, None, error)
+        else:
+            batches.setdefault(maker.batch_key, (maker, []))[1].append((k, vals, row))
+    for maker, runs in batches.values():
+        for (k, vals, _), res in zip(runs, _run_batch(maker, [r for _, _, r in runs], threads, engine), strict=True):
+            rows[k] = _row(st, k, vals, *res)
     return [rows[k] for k in indices]
 
 
-def _row(st: StudySpec, k: int, res, error) -> dict:
+def _batch_rows(st: StudySpec, indices):
+    """(run, its axis values, (RowMaker, batch row, None) or (None, None, the reason it cannot be
+    made)) of every run: a RowMaker per grid point, given the runs' random values, or one per run
+    (its Scenario) when a random axis is not one RowMaker takes or the grid point alone is refused."""
+    from .study_engine import RowMaker
+
+    grid_keys = {k for k, _ in st.grid}
+    for g, ks in itertools.groupby(indices, key=lambda k: k // st.runs):
+        ks = list(ks)
+        vals = [st.axis_values(k) for k in ks]
+        try:
+            maker = RowMaker(st.scenario(g * st.runs, draws=False))
+            if not all(maker.supports(key) for key, _, _ in st.random):
+                maker = None
+        except ToolkitError:  # the grid point alone is refused: each run says why (Scenario.set)
+            maker = None
+        if maker is not None:
+            made = maker.make([{k: v for k, v in x.items() if k not in grid_keys} for x in vals], f"study '{st.name}'")
+            for k, x, row in zip(ks, vals, made, strict=True):
+                yield k, x, ((None, None, str(row)) if isinstance(row, Exception) else (maker, row, None))
+            continue
+        for k, x in zip(ks, vals, strict=True):
+            try:
+                m = RowMaker(st.scenario(k))
+                yield k, x, (m, m.row, None)
+            except ToolkitError as exc:
+                yield k, x, (None, None, str(exc))
+
+
+def _run_batch(maker, rows, threads, engine):
+    """[(result, None) or (None, error)] of the rows in one batch; when the batch refuses them (one
+    run's drawn value past a limit), each run alone, so that only the refused ones fail."""
+    from .study_engine import run_rows
+
+    args = (maker.structure, maker.law, maker.variant)
+    try:
+        return [(r, None) for r in run_rows(*args, rows, threads=threads, engine=engine)]
+    except ToolkitError:
+        out = []
+        for row in rows:
+            try:
+                out.append((run_rows(*args, [row], threads=threads, engine=engine)[0], None))
+            except ToolkitError as exc:
+                out.append((None, re.sub(r"^run 0: ", "", str(exc))))  # the batch of one's index
+        return out
+
+
+def _row(st: StudySpec, k: int, vals: dict, res, error) -> dict:
     g, r = divmod(k, st.runs)
     row = {"run": k, "grid_point": g, "draw": r}
-    text_axes = {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
-    for key, v in st.axis_values(k).items():
+    text_axes = _text_axes(st)
+    for key, v in vals.items():
         if isinstance(v, list):
             for i, x in enumerate(v):
                 row[f"{key}[{i + 1}]"] = float(x)
@@ -77,6 +120,10 @@ def _row(st: StudySpec, k: int, res, error) -> dict:
         for i, v in enumerate(per_joint, 1):
             row[f"{name}_{i}"] = v
     return row
+
+
+def _text_axes(st: StudySpec) -> set:
+    return {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
 
 
 def row_columns(st: StudySpec) -> list[tuple[str, str]]:

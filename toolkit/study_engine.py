@@ -12,17 +12,18 @@ initial state, the reference, the funnel and every parameter of the law.
 
 from __future__ import annotations
 
+import dataclasses
 from collections import defaultdict
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, ToolkitError
 from .friction import LuGre
 from .scenario import Scenario
 from .simulate import MAX_STEPS
 from .spec import plain
 
-__all__ = ["group_key", "batch_inputs", "run_scenarios", "METRIC_NAMES"]
+__all__ = ["group_key", "batch_inputs", "scenario_row", "RowMaker", "run_rows", "run_scenarios", "METRIC_NAMES"]
 
 
 def _metric_names() -> tuple[str, ...]:
@@ -61,7 +62,7 @@ def _base(sc: Scenario):
 
     key = (sc.robot.urdf.value, sc.robot.sha256, float(sc.plant.gravity))
     if key not in _bases:
-        robot = load_robot(_without_masses(sc))
+        robot = load_robot(_without_masses(getattr(sc, "scenario", sc)))  # a _View: the scenario it views
         try:
             planar = planar2r_from_model(robot)
         except ToolkitError:
@@ -108,21 +109,28 @@ def _link_delta(sc: Scenario, link: str):
 
 
 def _cf(sc: Scenario):
-    """(closed-form parameters {m1, m2, I1, I2, c1, p, c2} or None, the Planar2R) of the scenario's
-    robot: the base model's, with each changed link mass added through the linear quantities of
-    :func:`_lin` (exact: the dynamic parameters are linear in a link's mass when its inertia is
-    scaled with it, as toolkit.runner does)."""
-    import dataclasses
+    """Closed-form parameters {m1, m2, I1, I2, c1, p, c2} of the scenario's robot (:func:`_cf_masses`
+    of its ``robot.link_mass``), or None for a model without the closed form."""
+    return _cf_masses(sc, [(link, float(p)) for link, p in sc.robot.link_mass])
 
-    robot, planar, _ = _base(sc)
+
+def _cf_masses(sc, masses):
+    """Closed-form parameters {m1, m2, I1, I2, c1, p, c2} of the scenario's robot with the link
+    masses ``masses`` [(link, kg)] in order, or None for a model without the closed form: the base
+    model's, with each changed link mass added through the linear quantities of :func:`_lin`
+    (exact: the dynamic parameters are linear in a link's mass when its inertia is scaled with it,
+    as toolkit.runner does)."""
+    robot, planar, links = _base(sc)
     if planar is None:
-        if sc.robot.link_mass:
+        if masses:
             raise InputError("robot.link_mass needs the planar closed form in a batch")
-        return None, None
-    lin = _lin(planar)
-    for link, p in sc.robot.link_mass:
+        return None
+    if None not in links:
+        links[None] = _lin(planar)  # the base model's (each link's change is under its name)
+    lin = links[None]
+    for link, p in masses:
         m_old, delta = _link_delta(sc, link)
-        r = float(p) / m_old - 1.0
+        r = p / m_old - 1.0
         lin = {k: lin[k] + r * delta[k] for k in lin}
     out = {"p": lin["p"]}
     for i in (1, 2):
@@ -132,30 +140,46 @@ def _cf(sc: Scenario):
         if -1e-12 * max(J, 1e-300) <= I < 0.0:  # a point mass: zero up to the rounding of J - m |c|^2
             I = 0.0
         out[f"m{i}"], out[f"c{i}"], out[f"I{i}"] = m, c, I
-    pl = dataclasses.replace(planar, m1=out["m1"], m2=out["m2"], I1=out["I1"], I2=out["I2"], c1=out["c1"], c2=out["c2"])
-    return out, pl
+    return out
 
 
 _grids: dict = {}
 
 
-def _lambda_min(sc: Scenario, pl) -> float:
-    """The lightest inertia [kg m^2] over the substep rule's configurations (toolkit.loading.rule_grid),
-    from the closed form."""
+def _lambda_min(sc, cfs: list[dict]) -> np.ndarray:
+    """The lightest inertia [kg m^2] over the substep rule's configurations (toolkit.loading.rule_grid)
+    of each closed form in ``cfs`` (:func:`_cf_masses`), as :meth:`toolkit.closed_form.Planar2R.mass_matrix`
+    computes M, for many at once: every run's value is the one it has alone (elementwise
+    operations, and one eigenvalue problem per matrix)."""
+    from .closed_form import as_states
     from .loading import rule_grid
 
-    robot, _, _ = _base(sc)
+    robot, planar, _ = _base(sc)
     key = robot.urdf_sha256
     if key not in _grids:
         g1, g2 = rule_grid(robot)
-        _grids[key] = np.array([[a, b] for a in g1 for b in g2])
-    return float(np.linalg.eigvalsh(pl.mass_matrix(_grids[key]))[:, 0].min())
+        q2 = as_states(np.array([[a, b] for a in g1 for b in g2]))[0][:, 1]
+        _grids[key] = (np.cos(q2), np.sin(q2))
+    cos, sin = _grids[key]
+    s2 = planar.s2
+    A, B, a, b, m2 = (np.empty((len(cfs), 1)) for _ in range(5))
+    for j, cf in enumerate(cfs):  # Planar2R._AB and mass_matrix's a, b, with its dot products
+        p, c1, c2 = cf["p"], cf["c1"], cf["c2"]
+        A[j] = float(p @ c2)
+        B[j] = float(p[0] * c2[1] - p[1] * c2[0])
+        b[j] = cf["I2"] + cf["m2"] * float(c2 @ c2)
+        a[j] = cf["I1"] + cf["m1"] * float(c1 @ c1) + cf["m2"] * float(p @ p) + b[j]
+        m2[j] = cf["m2"]
+    k = A * cos - s2 * B * sin
+    M = np.empty((len(cfs), cos.size, 2, 2))
+    M[..., 0, 0] = a + 2 * m2 * k
+    M[..., 0, 1] = M[..., 1, 0] = s2 * (b + m2 * k)
+    M[..., 1, 1] = b
+    return np.linalg.eigvalsh(M)[..., 0].min(axis=1)
 
 
 def batch_inputs(scenarios: list[Scenario]):
     """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`)."""
-    from .loading import auto_substeps, lugre_params, substeps_for
-
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
         raise InputError(f"one batch needs one robot, law, variant and RBF lattice; got {sorted(map(str, keys))}")
@@ -163,53 +187,7 @@ def batch_inputs(scenarios: list[Scenario]):
     structure = _structure(scenarios[0], grid)
     rows = defaultdict(list)
     for sc in scenarios:
-        cf, pl = _cf(sc)
-        if structure.planar is not None:
-            for k, v in cf.items():
-                rows[k].append(v)
-        rows["gravity_compensation"].append(1.0 if sc.plant.gravity_compensation.value else 0.0)
-        fr = sc.plant.friction
-        on = fr.model.value == "lugre"
-        rows["friction"].append(1.0 if on else 0.0)
-        lp = lugre_params(fr)
-        lug = {k: lp.array(k) for k in _FRICTION}
-        for k, v in lug.items():
-            rows[k].append(v)
-        integ = sc.plant.integrator
-        if integ.substeps is not None:
-            n_sub = int(integ.substeps.value)
-        elif not on:
-            n_sub = 1
-        elif pl is not None:
-            n_sub = substeps_for(_lambda_min(sc, pl), lug["sigma0"], lug["sigma1"], lug["sigma2"], float(sc.period))[0]
-        else:
-            n_sub = auto_substeps(_base(sc)[0], LuGre(lp), float(sc.period))[0]
-        rows["substeps"].append(n_sub)
-        rows["refine"].append(int(integ.refine.value))
-        rows["v_small"].append(float(integ.v_small))
-        rows["dv_rel"].append(float(integ.dv_rel))
-        rows["gravity"].append(float(sc.plant.gravity))
-        rows["model_gravity"].append(float(sc.plant.gravity))  # the controller's model: the same world
-        d = sc.plant.disturbance
-        rows["dist_constant"].append(plain(d.constant))
-        rows["dist_amplitude"].append(plain(d.amplitude))
-        rows["dist_frequency"].append(plain(d.frequency))
-        if float(sc.duration) / float(sc.period) > MAX_STEPS:
-            raise InputError(
-                f"{float(sc.duration):g} s at {float(sc.period):g} s is more than the limit of "
-                f"{MAX_STEPS:.0e} steps per run"
-            )
-        rows["period"].append(float(sc.period))
-        rows["duration"].append(float(sc.duration))
-        rows["q0"].append(plain(sc.initial.q))
-        rows["dq0"].append(plain(sc.initial.dq))
-        rows["z0"].append(plain(sc.initial.z))
-        rows["ref_amplitude"].append(plain(sc.reference.amplitude))
-        rows["ref_omega"].append(plain(sc.reference.omega))
-        rows["ref_offset"].append(plain(sc.reference.offset))
-        for k in ("rho_0", "rho_ss", "alpha"):
-            rows[k].append(plain(getattr(sc.funnel, k)))
-        for k, v in _law_params(sc).items():
+        for k, v in scenario_row(sc, structure).items():
             rows[k].append(v)
     lens = {k: len(v) for k, v in rows.items()}
     if len(set(lens.values())) != 1:
@@ -217,6 +195,268 @@ def batch_inputs(scenarios: list[Scenario]):
         raise InputError(f"the batch parameters {missing} are set in some scenarios and not in others")
     params = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     return structure, law, variant, params
+
+
+def scenario_row(sc, structure) -> dict:
+    """The batch parameters of one scenario (one value per parameter, as the batch takes them):
+    the robot's closed form, the friction, the substeps, the plain keys and the law's parameters."""
+    cf = _cf(sc)
+    row = dict(cf) if structure.planar is not None else {}
+    lug = _friction_columns(sc.plant.friction)
+    row.update(lug)
+    lam = None if cf is None or not _needs_rule(sc, lug) else float(_lambda_min(sc, [cf])[0])
+    row["substeps"] = _substeps(sc, lug, lam)
+    row.update(_plain_columns(sc))
+    row.update(_law_params(sc))
+    return row
+
+
+def _friction_columns(fr) -> dict:
+    """{"friction": 1 (LuGre) or 0, Fs, Fc, vs, sigma0, sigma1, sigma2 [SI] with plant.friction.scale applied}."""
+    from .loading import lugre_params
+
+    lp = lugre_params(fr)
+    return {"friction": 1.0 if fr.model.value == "lugre" else 0.0} | {k: lp.array(k) for k in _FRICTION}
+
+
+def _needs_rule(sc, lug) -> bool:
+    """True when the substeps come from the stability rule (unset, and friction on)."""
+    return sc.plant.integrator.substeps is None and bool(lug["friction"])
+
+
+def _substeps(sc, lug, lam) -> int:
+    """RK4 substeps per period: the scenario's, else 1 without friction, else the stability rule
+    (toolkit.loading.auto_substeps) for the lightest inertia ``lam`` [kg m^2] of the closed form
+    (None: no closed form, Pinocchio's CRBA)."""
+    from .loading import auto_substeps, lugre_params, substeps_for
+
+    integ = sc.plant.integrator
+    if integ.substeps is not None:
+        return int(integ.substeps.value)
+    if not lug["friction"]:
+        return 1
+    if lam is not None:
+        return substeps_for(lam, lug["sigma0"], lug["sigma1"], lug["sigma2"], float(sc.period))[0]
+    return auto_substeps(_base(sc)[0], LuGre(lugre_params(sc.plant.friction)), float(sc.period))[0]
+
+
+def _plain_columns(sc) -> dict:
+    """The batch parameters that are scenario keys as they are (the integrator's refinement, gravity,
+    the disturbance, period, duration, the initial state, the reference, the funnel)."""
+    integ, d = sc.plant.integrator, sc.plant.disturbance
+    if float(sc.duration) / float(sc.period) > MAX_STEPS:
+        raise InputError(
+            f"{float(sc.duration):g} s at {float(sc.period):g} s is more than the limit of "
+            f"{MAX_STEPS:.0e} steps per run"
+        )
+    row = {
+        "gravity_compensation": 1.0 if sc.plant.gravity_compensation.value else 0.0,
+        "refine": int(integ.refine.value),
+        "v_small": float(integ.v_small),
+        "dv_rel": float(integ.dv_rel),
+        "gravity": float(sc.plant.gravity),
+        "model_gravity": float(sc.plant.gravity),  # the controller's model: the same world
+        "dist_constant": plain(d.constant),
+        "dist_amplitude": plain(d.amplitude),
+        "dist_frequency": plain(d.frequency),
+        "period": float(sc.period),
+        "duration": float(sc.duration),
+    }
+    for key, col in _PLAIN.items():
+        if col is not None:
+            head, _, rest = key.partition(".")
+            row[col] = plain(getattr(getattr(sc, head), rest))
+    return row
+
+
+# The keys RowMaker sets without a Scenario, with the batch parameter each one is (None: its own
+# conversion in _plain_columns), besides the law's parameters, robot.link_mass.<link> and the
+# friction's numbers (which change the closed form, the friction columns and the substeps). Any
+# other key (period, duration, gravity, the substeps, the friction model, the RBF lattice, a law or
+# a URDF) makes a Scenario per run.
+_PLAIN = {
+    "initial.q": "q0", "initial.dq": "dq0", "initial.z": "z0",
+    "reference.amplitude": "ref_amplitude", "reference.omega": "ref_omega", "reference.offset": "ref_offset",
+    "funnel.rho_0": "rho_0", "funnel.rho_ss": "rho_ss", "funnel.alpha": "alpha",
+    "plant.disturbance.constant": None, "plant.disturbance.amplitude": None, "plant.disturbance.frequency": None,
+    "plant.integrator.refine": None, "plant.integrator.v_small": None, "plant.integrator.dv_rel": None,
+}  # fmt: skip
+_FRICTION_KEYS = tuple(f"plant.friction.{k}" for k in ("scale", *_FRICTION))
+
+
+class _View:
+    """The sections of a scenario that :func:`_plain_columns` and :func:`_substeps` read, a key at
+    a time changed as :meth:`toolkit.scenario.Scenario.set` changes them."""
+
+    _SECTIONS = ("controller", "robot", "plant", "reference", "initial", "funnel", "period", "duration")
+    __slots__ = (*_SECTIONS, "scenario")
+
+    def __init__(self, sc):
+        self.scenario = sc
+        for k in self._SECTIONS:
+            setattr(self, k, getattr(sc, k))
+
+
+class RowMaker:
+    """The batch rows of runs that differ from one scenario ``sc`` (a study's grid point) only in
+    some keys (:meth:`supports`), without a Scenario per run: the scenario's row
+    (:func:`scenario_row`) is made once, each run's values are checked as :meth:`Scenario.set`
+    checks them (:func:`toolkit.spec.make_leaf` with the key's declaration, or
+    :func:`toolkit.spec.set_key` on a section that checks its leaves together: the funnel, the RBF
+    design), with the same messages, and change only the parameters that depend on them.
+    ``batch_key``: runs with the same key run in one batch (robot, law, variant, lattice, names)."""
+
+    def __init__(self, sc: Scenario):
+        self.sc = sc
+        key = group_key(sc)
+        self.law, self.variant = key[1], key[2]
+        self.structure = _structure(sc, key[3])
+        self.row = scenario_row(sc, self.structure)
+        self.batch_key = (key, id(self.structure), tuple(sorted(self.row)))
+        self._infos = {k: info for k, info, _ in sc.keys()}
+        self._law_keys = {k for k, _, _ in _law_leaves(sc)}
+        self._cf = _cf(sc)
+        self._lam = None  # the scenario's lightest inertia, when a run needs it
+        fr = sc.plant.friction
+        self._friction = (fr.model.value == "lugre", {k: plain(getattr(fr, k)) for k in _FRICTION}, float(fr.scale))
+        self._setters: dict = {}
+
+    def supports(self, key: str) -> bool:
+        head, _, rest = key.partition(".")
+        if head == "controller":
+            return rest in self._law_keys
+        if key.startswith("robot.link_mass.") or key in _FRICTION_KEYS:  # through the closed form
+            return self._cf is not None and (key in _FRICTION_KEYS or "." not in key[len("robot.link_mass.") :])
+        return key in _PLAIN
+
+    def _setter(self, key: str):
+        """(what, name, declaration) of a supported key: what is "law", "section" (a leaf of a
+        section that checks its leaves together), "plain", "mass" or "friction"."""
+        if key not in self._setters:
+            head, _, rest = key.partition(".")
+            if key.startswith("robot.link_mass."):
+                info = dataclasses.replace(self._infos["robot.link_mass"], kind="scalar")
+                self._setters[key] = ("mass", rest.partition(".")[2], info)
+            elif _checked_together(getattr(self.sc, head), rest):
+                self._setters[key] = ("section", rest, None)
+            elif head == "controller":
+                self._setters[key] = ("law", rest, self._infos[key])
+            elif key in _FRICTION_KEYS:
+                self._setters[key] = ("friction", key.rpartition(".")[2], self._infos[key])
+            else:
+                self._setters[key] = ("plain", _PLAIN[key], self._infos[key])
+        return self._setters[key]
+
+    def make(self, runs: list[dict], source: str = "") -> list:
+        """The batch row of the scenario with each run's values ({key: value}, every key supported)
+        set in order, or the error that :meth:`Scenario.set` or :func:`scenario_row` gives for it
+        (the same message), one per run."""
+        from .loading import substeps_for
+        from .spec import get_leaf, make_leaf, set_key
+
+        out, rule = [], []  # rule: (index in out, closed form) of the runs whose substeps need lambda_min
+        for values in runs:
+            try:
+                row = dict(self.row)
+                view = masses = friction = None
+                for key, raw in values.items():
+                    what, name, info = self._setter(key)
+                    if what == "law":
+                        row[name] = plain(make_leaf(key, info, raw, source))
+                    elif what == "plain":
+                        view = view or _View(self.sc)
+                        head, _, rest = key.partition(".")
+                        sec = set_key(getattr(view, head), rest, raw, source or None, head + ".")
+                        setattr(view, head, sec)
+                    elif what == "section":
+                        view = view or _View(self.sc)
+                        head = key.partition(".")[0]
+                        sec = set_key(getattr(view, head), name, raw, source or None, head + ".")
+                        setattr(view, head, sec)
+                        if head == "controller":
+                            row[name] = plain(get_leaf(sec, name))
+                    elif what == "mass":
+                        if masses is None:
+                            masses = {link: float(p) for link, p in self.sc.robot.link_mass}
+                        masses[name] = float(make_leaf(key, info, raw, source).value)
+                    else:
+                        if friction is None:
+                            friction = (self._friction[0], dict(self._friction[1]), self._friction[2])
+                        v = plain(make_leaf(key, info, raw, source))
+                        if name == "scale":
+                            friction = (friction[0], friction[1], v)
+                        else:
+                            friction[1][name] = v
+                if view is not None:
+                    row.update(_plain_columns(view))
+                cf = self._cf
+                if masses is not None:
+                    cf = _cf_masses(self.sc, sorted(masses.items()))
+                    row.update(cf)
+                if friction is not None:
+                    row.update(_lugre_columns(*friction))
+                if (masses is not None or friction is not None) and _needs_rule(self.sc, row):
+                    rule.append((len(out), cf))
+                out.append(row)
+            except ToolkitError as exc:
+                out.append(exc)
+        if rule:
+            fresh = [(j, cf) for j, cf in rule if cf is not self._cf]
+            lams = dict(zip([j for j, _ in fresh], _lambda_min(self.sc, [cf for _, cf in fresh]), strict=True))
+            if len(fresh) < len(rule) and self._lam is None:
+                self._lam = float(_lambda_min(self.sc, [self._cf])[0])
+            period = float(self.sc.period)
+            for j, _ in rule:
+                row = out[j]
+                try:
+                    lam = float(lams[j]) if j in lams else self._lam
+                    row["substeps"] = substeps_for(lam, row["sigma0"], row["sigma1"], row["sigma2"], period)[0]
+                except InputError as exc:
+                    out[j] = exc
+        return out
+
+
+def _checked_together(section, rest: str) -> bool:
+    """True when a dataclass on the path of ``rest`` in ``section`` checks its fields together
+    (``__post_init__``: the funnel, the RBF design), so that a leaf is set with set_key."""
+    obj = section
+    for part in rest.split("."):
+        if hasattr(type(obj), "__post_init__"):
+            return True
+        if not dataclasses.is_dataclass(obj):
+            return False
+        obj = getattr(obj, part, None)
+    return False
+
+
+def _lugre_columns(on: bool, raw: dict, scale: float) -> dict:
+    """:func:`_friction_columns` of a friction given as numbers: raw {Fs, ...: per joint}, scale
+    (every torque parameter times it, vs kept; the products of toolkit.loading.lugre_params)."""
+    out = {"friction": 1.0 if on else 0.0}
+    for k in _FRICTION:
+        a = np.array(raw[k], dtype=float)
+        out[k] = a * scale if scale != 1.0 and k != "vs" else a
+    return out
+
+
+def _law_leaves(sc):
+    from .spec import keys
+
+    return [(k, info, x) for k, info, x in keys(sc.controller) if k != "rbf.grid" and info.kind in _LAW_KINDS]
+
+
+_LAW_KINDS = ("joint", "scalar", "int", "bool")
+
+
+def run_rows(structure, law, variant, rows: list[dict], *, threads: int | None = None, engine: str = "auto"):
+    """Run batch rows (:func:`scenario_row`, :meth:`RowMaker.make`; one robot, law, variant and
+    lattice, the same parameter names) in one batch; returns the per-run results of
+    :func:`run_scenarios`, in order."""
+    from .batch import simulate_batch
+
+    params = {k: np.asarray([r[k] for r in rows], dtype=float) for k in rows[0]}
+    res = simulate_batch(structure, params, law, variant, threads=threads, engine=engine, check_runs=2)
+    return [_result(res, j) for j in range(len(rows))]
 
 
 _structures: dict = {}
@@ -240,12 +480,8 @@ def _without_masses(sc: Scenario) -> Scenario:
 def _law_params(sc: Scenario) -> dict:
     """The law's parameters by their dotted leaf names, as the batch takes them (None: derived by the
     batch from the controller's model, by the law's own rule; the lattice is one per batch)."""
-    from .spec import keys
-
     out = {}
-    for key, info, v in keys(sc.controller):
-        if key == "rbf.grid" or info.kind not in ("joint", "scalar", "int", "bool"):
-            continue
+    for key, _, v in _law_leaves(sc):
         val = plain(v)
         if val is not None:
             out[key] = val
@@ -266,14 +502,16 @@ def run_scenarios(scenarios: list[Scenario], *, threads: int | None = None, engi
         structure, law, variant, params = batch_inputs([scenarios[i] for i in idx])
         res = simulate_batch(structure, params, law, variant, threads=threads, engine=engine, check_runs=2)
         for j, i in enumerate(idx):
-            m = {
-                name: [_f(x) for x in res.metrics[name][j]] if name in res.metrics else [None, None]
-                for name in METRIC_NAMES
-            }
-            t_end = float(res.stop_time[j])
-            reason = "" if res.completed[j] else res.stop_reason(j)
-            out[i] = (bool(res.completed[j]), t_end, reason, t_end, m, res.engine)
+            out[i] = _result(res, j)
     return out
+
+
+def _result(res, j: int):
+    """(completed, stop_time [s], stop_reason, sim_seconds [s], {metric: [joint 1, joint 2]}, engine) of run j."""
+    m = {name: [_f(x) for x in res.metrics[name][j]] if name in res.metrics else [None, None] for name in METRIC_NAMES}
+    t_end = float(res.stop_time[j])
+    reason = "" if res.completed[j] else res.stop_reason(j)
+    return (bool(res.completed[j]), t_end, reason, t_end, m, res.engine)
 
 
 def _f(x):

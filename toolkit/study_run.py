@@ -1,5 +1,7 @@
-"""Running a study: its missing chunks on Dask (a local cluster, an existing scheduler, or the
-calling process for a small study) into its store (:mod:`toolkit.store`).
+"""Running a study: its missing chunks, in the calling process (the default: the batch engine runs
+a chunk's runs on numba threads without the GIL, so every core works with no cluster to start) or
+on Dask (an existing scheduler, or a local cluster of worker processes when asked for), into its
+store (:mod:`toolkit.store`).
 
 Every task's Dask key carries the study's identity and a token of this invocation
 (``NAME-IDENTITY16-TOKEN-chunk-C``), so two studies on one scheduler, even of one name, never share
@@ -24,11 +26,12 @@ from .errors import InputError, ToolkitError
 from .identity import study_identity
 from .store import StudyStore
 
-__all__ = ["run_study", "StudyResult", "parse_scheduler", "probe_scheduler", "chunk_size_for", "work_estimate"]
+__all__ = ["run_study", "StudyResult", "parse_scheduler", "probe_scheduler", "chunk_size_for"]
 
 CONNECT_TIMEOUT = 10.0  # s: a scheduler that does not answer its handshake in this time is refused
-KERNEL_STEP_COST = 5e-7  # s per step and run of the compiled kernels (BSMC, measured by analyses/bench_study.py)
-IN_PROCESS_BELOW = 3.0  # choice: s of estimated work under which a local cluster (~3 s to start) is not worth it
+# s per step and run of the compiled kernels on one core (BSMC, measured by analyses/bench_study.py): it
+# sets the chunk size only (part of a store's identity, so a constant, never a measurement of this machine)
+KERNEL_STEP_COST = 5e-7
 _HOST_RE = re.compile(r"^[A-Za-z0-9]([A-Za-z0-9.-]{0,252})$")
 
 
@@ -123,12 +126,6 @@ class StudyResult:
         return dataclasses.asdict(self) | {"units": {"sim_seconds": "s (simulated run-seconds)", "wall_time": "s"}}
 
 
-def work_estimate(st) -> float:
-    """Estimated wall time [s] of the study's runs on one core of the compiled kernels."""
-    sc = st.scenario(0, draws=False)
-    return st.total * float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
-
-
 def chunk_size_for(st) -> int:
     """Runs per task: about 2 s of kernel work (Dask's ~1 ms per task is then negligible), and at
     most 1/8 of the study, so that the chunks spread over the workers; between 1 and 10000."""
@@ -157,10 +154,12 @@ def run_study(
     chunk_size: int | None = None,
 ) -> StudyResult:
     """Run the missing chunks of the study into the store ``out``. scheduler: the address of an
-    existing Dask scheduler (tcp://HOST:PORT), else a local cluster of ``workers`` processes (one
-    per core by default), or the calling process for a study too small to be worth one. A
-    KeyboardInterrupt (Ctrl-C, SIGTERM through the CLI) while connecting passes through; once
-    chunks run, it ends the study with ``interrupted`` (every finished chunk kept and counted)."""
+    existing Dask scheduler (tcp://HOST:PORT); workers: a local Dask cluster of that many worker
+    processes; neither: the calling process, one chunk after another, each on numba's threads
+    (``NUMBA_NUM_THREADS``, one per core by default). A KeyboardInterrupt (Ctrl-C, SIGTERM through
+    the CLI) while connecting passes through; once chunks run, it ends the study with
+    ``interrupted`` (every finished chunk kept and counted; the chunk that was running is dropped,
+    and run again by a resume)."""
     t0 = time.perf_counter()
     if scheduler is not None and workers is not None:
         raise InputError("--workers is for the local cluster; with --scheduler the scheduler's workers run the study")
@@ -177,16 +176,10 @@ def run_study(
         # started: chunks are running (a signal during a chunk's save is held until it is saved and
         # counted: StudyStore.write_chunk)
         state = {"sched": "none", "workers": 1, "started": False}
-        est = work_estimate(st) * sum(len(chunks[c]) for c in todo) / max(st.total, 1)
         interrupted = False
         try:
-            if todo and scheduler is None and est < IN_PROCESS_BELOW and not workers:
-                state.update(sched=f"in-process (about {est:.2g} s of work: too small for a cluster)", started=True)
-                if progress:
-                    progress(store.totals.done, st.total)
-                for c in todo:
-                    rows = _run_chunk(st.text, chunks[c], ident["files"])
-                    _save(store, c, rows, progress)
+            if todo and scheduler is None and workers is None:
+                _run_in_process(st, store, todo, chunks, ident, progress, state)
             elif todo:
                 _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state)
         except KeyboardInterrupt:
@@ -207,10 +200,25 @@ def _save(store, c, rows, progress) -> None:
         progress(store.totals.done, store.spec.total)
 
 
-def _run_chunk(text, runs, files):
+def _run_in_process(st, store, todo, chunks, ident, progress, state) -> None:
+    """The chunks one after another in this process, each on numba's threads. A chunk runs in a
+    helper thread while this one waits, so that Ctrl-C and SIGTERM reach the study at once (the
+    dropped chunk's threads finish before the process exits: at most one chunk, about 1 s)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .batch import get_threads
     from .study_chunk import run_chunk
 
-    return run_chunk(text, list(runs), threads=None, files=files)
+    state.update(sched=f"in-process ({get_threads()} numba threads)", workers=1, started=True)
+    if progress:
+        progress(store.totals.done, st.total)
+    pool = ThreadPoolExecutor(1, thread_name_prefix="scorbot-study")
+    try:
+        for c in todo:
+            fut = pool.submit(run_chunk, st.text, list(chunks[c]), threads=None, files=ident["files"], spec=st)
+            _save(store, c, fut.result(), progress)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) -> None:
