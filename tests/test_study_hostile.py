@@ -210,6 +210,14 @@ def test_a_resume_after_a_change_is_refused_naming_it(tmp_path, what):
         ("[grid]\nperiod = [0.001, 1e-9]", "grid point 1 (period=1e-09): 0.2 s at 1e-09 s is more than the limit"),
         ('[random]\n"plant.friction.scale" = { uniform = [0.5, 1e7] }', "an end of its uniform range): the friction"),
         (
+            '[random]\n"plant.friction.scale" = { normal = [1.0, 0.3] }',
+            "random axis plant.friction.scale at -0.2 (mean - 4 sd of its normal; a normal axis is checked 4 sd",
+        ),
+        (
+            '[random]\n"funnel.rho_ss" = { normal = [0.15, 0.015] }',
+            "at 0.21 (mean + 4 sd of its normal; a normal axis is checked 4 sd either side): funnel needs rho_0 >=",
+        ),
+        (
             '[grid]\nperiod = [0.0005, 0.002]\n[random]\n"plant.friction.scale" = { uniform = [0.5, 5000.0] }',
             "grid point 1 (period=0.002), random axis plant.friction.scale at 5000 (an end of its uniform range)",
         ),
@@ -232,39 +240,40 @@ def test_a_run_that_cannot_be_made_is_refused_before_the_store_exists(tmp_path, 
 FAILING = """[study]
 name = "failing"
 runs = 6
-seed = 154
+seed = 569
 [base]
 duration = 0.2
 [random]
-"plant.friction.scale" = { normal = [1.0, 2000.0] }
-"""
+"plant.friction.scale" = { normal = [1.0, 0.2499] }
+"""  # mean - 4 sd = 0.0004 > 0 passes the check before the study; seed 569's draw 2 is 4.04 sd below
 
 
 def test_a_run_refused_at_run_time_is_a_failed_row_and_the_study_goes_on(tmp_path):
-    """Draws 1 and 2 of seed 154 are negative friction scales (refused by the scenario), the others
-    positive: the study completes with two failed rows holding the reason."""
+    """Draw 2 of seed 569 is a negative friction scale (refused by the scenario; 4.04 sd below the
+    mean, past the 4 sd checked before the study), the others positive: the study completes with
+    one failed row holding the reason."""
     st = StudySpec.from_toml(FAILING)
     draws = [st.axis_values(k)["plant.friction.scale"] for k in range(6)]
-    assert [k for k, x in enumerate(draws) if x <= 0] == [1, 2], f"the test's premise: {draws}"
+    assert [k for k, x in enumerate(draws) if x <= 0] == [2], f"the test's premise: {draws}"
     (tmp_path / "s.toml").write_text(FAILING)
     res = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--chunk-size", "2", "--json")
     assert res.returncode == 0 and res.stderr == "", res.stderr
     out = json.loads(res.stdout)
-    assert (out["runs_done"], out["runs_failed"], out["complete"]) == (6, 2, True), out
+    assert (out["runs_done"], out["runs_failed"], out["complete"]) == (6, 1, True), out
     t = read_store(tmp_path / "st")[2]
-    assert t.column("failed").to_pylist() == [False, True, True, False, False, False]
+    assert t.column("failed").to_pylist() == [False, False, True, False, False, False]
     errs = t.column("error").to_pylist()
-    assert errs[1].startswith("plant.friction.scale must be positive") and errs[0] == "", errs
+    assert errs[2].startswith("plant.friction.scale must be positive") and errs[0] == "", errs
     text = cli("study", "run", tmp_path / "s.toml", "--out", tmp_path / "st", "--chunk-size", "2")
-    assert "0 left the funnel, 2 failed (an error" in text.stdout, text.stdout
+    assert "0 left the funnel, 1 failed (an error" in text.stdout, text.stdout
     show = json.loads(cli("study", "show", tmp_path / "st", "--json").stdout)
-    assert (show["runs_failed"], show["left_funnel"]["n"]) == (2, 4), "failed runs are not counted in the fraction"
+    assert (show["runs_failed"], show["left_funnel"]["n"]) == (1, 5), "failed runs are not counted in the fraction"
 
 
 def test_a_batch_refusal_at_run_time_fails_only_its_runs():
     """A drawn friction scale past the 1000-substep cap (only the run finds it): the batch of the
     chunk is refused, so its runs are run one by one and only those past the cap fail."""
-    text = FAILING.replace("normal = [1.0, 2000.0]", "loguniform = [0.5, 1e7]")
+    text = FAILING.replace("normal = [1.0, 0.2499]", "loguniform = [0.5, 1e7]").replace("569", "154")
     st = StudySpec.from_toml(text, check=False)
     rows = run_chunk(st.text, list(range(6)))
     scale = [st.axis_values(k)["plant.friction.scale"] for k in range(6)]
@@ -479,10 +488,12 @@ def test_a_urdf_changed_while_the_study_runs_stops_it(tmp_path):
 
 
 def test_a_grid_point_whose_first_draw_is_refused_still_runs(tmp_path):
-    """Seed 154 draws a negative friction scale for run 6, grid point 1's first draw: only the
-    grid point (without draws) is checked up front, so the study runs and that draw is a failed row;
-    show --run 6 --scenario says why it cannot be made, in one line."""
+    """Seed 30501 draws a negative friction scale for run 6, grid point 1's first draw (4.3 sd below
+    the mean): grid points are checked without their draws and the normal axis 4 sd either side,
+    so the study runs and that draw is a failed row; show --run 6 --scenario says why it cannot be
+    made, in one line."""
     text = FAILING.replace("[random]", '[grid]\n"controller.name" = ["bsmc", "zero"]\n[random]')
+    text = text.replace("seed = 569", "seed = 30501")
     st = StudySpec.from_toml(text)
     draws = [st.axis_values(k)["plant.friction.scale"] for k in range(st.total)]
     negative = [k for k, x in enumerate(draws) if x <= 0]

@@ -46,6 +46,9 @@ __all__ = ["StudySpec", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, through the module's
 MAX_RUNS = 10_000_000  # choice: a store of 10^7 rows (~2 GB of Parquet); beyond it, split the study
 DISTS = ("uniform", "normal", "loguniform")
 MAX_CHECKED_POINTS = 10_000  # choice: checks before a study (~0.4 ms each, ~4 s); past it, fewer points (check())
+# choice: a normal axis is checked at mean -+ 4 sd before the study (P(|z| > 4) = 6.3e-5: a draw the
+# runs refuse beyond that is a failed row; a spec whose refusals would be more common is refused)
+NORMAL_CHECK_SD = 4.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,9 +190,10 @@ class StudySpec:
         files, the steps and substeps limits, and that each law on a grid takes the base's law
         parameters): every grid point without its draws (past MAX_CHECKED_POINTS points: every value
         of each grid axis, the other axes at their first value), and each uniform or loguniform random
-        axis at both ends of its range on every one of those points (on grid point 0 alone when that
-        would be more than MAX_CHECKED_POINTS checks). What only a run finds (a normal draw refused) is
-        stored as a failed row."""
+        axis at both ends of its range, and each normal axis at its mean -+ NORMAL_CHECK_SD standard
+        deviations, on every one of those points (on grid point 0 alone when that would be more than
+        MAX_CHECKED_POINTS checks). What only a run finds (a normal draw further out, 6e-5 of the
+        draws at 4 sd, or a combination of values) is stored as a failed row."""
         n = self.grid_points
         sizes = [len(v) for _, v in self.grid]
         if n <= MAX_CHECKED_POINTS:
@@ -198,15 +202,15 @@ class StudySpec:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
         kinds = _kinds(self._base_scenario())
-        ends = [(k, d, x) for k, d, (a, b) in self.random if d != "normal" for x in (a, b)]  # normal: unbounded
+        ends = [(k, x, what) for k, d, (a, b) in self.random for x, what in _ends(d, a, b)]
         with_ends = set(points) if len(points) * (1 + len(ends)) <= MAX_CHECKED_POINTS else {0}
         for g in [0, *points]:
             sc = self._check_run(
                 lambda g=g: self.scenario(g * self.runs, draws=False), f"grid point {g} ({self._point_text(g)})"
             )
-            for k, dist, x in ends if g in with_ends else ():
+            for k, x, what in ends if g in with_ends else ():
                 v = [x, x] if kinds.get(k) == "joint" else x
-                where = f"grid point {g} ({self._point_text(g)}), random axis {k} at {x:g} (an end of its {dist} range)"
+                where = f"grid point {g} ({self._point_text(g)}), random axis {k} at {x:g} ({what})"
                 self._check_run(
                     lambda v=v, k=k, sc=sc, where=where: sc.set(k, v, f"study '{self.name}': {where}"), where
                 )
@@ -315,6 +319,16 @@ def _kinds(sc) -> dict:
     if id(sc) not in _KINDS:
         _KINDS[id(sc)] = (sc, {k: info.kind for k, info, _ in sc.keys()})
     return _KINDS[id(sc)][1]
+
+
+def _ends(dist: str, a: float, b: float) -> list[tuple[float, str]]:
+    """(value, what it is) of each value a random axis is checked at before a study: a uniform or
+    loguniform range's ends [a, b], a normal's mean a -+ NORMAL_CHECK_SD standard deviations b."""
+    if dist != "normal":
+        return [(a, f"an end of its {dist} range"), (b, f"an end of its {dist} range")]
+    n = f"{NORMAL_CHECK_SD:g}"
+    return [(a + s * NORMAL_CHECK_SD * b, f"mean {c} {n} sd of its normal; a normal axis is checked {n} sd either side")
+            for s, c in ((-1, "-"), (1, "+"))]  # fmt: skip
 
 
 def _is_num(x) -> bool:
