@@ -1,5 +1,5 @@
-"""Studies on an external Dask scheduler: addresses refused in one line, a listener that is not a
-scheduler refused within the stated 10 s, SIGTERM while connecting, two studies of one name at
+"""Studies on an external Dask scheduler: addresses refused in one line, a closed port at once, a
+listener that is not a scheduler refused within the stated 10 s, SIGTERM while connecting, two studies of one name at
 once, and a lost worker with nothing on stderr. Study cases run ``scorbot`` as a subprocess."""
 
 import http.server
@@ -126,7 +126,7 @@ def _closed():
         (_silent, "no Dask scheduler answered at tcp://127.0.0.1:PORT within 10 s"),
         (_http, "tcp://127.0.0.1:PORT"),
         (_garbage, "answered, but not in Dask's protocol"),
-        (_closed, "tcp://127.0.0.1:PORT"),
+        (_closed, "cannot reach a Dask scheduler at tcp://127.0.0.1:PORT: connection refused"),
     ],
 )
 def test_a_listener_that_is_not_a_scheduler_is_refused_within_10_s(tmp_path, spec_file, server, needle):
@@ -144,6 +144,10 @@ def test_a_listener_that_is_not_a_scheduler_is_refused_within_10_s(tmp_path, spe
             srv.server_close()
     one_error(res, 2, needle.replace("PORT", str(port)))
     assert elapsed < 25.0, f"refused after {elapsed:.1f} s (10 s timeout plus the start of Python and Dask)"
+    if server is _closed:  # a refused connection is not waited on: only the start of Python (~2 s) and the spec
+        assert elapsed < 8.0, f"a closed port refused after {elapsed:.1f} s"
+    if server is _silent:
+        assert elapsed >= 10.0, f"a listener that does not answer is given the whole 10 s ({elapsed:.1f} s)"
     assert not (tmp_path / "st").exists()
 
 

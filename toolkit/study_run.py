@@ -6,8 +6,8 @@ store (:mod:`toolkit.store`).
 Every task's Dask key carries the study's identity and a token of this invocation
 (``NAME-IDENTITY16-TOKEN-chunk-C``), so two studies on one scheduler, even of one name, never share
 a key. An address given with ``--scheduler`` is parsed first (:func:`parse_scheduler`) and
-probed (:func:`probe_scheduler`: a Dask ``identity`` handshake that must answer as a scheduler
-within 10 s) before the store is touched.
+probed (:func:`probe_scheduler`: a refused connection fails at once, else a Dask ``identity``
+handshake must answer as a scheduler within 10 s) before the store is touched.
 """
 
 from __future__ import annotations
@@ -61,9 +61,10 @@ def parse_scheduler(address: str) -> str:
 
 
 def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
-    """Refuse (ToolkitError, one line) an address where no Dask scheduler answers within
-    ``timeout`` [s]: nothing listening, a server of another protocol, a silent listener, or TLS
-    without the client's settings. Ctrl-C and SIGTERM pass through (KeyboardInterrupt)."""
+    """Refuse (ToolkitError, one line) an address where no Dask scheduler answers: at once when
+    nothing listens (the connection refused) or the host does not resolve, else within ``timeout``
+    [s] (a server of another protocol, a silent listener), and TLS without the client's settings.
+    Ctrl-C and SIGTERM pass through (KeyboardInterrupt)."""
     import asyncio
 
     from distributed.comm import CommClosedError, connect
@@ -75,6 +76,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
             f"--scheduler {address}: tls:// needs the client's certificate in Dask's settings "
             "(DASK_DISTRIBUTED__COMM__TLS__CA_FILE, ...__CLIENT__CERT, ...__CLIENT__KEY; see the README)"
         )
+    _tcp_reachable(address, timeout)
 
     async def ask():
         comm = await connect(address, timeout=timeout, deserialize=False, **args)
@@ -101,6 +103,37 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         raise ToolkitError(f"{address} answered, but not in Dask's protocol ({type(exc).__name__}: {why})") from None
     if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
         raise ToolkitError(f"{address} answered, but not as a Dask scheduler")
+
+
+def _tcp_reachable(address: str, timeout: float) -> None:
+    """Refuse at once an address whose host cannot be resolved or where every resolved address
+    refuses the TCP connection (nothing listens on the port): Dask's connect retries those until
+    its timeout. A listener that accepts, or a host that never answers (dropped packets, within
+    ``timeout``), is left to the Dask handshake."""
+    import socket
+
+    host, _, port = address.partition("://")[2].rpartition(":")
+    host = host.strip("[]")
+    try:
+        infos = socket.getaddrinfo(host, int(port), type=socket.SOCK_STREAM)
+    except socket.gaierror as exc:
+        raise ToolkitError(
+            f"cannot reach a Dask scheduler at {address}: cannot resolve {host} ({exc.strerror})"
+        ) from None
+    deadline = time.monotonic() + timeout
+    refused = 0
+    for family, kind, proto, _, sockaddr in infos:
+        with socket.socket(family, kind, proto) as s:
+            s.settimeout(max(0.01, deadline - time.monotonic()))
+            try:
+                s.connect(sockaddr)
+                return  # something listens: the handshake says whether it is a scheduler
+            except ConnectionRefusedError:
+                refused += 1
+            except OSError:
+                return  # unreachable or silent: the handshake's timeout decides (one line)
+    if refused == len(infos):
+        raise ToolkitError(f"cannot reach a Dask scheduler at {address}: connection refused (nothing listens there)")
 
 
 @dataclasses.dataclass
