@@ -396,7 +396,18 @@ def _meta(d, c, change):
 
 
 MORE = {
-    "study.json holding [1, 2]": (lambda d: (d / "st" / "study.json").write_text("[1, 2]"), "store version None"),
+    "study.json holding [1, 2]": (
+        lambda d: (d / "st" / "study.json").write_text("[1, 2]"),
+        "study.json must be an object {...}, got a list '[1, 2]'",
+    ),
+    "study.json with a duplicate key": (
+        lambda d: (d / "st" / "study.json").write_text('{"store_version": 2, "store_version": 2}'),
+        "duplicate key 'store_version'",
+    ),
+    "study.json of 5 MiB": (
+        lambda d: (d / "st" / "study.json").write_text(" " * (5 * 2**20) + "{}"),
+        "study.json is larger than 4194304 bytes",
+    ),
     "study.json of store version 1": (lambda d: _edit_info(d, lambda i: i.update(store_version=1)), "store version 1"),
     "identity's files a list": (
         lambda d: _edit_info(d, lambda i: i["identity"].update(files=[1])),
@@ -433,6 +444,24 @@ def test_more_hostile_stores_are_one_line(store, case):
     if case != ".lock a folder":  # show takes no lock
         one_error(cli("study", "show", store / "st", "--json"), 2, needle)
     assert listing(store / "st") == before, f"{case}: the store is left as it was"
+
+
+@pytest.mark.parametrize("name", [".DS_Store", "._chunk-000001.parquet", ".git"])
+def test_a_hidden_file_in_chunks_is_not_a_chunk(store, made, name):
+    """A hidden file in chunks/ that is not the toolkit's (a Finder's .DS_Store, its ._ resource
+    copy of a chunk, a folder): neither refused nor counted, by study run, study show and pyarrow."""
+    hidden = store / "st" / "chunks" / name
+    if name == ".git":
+        hidden.mkdir()
+    else:
+        hidden.write_bytes(chunk(store, 1).read_bytes() if name.endswith(".parquet") else b"\x00\x05\x16\x07Bud1")
+    res = resume(store)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert (json.loads(res.stdout)["runs_done"], json.loads(res.stdout)["runs_new"]) == (4, 0)
+    show = cli("study", "show", store / "st", "--json")
+    assert show.returncode == 0 and json.loads(show.stdout)["runs_done"] == 4, show.stderr
+    assert pq.read_table(store / "st" / "chunks").num_rows == 4, "a Parquet reader of the folder skips it too"
+    assert hidden.exists(), "the user's file is left where it is"
 
 
 def test_a_stale_temporary_in_chunks_is_not_a_chunk(store, made):

@@ -1,5 +1,5 @@
 """One input layer for every text the toolkit reads as data: scenario files (JSON), study specs
-(TOML), ``--set`` values and run records' meta (JSON).
+(TOML), ``--set`` values, run records' meta (JSON) and a study store's ``study.json``.
 
 Before a parsed value is used, it is checked here, and anything wrong is one
 :class:`~toolkit.errors.InputError` line:

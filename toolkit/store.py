@@ -11,7 +11,8 @@ column's name, type, nulls and values). On resume and on ``show`` every chunk is
 a chunk under another chunk's name (a copy), a chunk number past the study's, a foreign file, a
 schema that is not the study's, runs that are not the ones its name says or content that fails its
 checksum is refused with one line naming the file (choice: refused, not repaired; delete the file
-and run the study again to have that chunk run again). So ``runs_done`` never exceeds
+and run the study again to have that chunk run again); a hidden file there (``.DS_Store``, the
+toolkit's own temporaries) is not a chunk and is skipped, as Parquet readers skip it. So ``runs_done`` never exceeds
 ``runs_total``. Symbolic links at or in the store are refused, never followed, as for every
 output (:mod:`toolkit.io`). A lock (``fcntl.flock`` on ``.lock``) keeps two studies from writing
 one store at once.
@@ -107,21 +108,31 @@ def _refuse_link(path: Path, what: str) -> None:
         raise ToolkitError(f"cannot open the study store {path}: {exc.strerror}") from None
 
 
+def _read_text(f: Path) -> str:
+    """The text of a store's file, read up to the input layer's limit (a larger file is refused
+    without being read whole)."""
+    from .inputs import MAX_TEXT_BYTES
+
+    with open(f, "rb") as fh:
+        data = fh.read(MAX_TEXT_BYTES + 1)
+    if len(data) > MAX_TEXT_BYTES:
+        raise ValueError(f"{f.name} is larger than {MAX_TEXT_BYTES} bytes")
+    return data.decode("utf-8")
+
+
 def _read_info(path: Path):
     """(info, spec text) of a store; one line if they cannot be read."""
     for name in ("study.json", "spec.toml"):
         _refuse_link(path / name, "a store's file")
+    from .inputs import expect_object, load_json
+
     try:
-        info = json.loads((path / "study.json").read_text(encoding="utf-8"))
-        text = (path / "spec.toml").read_text(encoding="utf-8")
+        raw, text = (_read_text(path / name) for name in ("study.json", "spec.toml"))
     except (OSError, ValueError) as exc:
         raise InputError(f"{path} is not a study store ({getattr(exc, 'strerror', None) or exc})") from None
-    if (
-        not isinstance(info, dict)
-        or info.get("store_version") != STORE_VERSION
-        or not isinstance(info.get("identity"), dict)
-    ):
-        version = info.get("store_version") if isinstance(info, dict) else None
+    info = expect_object(load_json(raw, f"{path / 'study.json'}"), f"{path / 'study.json'}")
+    if info.get("store_version") != STORE_VERSION or not isinstance(info.get("identity"), dict):
+        version = info.get("store_version")
         raise InputError(
             f"{path} is not a study store of this toolkit (store version {version!r}, expected {STORE_VERSION}); "
             "run the study into a new --out"
@@ -143,9 +154,8 @@ def _read_info(path: Path):
 
 
 def _chunk_files(path: Path, n_chunks: int) -> dict[int, Path]:
-    """{chunk number: file} of the store's chunks folder; anything else there is refused."""
-    from .io import TEMP_SUFFIX
-
+    """{chunk number: file} of the store's chunks folder; a hidden file is skipped, anything else
+    there is refused."""
     folder = path / "chunks"
     _refuse_link(folder, "a store's chunks folder")
     try:
@@ -156,8 +166,10 @@ def _chunk_files(path: Path, n_chunks: int) -> dict[int, Path]:
         raise ToolkitError(f"cannot read the study store's chunks {folder}: {exc.strerror}") from None
     out = {}
     for name in names:
-        if name.startswith(".") and name.endswith(TEMP_SUFFIX):
-            continue  # a save in progress or left by a killed process (toolkit.io deletes it)
+        if name.startswith("."):
+            # a save in progress or left by a killed process (toolkit.io deletes it), or a hidden
+            # file that is not the store's (.DS_Store): never a chunk, and Parquet readers skip it too
+            continue
         f = folder / name
         m = _CHUNK_RE.match(name)
         if not m:

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, ToolkitError
-from .inputs import tomllib
+from .inputs import load_toml
 
 __all__ = ["StudySpec", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, through the module's __getattr__: run_chunk,
 
@@ -68,10 +68,7 @@ class StudySpec:
     @classmethod
     def from_toml(cls, text: str, where: str = "study spec", check: bool = True) -> StudySpec:
         """The spec of a TOML text; check: every run checked (:meth:`check`) before it is returned."""
-        try:
-            d = tomllib.loads(text)
-        except (tomllib.TOMLDecodeError, RecursionError) as exc:
-            raise InputError(f"{where}: not valid TOML ({exc})") from None
+        d = load_toml(text, where)  # the input layer: TOML's syntax, nesting, int64, finite numbers, strings
         unknown = sorted(set(d) - {"study", "base", "grid", "random"})
         if unknown:
             raise InputError(f"{where}: unknown table [{unknown[0]}] (expected study, base, grid, random)")
