@@ -6,13 +6,17 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: run test setup lint bench clean
 
+# pip is silent while it upgrades itself and while it unpacks and installs (~20 s): .ci/heartbeat.py
+# passes its output through and adds a line after every 5 s of silence
+BEAT   := $(PY) .ci/heartbeat.py --every 5 --label "pip still working" --
+
 $(PY):
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
+	$(BEAT) $(PY) -m pip install --quiet --upgrade pip
 
 $(STAMP): $(PY) pyproject.toml
 	@echo "installing the toolkit and its dependencies into $(VENV) (about 45 s the first time; pip names each package)"
-	$(PY) -m pip install --progress-bar off -e ".[test]"
+	$(BEAT) $(PY) -m pip install --progress-bar off -e ".[test]"
 	touch $(STAMP)
 
 setup: $(STAMP)
