@@ -77,6 +77,31 @@ def _spec(name, grid: dict, runs, duration, extra_base=None, seed: int = 2026) -
     return "\n".join(lines) + "\n"
 
 
+def _study(st, out, workers, label: str, every: float = 5.0):
+    """run_study, saying every ``every`` s how far it is (k/n runs, elapsed s): a map of a few
+    thousand runs, with each law's first compile in it (about 10 s each), is never silent for long."""
+    import threading
+    import time
+
+    state = {"done": 0, "total": st.total}
+    t0 = time.perf_counter()
+    stop = threading.Event()
+
+    def tick():
+        while not stop.wait(every):
+            print(f"robustness: {label}: {state['done']}/{state['total']} runs ({time.perf_counter() - t0:.0f} s)",
+                  flush=True)  # fmt: skip
+
+    def progress(done, total):
+        state.update(done=done, total=total)
+
+    threading.Thread(target=tick, daemon=True).start()
+    try:
+        return run_study(st, out, workers=workers, progress=progress)
+    finally:
+        stop.set()
+
+
 def _leaves(table) -> np.ndarray:
     """True where the run left the funnel: stopped by its law, or max |xi| >= 1 on a joint."""
     xi = np.maximum(
@@ -99,7 +124,7 @@ def run(out="results/robustness", full=False, workers=None, draws: int | None = 
         if axis == "disturbance":
             extra["plant.disturbance.frequency"] = "[1.0, 1.0]"
         st = StudySpec.from_toml(_spec(f"robustness-{axis}", grid, runs, duration, extra, seed=2026 + k_axis))
-        res = run_study(st, out / axis, workers=workers)
+        res = _study(st, out / axis, workers, axis)
         print(f"robustness: {axis}: {res.runs_total} runs in {res.wall_time:.1f} s", flush=True)  # no long silence
         _, _, table = read_store(out / axis)
         law = np.array([st.axis_values(int(k))["controller.name"] for k in table.column("run").to_pylist()])
@@ -148,7 +173,7 @@ def run(out="results/robustness", full=False, workers=None, draws: int | None = 
             duration,
         ).replace("duration =", '"controller.name" = "bsmc"\nduration =')
     )
-    res = run_study(st, out / "varsigma", workers=workers)
+    res = _study(st, out / "varsigma", workers, "varsigma front")
     print(f"robustness: varsigma front: {res.runs_total} runs in {res.wall_time:.1f} s", flush=True)
     _, _, table = read_store(out / "varsigma")
     front = []

@@ -136,7 +136,7 @@ from toolkit.scenario import paper_scenario  # noqa: E402
 
 def test_robustness_maps_pin_the_controller_model_and_count(tmp_path):
     out = tmp_path / "rob"
-    assert robustness.main(["--out", str(out), "--draws", "2", "--duration", "0.3", "--workers", "1"]) == 0
+    assert robustness.main(["--out", str(out), "--draws", "2", "--duration", "0.3"]) == 0
     maps = json.loads((out / "maps.json").read_text())
     M_n = nominal_inertia(load_robot(paper_scenario("bsmc")))[0]
     assert maps["controller_M_n_kg_m2"] == pytest.approx(M_n.tolist(), rel=1e-12), "M_n not the nominal model's"

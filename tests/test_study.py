@@ -180,6 +180,10 @@ def test_cli_study_run_json_and_example(tmp_path):
     ):
         assert key in out, key
     assert out["runs_total"] == 2 and out["runs_done"] == 2
+    import re
+
+    # no cluster without --workers or --scheduler, and no work estimate from a constant cost per step
+    assert re.fullmatch(r"in-process \(\d+ numba threads\)", out["scheduler"]), out["scheduler"]
     res = cli("study", "show", str(tmp_path / "st"), "--json")
     assert res.returncode == 0 and json.loads(res.stdout)["runs_done"] == 2
 
