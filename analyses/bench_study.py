@@ -24,11 +24,13 @@ compile of the one law a run needs, on a fresh kernel folder, in a fresh process
    :data:`STUDY_SPEC` (1000 BSMC runs x 10 s, forearm mass U(1.795, 5.385) kg, friction scale
    U(0.5, 2), varsigma log-uniform on [3, 30] 1/s) through ``scorbot study run`` (a fresh process,
    a new store, ``NUMBA_NUM_THREADS=--threads``) against ``simulate_batch`` of the same runs' batch
-   parameters in this process (made once, outside the timer, as the study makes them), alternately,
-   ``--repeat`` times; medians of the study's own wall time (its JSON ``wall_time``: the store, the
-   runs' parameters, the batches, the chunks' saves), of the process (imports, the spec's checks
-   and the store) and of the batch, their differences, the load average, and whether the store's
-   rows hold the batch's numbers. Also once on a local Dask cluster (``--workers 2``).
+   parameters in this process (made once, outside the timer, as the study makes them), and
+   ``run_study`` in this process (wall and CPU time of every thread: on a shared machine the CPU
+   time is the figure the load disturbs least), alternately, ``--repeat`` times; medians of the
+   study's own wall time (its JSON ``wall_time``: the store, the runs' parameters, the batches, the
+   chunks' saves), of the process (imports, the spec's checks and the store) and of the batch,
+   their differences, the load average, and whether the store's rows hold the batch's numbers.
+   Also once on a local Dask cluster (``--workers 2``).
 
     python analyses/bench_study.py [--runs N] [--threads T] [--repeat R] [--ref-runs M] [--with-1e5] [--out DIR]
     python analyses/bench_study.py --study [--threads T] [--repeat R] [--out DIR]
@@ -282,6 +284,7 @@ def study_path(runs=1000, threads=2, repeat=3, dask=True) -> dict:
     from toolkit.store import read_store
     from toolkit.study import StudySpec
     from toolkit.study_chunk import _batch_rows
+    from toolkit.study_run import run_study
 
     text = STUDY_SPEC.format(runs=runs)
     st = StudySpec.from_toml(text)
@@ -309,6 +312,12 @@ def study_path(runs=1000, threads=2, repeat=3, dask=True) -> dict:
             t0 = time.perf_counter()
             res = simulate_batch(*args, threads=threads, check_runs=2)
             batch, batch_cpu = time.perf_counter() - t0, time.process_time() - c0
+            c0 = (
+                time.process_time()
+            )  # the study in this process: its CPU time (every thread) is the load's least victim
+            t0 = time.perf_counter()
+            here = run_study(st, tmp / f"here{i}")
+            here_wall, here_cpu = time.perf_counter() - t0, time.process_time() - c0
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
             p = subprocess.run([*cmd, "--out", str(tmp / f"st{i}")], env=env, capture_output=True, text=True)
@@ -320,6 +329,8 @@ def study_path(runs=1000, threads=2, repeat=3, dask=True) -> dict:
             out["trials"].append({
                 "load_average_1min_before": load, "batch_wall_s": batch, "batch_cpu_s": batch_cpu,
                 "study_wall_s": j["wall_time"], "process_wall_s": proc,
+                "study_here_wall_s": here_wall, "study_here_reported_wall_s": here.wall_time,
+                "study_here_cpu_s": here_cpu,
                 "process_cpu_s": (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime),
                 "scheduler": j["scheduler"], "runs_done": j["runs_done"],
             })  # fmt: skip
@@ -343,12 +354,14 @@ def study_path(runs=1000, threads=2, repeat=3, dask=True) -> dict:
             }  # fmt: skip
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    med = {
-        k: statistics.median(t[k] for t in out["trials"]) for k in ("batch_wall_s", "study_wall_s", "process_wall_s")
-    }
+    keys = ("batch_wall_s", "batch_cpu_s", "study_wall_s", "process_wall_s", "study_here_wall_s", "study_here_cpu_s")
+    med = {k: statistics.median(t[k] for t in out["trials"]) for k in keys}
     out["median"] = med | {
         "study_minus_batch_s": statistics.median(t["study_wall_s"] - t["batch_wall_s"] for t in out["trials"]),
         "process_minus_batch_s": statistics.median(t["process_wall_s"] - t["batch_wall_s"] for t in out["trials"]),
+        "study_here_minus_batch_cpu_s": statistics.median(
+            t["study_here_cpu_s"] - t["batch_cpu_s"] for t in out["trials"]
+        ),
     }
     return out
 
@@ -376,13 +389,16 @@ def main(argv=None) -> int:
             print(
                 f"  load {t['load_average_1min_before']:.1f}: batch {t['batch_wall_s']:.2f} s "
                 f"({t['batch_cpu_s']:.2f} s CPU), study {t['study_wall_s']:.2f} s, process {t['process_wall_s']:.2f} s "
-                f"({t['process_cpu_s']:.2f} s CPU), {t['scheduler']}"
+                f"({t['process_cpu_s']:.2f} s CPU), {t['scheduler']}; run_study here {t['study_here_wall_s']:.2f} s "
+                f"({t['study_here_cpu_s']:.2f} s CPU)"
             )
         print(
             f"{out['runs']} BSMC runs x 10 s on {out['threads']} threads, median of {out['repeat']}: "
             f"scorbot study run {m['study_wall_s']:.2f} s (process {m['process_wall_s']:.2f} s), simulate_batch "
             f"{m['batch_wall_s']:.2f} s: the study path adds {m['study_minus_batch_s']:.2f} s "
-            f"({m['process_minus_batch_s']:.2f} s with the process's start); store = batch numbers: "
+            f"({m['process_minus_batch_s']:.2f} s with the process's start; in CPU time, run_study in this process "
+            f"adds {m['study_here_minus_batch_cpu_s']:.2f} s to the batch's {m['batch_cpu_s']:.2f} s); "
+            f"store = batch numbers: "
             f"{out['store_holds_the_batch_numbers']}"
         )
         if "local_dask_cluster" in out:
