@@ -39,18 +39,72 @@ STEPS = [
 ]
 
 
+class _Watched:
+    """A text stream that notes the time [s, monotonic] of its last write in ``last[0]``."""
+
+    def __init__(self, stream, last):
+        self._stream, self._last = stream, last
+
+    def write(self, text):
+        self._last[0] = time.monotonic()
+        return self._stream.write(text)
+
+    def writelines(self, lines):
+        self._last[0] = time.monotonic()
+        return self._stream.writelines(lines)
+
+    def __getattr__(self, name):  # flush, isatty, fileno, encoding, ...: the stream's own
+        return getattr(self._stream, name)
+
+
+def _heartbeat(stage: list, every: float = 5.0):
+    """Start a thread that prints ``  ... [k/n] still working (t s)`` whenever stdout and stderr have
+    been silent for ``every`` s (a law's first compile, about 10 s, says so once and is then quiet);
+    ``stage[0]`` is (label, start time). Returns the function that stops it (and puts the streams back)."""
+    import threading
+
+    last = [time.monotonic()]
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Watched(sys.stdout, last), _Watched(sys.stderr, last)
+    done = threading.Event()
+
+    def beat():
+        while not done.wait(0.5):
+            now = time.monotonic()
+            if now - last[0] >= every and stage[0] is not None:
+                label, t0 = stage[0]
+                print(f"  ... {label} still working ({now - t0:.0f} s)", flush=True)
+
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+
+    def stop():
+        done.set()
+        thread.join()
+        sys.stdout, sys.stderr = streams
+
+    return stop
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.parse_args(argv)  # no options: --help prints this and exits; anything else is refused
     t_all = time.perf_counter()
-    for k, (name, step) in enumerate(STEPS, 1):
-        print(f"[{k}/{len(STEPS)}] {name} ...", flush=True)
-        t0 = time.perf_counter()
-        rc = step()
-        if rc != 0:
-            print(f"main: step '{name}' failed with status {rc}", file=sys.stderr)
-            return rc
-        print(f"[{k}/{len(STEPS)}] {name} done in {time.perf_counter() - t0:.1f} s", flush=True)
+    stage = [None]
+    stop = _heartbeat(stage)
+    try:
+        for k, (name, step) in enumerate(STEPS, 1):
+            print(f"[{k}/{len(STEPS)}] {name} ...", flush=True)
+            t0 = time.perf_counter()
+            stage[0] = (f"[{k}/{len(STEPS)}]", time.monotonic())
+            rc = step()
+            stage[0] = None
+            if rc != 0:
+                print(f"main: step '{name}' failed with status {rc}", file=sys.stderr)
+                return rc
+            print(f"[{k}/{len(STEPS)}] {name} done in {time.perf_counter() - t0:.1f} s", flush=True)
+    finally:
+        stop()
     print(f"main job done in {time.perf_counter() - t_all:.1f} s; outputs under results/")
     return 0
 

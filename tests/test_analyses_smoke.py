@@ -162,3 +162,19 @@ def test_falsify_stores_a_replayable_worst_case(tmp_path):
     rep = json.loads((out / "bsmc-every-start-search" / "replay.json").read_text())
     assert abs(rep["max_abs_xi_replay"] - rep["max_abs_xi_search"]) <= 1e-9 * max(1.0, rep["max_abs_xi_search"])
     assert (out / "bsmc-every-start-search" / "worst.npz").is_file()
+
+
+def test_the_main_job_is_never_silent_for_more_than_5_s(monkeypatch, capsys):
+    """A stage quiet for 5.8 s (a law's first compile says so once, then takes about 10 s): the main
+    job prints a line of its own after 5 s of silence, and puts stdout and stderr back after."""
+    import time
+
+    import main as main_job
+
+    monkeypatch.setattr(main_job, "STEPS", [("a quiet stage", lambda: (time.sleep(5.8), 0)[1])])
+    before = sys.stdout, sys.stderr
+    assert main_job.main([]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:2] == ["[1/1] a quiet stage ...", "  ... [1/1] still working (5 s)"], lines
+    assert lines[2].startswith("[1/1] a quiet stage done in 5.8 s"), lines
+    assert (sys.stdout, sys.stderr) == before, "the streams are the caller's again"
