@@ -17,7 +17,8 @@ already in its store is not run again (delete the folder to rerun). Writes ``--o
   varsigma_front.png/svg
 
     python analyses/robustness.py          # make run: 100 draws per mismatch point, 50 on period and
-                                           # disturbance, 10 s runs: 8 060 runs, 54 s measured on 2 cores
+                                           # disturbance, 10 s runs: 8 060 runs, 60 s measured on 2 cores
+                                           # (in-process, load average 5-6)
     python analyses/robustness.py --full   # 1000 / 500 draws: 80 060 runs, 440 s measured on 2 cores
                                            # shared with other jobs (load average about 5)
 """
