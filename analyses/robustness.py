@@ -10,14 +10,15 @@ axis so that the nominal points of the axes are independent draws (pooled in map
 ``nominal``). And the varsigma front (TV(u) against max |xi|) of BSMC over varsigma in
 [0.3, 100] 1/s, both readings.
 
-Every map is a study (toolkit.study) run on Dask into a Parquet store under ``--out``; a study
+Every map is a study (toolkit.study) run in this process (numba's threads) into a Parquet store under ``--out``; a study
 already in its store is not run again (delete the folder to rerun). Writes ``--out``:
   <axis>/ (the stores), maps.json, maps.csv (per law and axis value: runs, leaving runs, P(leave)
   with its 95 % interval, median RMS error of the runs that completed), robustness.png/svg,
   varsigma_front.png/svg
 
     python analyses/robustness.py          # make run: 100 draws per mismatch point, 50 on period and
-                                           # disturbance, 10 s runs: 8 060 runs, 54 s measured on 2 cores
+                                           # disturbance, 10 s runs: 8 060 runs, 60 s measured on 2 cores
+                                           # (in-process, load average 5-6)
     python analyses/robustness.py --full   # 1000 / 500 draws: 80 060 runs, 440 s measured on 2 cores
                                            # shared with other jobs (load average about 5)
 """
@@ -77,6 +78,31 @@ def _spec(name, grid: dict, runs, duration, extra_base=None, seed: int = 2026) -
     return "\n".join(lines) + "\n"
 
 
+def _study(st, out, workers, label: str, every: float = 5.0):
+    """run_study, saying every ``every`` s how far it is (k/n runs, elapsed s): a map of a few
+    thousand runs, with each law's first compile in it (about 10 s each), is never silent for long."""
+    import threading
+    import time
+
+    state = {"done": 0, "total": st.total}
+    t0 = time.perf_counter()
+    stop = threading.Event()
+
+    def tick():
+        while not stop.wait(every):
+            print(f"robustness: {label}: {state['done']}/{state['total']} runs ({time.perf_counter() - t0:.0f} s)",
+                  flush=True)  # fmt: skip
+
+    def progress(done, total):
+        state.update(done=done, total=total)
+
+    threading.Thread(target=tick, daemon=True).start()
+    try:
+        return run_study(st, out, workers=workers, progress=progress)
+    finally:
+        stop.set()
+
+
 def _leaves(table) -> np.ndarray:
     """True where the run left the funnel: stopped by its law, or max |xi| >= 1 on a joint."""
     xi = np.maximum(
@@ -99,7 +125,7 @@ def run(out="results/robustness", full=False, workers=None, draws: int | None = 
         if axis == "disturbance":
             extra["plant.disturbance.frequency"] = "[1.0, 1.0]"
         st = StudySpec.from_toml(_spec(f"robustness-{axis}", grid, runs, duration, extra, seed=2026 + k_axis))
-        res = run_study(st, out / axis, workers=workers)
+        res = _study(st, out / axis, workers, axis)
         print(f"robustness: {axis}: {res.runs_total} runs in {res.wall_time:.1f} s", flush=True)  # no long silence
         _, _, table = read_store(out / axis)
         law = np.array([st.axis_values(int(k))["controller.name"] for k in table.column("run").to_pylist()])
@@ -148,7 +174,7 @@ def run(out="results/robustness", full=False, workers=None, draws: int | None = 
             duration,
         ).replace("duration =", '"controller.name" = "bsmc"\nduration =')
     )
-    res = run_study(st, out / "varsigma", workers=workers)
+    res = _study(st, out / "varsigma", workers, "varsigma front")
     print(f"robustness: varsigma front: {res.runs_total} runs in {res.wall_time:.1f} s", flush=True)
     _, _, table = read_store(out / "varsigma")
     front = []
@@ -229,13 +255,13 @@ def _figures(maps, out):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(
         description="Robustness maps of the funnel guarantee (P(leave), RMS error) under mass, friction, period and "
-        "disturbance mismatch, and BSMC's varsigma front, as Dask studies into Parquet stores."
+        "disturbance mismatch, and BSMC's varsigma front, as studies into Parquet stores."
     )
     p.add_argument("--out", default="results/robustness", help="output folder (default results/robustness)")
     p.add_argument(
         "--full", action="store_true", help="1000/500 draws per point (default 100/50); 10 s runs either way"
     )
-    p.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+    p.add_argument("--workers", type=int, help="a local Dask cluster of this many workers (default: in-process)")
     p.add_argument("--draws", type=int, help="draws per point on every axis (a short check; default 100/50)")
     p.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s] (default 10)")
     args = p.parse_args(argv)

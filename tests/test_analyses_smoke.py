@@ -136,7 +136,7 @@ from toolkit.scenario import paper_scenario  # noqa: E402
 
 def test_robustness_maps_pin_the_controller_model_and_count(tmp_path):
     out = tmp_path / "rob"
-    assert robustness.main(["--out", str(out), "--draws", "2", "--duration", "0.3", "--workers", "1"]) == 0
+    assert robustness.main(["--out", str(out), "--draws", "2", "--duration", "0.3"]) == 0
     maps = json.loads((out / "maps.json").read_text())
     M_n = nominal_inertia(load_robot(paper_scenario("bsmc")))[0]
     assert maps["controller_M_n_kg_m2"] == pytest.approx(M_n.tolist(), rel=1e-12), "M_n not the nominal model's"
@@ -165,3 +165,19 @@ def test_falsify_stores_a_replayable_worst_case(tmp_path):
     rep = json.loads((out / "bsmc-every-start-search" / "replay.json").read_text())
     assert abs(rep["max_abs_xi_replay"] - rep["max_abs_xi_search"]) <= 1e-9 * max(1.0, rep["max_abs_xi_search"])
     assert (out / "bsmc-every-start-search" / "worst.npz").is_file()
+
+
+def test_the_main_job_is_never_silent_for_more_than_5_s(monkeypatch, capsys):
+    """A stage quiet for 5.8 s (a law's first compile says so once, then takes about 10 s): the main
+    job prints a line of its own after 5 s of silence, and puts stdout and stderr back after."""
+    import time
+
+    import main as main_job
+
+    monkeypatch.setattr(main_job, "STEPS", [("a quiet stage", lambda: (time.sleep(5.8), 0)[1])])
+    before = sys.stdout, sys.stderr
+    assert main_job.main([]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:2] == ["[1/1] a quiet stage ...", "  ... [1/1] still working (5 s)"], lines
+    assert lines[2].startswith("[1/1] a quiet stage done in 5.8 s"), lines
+    assert (sys.stdout, sys.stderr) == before, "the streams are the caller's again"

@@ -1,5 +1,6 @@
 """Studies: many runs of one base scenario over grid axes (every combination) and random axes
-(independent seeded draws), executed in chunks on Dask and streamed to a resumable Parquet store.
+(independent seeded draws), executed in chunks (in the calling process, or on Dask) and streamed to
+a resumable Parquet store.
 
 A study spec is a TOML file::
 
@@ -29,15 +30,16 @@ the spec's order (two per axis for a per-joint key), so every run can be rebuilt
 (:meth:`StudySpec.scenario`) and ``scorbot simulate --scenario`` reproduces its metrics.
 
 The store (a folder of one Parquet file per finished chunk, with the study's identity and every
-chunk's runs and checksum) is :mod:`toolkit.store`; running the chunks on Dask is
-:mod:`toolkit.study_run`. Parquet through pyarrow was chosen for the per-run table: columnar,
-compressed, read by pandas, polars, DuckDB and Spark alike, and a chunk is one self-contained file,
-so a stopped study keeps every finished chunk and a restart runs only the missing ones.
+chunk's runs and checksum) is :mod:`toolkit.store`; running the chunks is :mod:`toolkit.study_run`.
+Parquet through pyarrow was chosen for the per-run table: columnar, compressed, read by pandas,
+polars, DuckDB and Spark alike, and a chunk is one self-contained file, so a stopped study keeps
+every finished chunk and a restart runs only the missing ones.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from pathlib import Path
@@ -45,13 +47,16 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, ToolkitError
-from .inputs import tomllib
+from .inputs import load_toml
 
 __all__ = ["StudySpec", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, through the module's __getattr__: run_chunk,
 
 MAX_RUNS = 10_000_000  # choice: a store of 10^7 rows (~2 GB of Parquet); beyond it, split the study
 DISTS = ("uniform", "normal", "loguniform")
 MAX_CHECKED_POINTS = 10_000  # choice: checks before a study (~0.4 ms each, ~4 s); past it, fewer points (check())
+# choice: a normal axis is checked at mean -+ 4 sd before the study (P(|z| > 4) = 6.3e-5: a draw the
+# runs refuse beyond that is a failed row; a spec whose refusals would be more common is refused)
+NORMAL_CHECK_SD = 4.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,10 +78,7 @@ class StudySpec:
     @classmethod
     def from_toml(cls, text: str, where: str = "study spec", check: bool = True) -> StudySpec:
         """The spec of a TOML text; check: every run checked (:meth:`check`) before it is returned."""
-        try:
-            d = tomllib.loads(text)
-        except (tomllib.TOMLDecodeError, RecursionError) as exc:
-            raise InputError(f"{where}: not valid TOML ({exc})") from None
+        d = load_toml(text, where)  # the input layer: TOML's syntax, nesting, int64, finite numbers, strings
         unknown = sorted(set(d) - {"study", "base", "grid", "random", "points"})
         if unknown:
             raise InputError(f"{where}: unknown table [{unknown[0]}] (expected study, base, grid, random, points)")
@@ -212,9 +214,10 @@ class StudySpec:
         files, the steps and substeps limits, and that each law on a grid takes the base's law
         parameters): every grid point without its draws (past MAX_CHECKED_POINTS points: every value
         of each grid axis, the other axes at their first value), and each uniform or loguniform random
-        axis at both ends of its range on every one of those points (on grid point 0 alone when that
-        would be more than MAX_CHECKED_POINTS checks). What only a run finds (a normal draw refused) is
-        stored as a failed row."""
+        axis at both ends of its range, and each normal axis at its mean -+ NORMAL_CHECK_SD standard
+        deviations, on every one of those points (on grid point 0 alone when that would be more than
+        MAX_CHECKED_POINTS checks). What only a run finds (a normal draw further out, 6e-5 of the
+        draws at 4 sd, or a combination of values) is stored as a failed row."""
         n = self.grid_points
         sizes = self._sizes()
         if n <= MAX_CHECKED_POINTS:
@@ -223,15 +226,15 @@ class StudySpec:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
         kinds = _kinds(self._base_scenario())
-        ends = [(k, d, x) for k, d, (a, b) in self.random if d != "normal" for x in (a, b)]  # normal: unbounded
+        ends = [(k, x, what) for k, d, (a, b) in self.random for x, what in _ends(d, a, b)]
         with_ends = set(points) if len(points) * (1 + len(ends)) <= MAX_CHECKED_POINTS else {0}
         for g in [0, *points]:
             sc = self._check_run(
                 lambda g=g: self.scenario(g * self.runs, draws=False), f"grid point {g} ({self._point_text(g)})"
             )
-            for k, dist, x in ends if g in with_ends else ():
+            for k, x, what in ends if g in with_ends else ():
                 v = [x, x] if kinds.get(k) == "joint" else x
-                where = f"grid point {g} ({self._point_text(g)}), random axis {k} at {x:g} (an end of its {dist} range)"
+                where = f"grid point {g} ({self._point_text(g)}), random axis {k} at {x:g} ({what})"
                 self._check_run(
                     lambda v=v, k=k, sc=sc, where=where: sc.set(k, v, f"study '{self.name}': {where}"), where
                 )
@@ -277,8 +280,18 @@ class StudySpec:
     def total(self) -> int:
         return self.grid_points * self.runs
 
+    @functools.cached_property
+    def _base_key(self) -> str:
+        return json.dumps(self.base, sort_keys=True, default=str)  # base values may be lists
+
+    @functools.cached_property
+    def _random_plan(self) -> list:
+        """(key, distribution, (a, b), draws per run) of every random axis (two draws for a per-joint key)."""
+        kinds = _kinds(self._base_scenario())
+        return [(k, d, p, 2 if kinds.get(k) == "joint" else 1) for k, d, p in self.random]
+
     def _base_scenario(self):
-        key = json.dumps(self.base, sort_keys=True, default=str)  # base values may be lists
+        key = self._base_key
         if key not in _BASES:
             if len(_BASES) > 32:
                 _BASES.clear()
@@ -301,9 +314,7 @@ class StudySpec:
         vals = self._grid_axes(g)
         if self.random:
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(index,)))
-            kinds = _kinds(self._base_scenario())
-            for k, dist, (a, b) in self.random:
-                n = 2 if kinds.get(k) == "joint" else 1
+            for k, dist, (a, b), n in self._random_plan:
                 if dist == "uniform":
                     x = rng.uniform(a, b, n)
                 elif dist == "normal":
@@ -344,6 +355,16 @@ def _kinds(sc) -> dict:
     if id(sc) not in _KINDS:
         _KINDS[id(sc)] = (sc, {k: info.kind for k, info, _ in sc.keys()})
     return _KINDS[id(sc)][1]
+
+
+def _ends(dist: str, a: float, b: float) -> list[tuple[float, str]]:
+    """(value, what it is) of each value a random axis is checked at before a study: a uniform or
+    loguniform range's ends [a, b], a normal's mean a -+ NORMAL_CHECK_SD standard deviations b."""
+    if dist != "normal":
+        return [(a, f"an end of its {dist} range"), (b, f"an end of its {dist} range")]
+    n = f"{NORMAL_CHECK_SD:g}"
+    return [(a + s * NORMAL_CHECK_SD * b, f"mean {c} {n} sd of its normal; a normal axis is checked {n} sd either side")
+            for s, c in ((-1, "-"), (1, "+"))]  # fmt: skip
 
 
 def _is_num(x) -> bool:

@@ -1,11 +1,13 @@
-"""Running a study: its missing chunks on Dask (a local cluster, an existing scheduler, or the
-calling process for a small study) into its store (:mod:`toolkit.store`).
+"""Running a study: its missing chunks, in the calling process (the default: the batch engine runs
+a chunk's runs on numba threads without the GIL, so every core works with no cluster to start) or
+on Dask (an existing scheduler, or a local cluster of worker processes when asked for), into its
+store (:mod:`toolkit.store`).
 
 Every task's Dask key carries the study's identity and a token of this invocation
 (``NAME-IDENTITY16-TOKEN-chunk-C``), so two studies on one scheduler, even of one name, never share
 a key. An address given with ``--scheduler`` is parsed first (:func:`parse_scheduler`) and
-probed (:func:`probe_scheduler`: a Dask ``identity`` handshake that must answer as a scheduler
-within 10 s) before the store is touched.
+probed (:func:`probe_scheduler`: a refused connection fails at once, else a Dask ``identity``
+handshake must answer as a scheduler within 10 s) before the store is touched.
 """
 
 from __future__ import annotations
@@ -24,11 +26,12 @@ from .errors import InputError, ToolkitError
 from .identity import study_identity
 from .store import StudyStore
 
-__all__ = ["run_study", "StudyResult", "parse_scheduler", "probe_scheduler", "chunk_size_for", "work_estimate"]
+__all__ = ["run_study", "StudyResult", "parse_scheduler", "probe_scheduler", "chunk_size_for"]
 
 CONNECT_TIMEOUT = 10.0  # s: a scheduler that does not answer its handshake in this time is refused
-KERNEL_STEP_COST = 5e-7  # s per step and run of the compiled kernels (BSMC, measured by analyses/bench_study.py)
-IN_PROCESS_BELOW = 3.0  # choice: s of estimated work under which a local cluster (~3 s to start) is not worth it
+# s per step and run of the compiled kernels on one core (BSMC, measured by analyses/bench_study.py): it
+# sets the chunk size only (part of a store's identity, so a constant, never a measurement of this machine)
+KERNEL_STEP_COST = 5e-7
 _HOST_RE = re.compile(r"^[A-Za-z0-9]([A-Za-z0-9.-]{0,252})$")
 
 
@@ -58,9 +61,10 @@ def parse_scheduler(address: str) -> str:
 
 
 def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
-    """Refuse (ToolkitError, one line) an address where no Dask scheduler answers within
-    ``timeout`` [s]: nothing listening, a server of another protocol, a silent listener, or TLS
-    without the client's settings. Ctrl-C and SIGTERM pass through (KeyboardInterrupt)."""
+    """Refuse (ToolkitError, one line) an address where no Dask scheduler answers: at once when
+    nothing listens (the connection refused) or the host does not resolve, else within ``timeout``
+    [s] (a server of another protocol, a silent listener), and TLS without the client's settings.
+    Ctrl-C and SIGTERM pass through (KeyboardInterrupt)."""
     import asyncio
 
     from distributed.comm import CommClosedError, connect
@@ -72,6 +76,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
             f"--scheduler {address}: tls:// needs the client's certificate in Dask's settings "
             "(DASK_DISTRIBUTED__COMM__TLS__CA_FILE, ...__CLIENT__CERT, ...__CLIENT__KEY; see the README)"
         )
+    _tcp_reachable(address, timeout)
 
     async def ask():
         comm = await connect(address, timeout=timeout, deserialize=False, **args)
@@ -100,6 +105,37 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         raise ToolkitError(f"{address} answered, but not as a Dask scheduler")
 
 
+def _tcp_reachable(address: str, timeout: float) -> None:
+    """Refuse at once an address whose host cannot be resolved or where every resolved address
+    refuses the TCP connection (nothing listens on the port): Dask's connect retries those until
+    its timeout. A listener that accepts, or a host that never answers (dropped packets, within
+    ``timeout``), is left to the Dask handshake."""
+    import socket
+
+    host, _, port = address.partition("://")[2].rpartition(":")
+    host = host.strip("[]")
+    try:
+        infos = socket.getaddrinfo(host, int(port), type=socket.SOCK_STREAM)
+    except socket.gaierror as exc:
+        raise ToolkitError(
+            f"cannot reach a Dask scheduler at {address}: cannot resolve {host} ({exc.strerror})"
+        ) from None
+    deadline = time.monotonic() + timeout
+    refused = 0
+    for family, kind, proto, _, sockaddr in infos:
+        with socket.socket(family, kind, proto) as s:
+            s.settimeout(max(0.01, deadline - time.monotonic()))
+            try:
+                s.connect(sockaddr)
+                return  # something listens: the handshake says whether it is a scheduler
+            except ConnectionRefusedError:
+                refused += 1
+            except OSError:
+                return  # unreachable or silent: the handshake's timeout decides (one line)
+    if refused == len(infos):
+        raise ToolkitError(f"cannot reach a Dask scheduler at {address}: connection refused (nothing listens there)")
+
+
 @dataclasses.dataclass
 class StudyResult:
     """What ``scorbot study run --json`` prints: counts [runs], times [s]. runs_failed: runs that
@@ -121,12 +157,6 @@ class StudyResult:
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self) | {"units": {"sim_seconds": "s (simulated run-seconds)", "wall_time": "s"}}
-
-
-def work_estimate(st) -> float:
-    """Estimated wall time [s] of the study's runs on one core of the compiled kernels."""
-    sc = st.scenario(0, draws=False)
-    return st.total * float(sc.duration) / float(sc.period) * KERNEL_STEP_COST
 
 
 def chunk_size_for(st) -> int:
@@ -157,10 +187,12 @@ def run_study(
     chunk_size: int | None = None,
 ) -> StudyResult:
     """Run the missing chunks of the study into the store ``out``. scheduler: the address of an
-    existing Dask scheduler (tcp://HOST:PORT), else a local cluster of ``workers`` processes (one
-    per core by default), or the calling process for a study too small to be worth one. A
-    KeyboardInterrupt (Ctrl-C, SIGTERM through the CLI) while connecting passes through; once
-    chunks run, it ends the study with ``interrupted`` (every finished chunk kept and counted)."""
+    existing Dask scheduler (tcp://HOST:PORT); workers: a local Dask cluster of that many worker
+    processes; neither: the calling process, one chunk after another, each on numba's threads
+    (``NUMBA_NUM_THREADS``, one per core by default). A KeyboardInterrupt (Ctrl-C, SIGTERM through
+    the CLI) while connecting passes through; once chunks run, it ends the study with
+    ``interrupted`` (every finished chunk kept and counted; the chunk that was running is dropped,
+    and run again by a resume)."""
     t0 = time.perf_counter()
     if scheduler is not None and workers is not None:
         raise InputError("--workers is for the local cluster; with --scheduler the scheduler's workers run the study")
@@ -177,16 +209,10 @@ def run_study(
         # started: chunks are running (a signal during a chunk's save is held until it is saved and
         # counted: StudyStore.write_chunk)
         state = {"sched": "none", "workers": 1, "started": False}
-        est = work_estimate(st) * sum(len(chunks[c]) for c in todo) / max(st.total, 1)
         interrupted = False
         try:
-            if todo and scheduler is None and est < IN_PROCESS_BELOW and not workers:
-                state.update(sched=f"in-process (about {est:.2g} s of work: too small for a cluster)", started=True)
-                if progress:
-                    progress(store.totals.done, st.total)
-                for c in todo:
-                    rows = _run_chunk(st.text, chunks[c], ident["files"])
-                    _save(store, c, rows, progress)
+            if todo and scheduler is None and workers is None:
+                _run_in_process(st, store, todo, chunks, ident, progress, state)
             elif todo:
                 _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state)
         except KeyboardInterrupt:
@@ -207,10 +233,25 @@ def _save(store, c, rows, progress) -> None:
         progress(store.totals.done, store.spec.total)
 
 
-def _run_chunk(text, runs, files):
+def _run_in_process(st, store, todo, chunks, ident, progress, state) -> None:
+    """The chunks one after another in this process, each on numba's threads. A chunk runs in a
+    helper thread while this one waits, so that Ctrl-C and SIGTERM reach the study at once (the
+    dropped chunk's threads finish before the process exits: at most one chunk, about 1 s)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .batch import get_threads
     from .study_chunk import run_chunk
 
-    return run_chunk(text, list(runs), threads=None, files=files)
+    state.update(sched=f"in-process ({get_threads()} numba threads)", workers=1, started=True)
+    if progress:
+        progress(store.totals.done, st.total)
+    pool = ThreadPoolExecutor(1, thread_name_prefix="scorbot-study")
+    try:
+        for c in todo:
+            fut = pool.submit(run_chunk, st.text, list(chunks[c]), threads=None, files=ident["files"], spec=st)
+            _save(store, c, fut.result(), progress)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) -> None:
