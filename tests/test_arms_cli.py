@@ -57,3 +57,49 @@ def test_scenario_shows_the_arms_values_and_refuses_a_wrong_count():
     lines = bad.stderr.strip().splitlines()
     assert bad.returncode == 2 and len(lines) == 1, f"exit {bad.returncode}: {bad.stderr}"
     assert "initial.q: 3 values for an arm of 7 joints" in lines[0], lines[0]
+
+
+def test_a_study_on_the_panda_with_per_joint_keys(tmp_path):
+    """scorbot study run on the Panda: a grid of PD's omega_n and random axes on single joints
+    (initial.q[4], initial.q[6]: joint i of a per-joint key, 1-based); the store has 7 columns per
+    metric, and each row's max |xi| equals the same run made alone from its scenario (the study's
+    own scenario of run k through toolkit.runner.run, kernels)."""
+    import pyarrow.parquet as pq
+
+    from toolkit.runner import run
+    from toolkit.study import StudySpec
+
+    spec = tmp_path / "panda.toml"
+    spec.write_text(
+        f"""[study]
+name = "panda pd"
+runs = 2
+seed = 1
+
+[base]
+"controller.name" = "pd"
+"robot.urdf" = "{PANDA}"
+"robot.lock.panda_finger_joint1" = 0.0
+"robot.lock.panda_finger_joint2" = 0.0
+duration = 0.2
+
+[grid]
+"controller.omega_n" = [10.0, 20.0]
+
+[random]
+"initial.q[4]" = {{ uniform = [-1.53, -1.51] }}
+"initial.q[6]" = {{ uniform = [1.86, 1.88] }}
+"""
+    )
+    out = tmp_path / "store"
+    scorbot("study", "run", str(spec), "--out", str(out))
+    t = pq.read_table(out / "chunks").to_pylist()
+    assert len(t) == 4 and all(r["completed"] for r in t), f"{len(t)} rows, completed {[r['completed'] for r in t]}"
+    assert {f"max_abs_xi_{i}" for i in range(1, 8)} <= set(t[0]), "one column per joint"
+    st = StudySpec.from_toml(spec.read_text(), check=False)
+    for r in sorted(t, key=lambda r: r["run"]):
+        sc = st.scenario(r["run"])
+        assert float(sc.initial.q[3]) == r["initial.q[4]"], "the drawn value is joint 4's"
+        alone = run(sc, engine="kernels").meta["metrics"]["values"]["max_abs_xi"]
+        got = [r[f"max_abs_xi_{i}"] for i in range(1, 8)]
+        assert np.allclose(got, alone, rtol=0, atol=1e-12), f"run {r['run']}: {got} vs {alone}"

@@ -112,8 +112,13 @@ def scenario_from_args(args):
         shorthands.extend(_lock_shorthands(sc, args.lock))
     for key, v, src in shorthands:
         sc = sc.set(key, v, src)
+    fitted = False
     for k, v in sets:
         if k != "controller.name":
+            if k.endswith("]") and not fitted:  # KEY[i]: joint i, once the scenario has the arm's n joints
+                from .loading import fit_to_robot, load_robot
+
+                sc, fitted = fit_to_robot(sc, load_robot(sc)), True
             sc = sc.set(k, v)
     return sc
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from dataclasses import dataclass, field
 
 from . import spec
@@ -39,6 +40,7 @@ __all__ = ["Scenario", "SCENARIO_SCHEMA", "paper_scenario", "keys_markdown"]
 
 SCENARIO_SCHEMA = 1
 BUNDLED = "bundled"
+_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")  # KEY[i]: joint i of a per-joint key
 _S4 = "paper: Section 4"
 
 
@@ -217,6 +219,9 @@ class Scenario:
         if not isinstance(key, str) or not key:
             raise InputError(f"a scenario key must be a non-empty string, got {key!r}")
         source = source or spec.USER.format(key=key)
+        m = _ELEMENT.match(key)
+        if m:
+            return self._set_element(m.group(1), int(m.group(2)), raw, source, key)
         head, _, rest = key.partition(".")
         if head == "controller":
             return self._set_controller(rest, raw, source, key)
@@ -238,6 +243,24 @@ class Scenario:
             # another file: the recorded SHA-256 was the old file's (a rerun of that file still checks it)
             out = dataclasses.replace(out, robot=dataclasses.replace(out.robot, sha256=None))
         return out
+
+    def _set_element(self, base: str, i: int, raw, source: str, key: str) -> Scenario:
+        """KEY[i]: joint i (1-based) of the per-joint key KEY, the other joints kept (the value as
+        the key checks it: unit, sign)."""
+        infos = {k: info for k, info, _ in self.keys()}
+        info = infos.get(base)
+        if info is None or info.kind != "joint":
+            raise InputError(f"unknown key '{key}': KEY[i] names joint i of a per-joint key")
+        head, _, rest = base.partition(".")
+        cur = spec.get_leaf(getattr(self, head), rest)
+        if not 1 <= i <= len(cur):
+            raise InputError(f"{key}: joint {i} of {len(cur)} (joints count from 1; the arm's own count once its "
+                             "robot is loaded: scorbot scenario --urdf ...)")  # fmt: skip
+        one = spec.make_leaf(key, dataclasses.replace(info, kind="scalar"), raw, source)
+        new = tuple(one if j == i - 1 else p for j, p in enumerate(cur))
+        if head == "controller":
+            return dataclasses.replace(self, controller=spec.put_leaf(self.controller, rest, new))
+        return dataclasses.replace(self, **{head: spec.put_leaf(getattr(self, head), rest, new)})
 
     def _set_controller(self, rest, raw, source, key) -> Scenario:
         from .controllers import LAWS

@@ -63,13 +63,15 @@ def content_sha256(table) -> str:
     return h.hexdigest()
 
 
-def schema_of(st):
+def schema_of(st, joints: int | None = None):
+    """The Parquet schema of the study's rows (joints: the arm's joint count; None: the study's own,
+    which loads its robot)."""
     import pyarrow as pa
 
     from .study_chunk import row_columns
 
     types = {"int64": pa.int64(), "float64": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
-    return pa.schema([(name, types[t]) for name, t in row_columns(st)])
+    return pa.schema([(name, types[t]) for name, t in row_columns(st, joints)])
 
 
 @dataclasses.dataclass
@@ -284,6 +286,7 @@ class StudyStore:
             write_text(self.path / "spec.toml", st.text)
             info = {"store_version": STORE_VERSION, "name": st.name, "runs_total": st.total}
             info |= {"chunk_size": self.chunk_size, "identity": self.identity, "toolkit_version": __version__}
+            info["joints"] = st.joints  # the columns per metric: what reading the store needs of its robot
             write_json(self.path / "study.json", info | {"created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
         chunks = self.chunks()
         for c, f in _chunk_files(self.path, len(chunks)).items():
@@ -347,6 +350,7 @@ def read_store(path):
     info, text = _read_info(path)
     st = StudySpec.from_toml(text, str(path / "spec.toml"), check=False)
     size = info["identity"]["chunk_size"]
+    st.know_joints(int(info.get("joints", 2)))  # a store needs no robot to be read
     schema = schema_of(st)
     chunks = [range(a, min(a + size, st.total)) for a in range(0, st.total, size)]
     tables = [

@@ -233,7 +233,7 @@ class StudySpec:
                 lambda g=g: self.scenario(g * self.runs, draws=False), f"grid point {g} ({self._point_text(g)})"
             )
             for k, x, what in ends if g in with_ends else ():
-                v = [x, x] if kinds.get(k) == "joint" else x
+                v = [x] * self.joints if kinds.get(k) == "joint" else x
                 where = f"grid point {g} ({self._point_text(g)}), random axis {k} at {x:g} ({what})"
                 self._check_run(
                     lambda v=v, k=k, sc=sc, where=where: sc.set(k, v, f"study '{self.name}': {where}"), where
@@ -288,7 +288,13 @@ class StudySpec:
     def _random_plan(self) -> list:
         """(key, distribution, (a, b), draws per run) of every random axis (two draws for a per-joint key)."""
         kinds = _kinds(self._base_scenario())
-        return [(k, d, p, 2 if kinds.get(k) == "joint" else 1) for k, d, p in self.random]
+        return [(k, d, p, self.joints if kinds.get(k) == "joint" else 1) for k, d, p in self.random]
+
+    @functools.cached_property
+    def joints(self) -> int:
+        """The joint count n of the base's arm (after its locks): a random per-joint axis draws n
+        values, each metric has n columns."""
+        return self._fitted_base().initial.q.__len__()
 
     def _base_scenario(self):
         key = self._base_key
@@ -304,7 +310,18 @@ class StudySpec:
         base = dict(self.base)
         name = base.pop("controller.name", "bsmc")
         sc = paper_scenario(name, urdf=base.pop("robot.urdf", None))
-        return sc.with_changes([(k, v) for k, v in base.items()])
+        return sc.with_changes([(k, v) for k, v in base.items() if not _is_element(k)])
+
+    def _fitted_base(self):
+        """The base fitted to its arm (loads the robot), with the base's KEY[i] values set."""
+        key = ("fitted", self._base_key)
+        if key not in _BASES:
+            _BASES[key] = _fitted(self._base_scenario(), dict(self.base))
+        return _BASES[key]
+
+    def know_joints(self, n: int) -> None:
+        """Take the arm's joint count from a store that recorded it (reading a store needs no robot)."""
+        self.__dict__["joints"] = int(n)
 
     def axis_values(self, index: int) -> dict:
         """{key: value} of run ``index`` on every axis (grid and random)."""
@@ -321,7 +338,7 @@ class StudySpec:
                     x = rng.normal(a, b, n)
                 else:
                     x = np.exp(rng.uniform(math.log(a), math.log(b), n))
-                vals[k] = x.tolist() if n == 2 else float(x[0])
+                vals[k] = x.tolist() if kinds_joint(self, k) else float(x[0])
         return vals
 
     def scenario(self, index: int, draws: bool = True):
@@ -338,9 +355,9 @@ class StudySpec:
             base = dict(self.base)
             base.pop("controller.name", None)
             sc = paper_scenario(axes.pop("controller.name"), urdf=base.pop("robot.urdf", None))
-            sc = sc.with_changes(list(base.items()))
+            sc = _fitted(sc.with_changes([kv for kv in base.items() if not _is_element(kv[0])]), base)
         else:
-            sc = self._base_scenario()
+            sc = self._fitted_base()
         for k, v in axes.items():
             sc = sc.set(k, v, f"study '{self.name}' run {index}: axis {k}")
         return sc
@@ -348,6 +365,28 @@ class StudySpec:
 
 _BASES: dict = {}
 _KINDS: dict = {}
+
+
+def _is_element(key: str) -> bool:
+    """KEY[i]: joint i of a per-joint key (set once the scenario has the arm's joint count)."""
+    return key.endswith("]") and "[" in key
+
+
+def _fitted(sc, base: dict):
+    """The scenario fitted to its arm (toolkit.loading.fit_to_robot: every per-joint value for its n
+    joints), then the base's KEY[i] values set on it."""
+    from .loading import fit_to_robot, load_robot
+
+    sc = fit_to_robot(sc, load_robot(sc))
+    for k, v in base.items():
+        if _is_element(k):
+            sc = sc.set(k, v)
+    return sc
+
+
+def kinds_joint(st, key: str) -> bool:
+    """Whether a random axis draws one value per joint (a per-joint key, not one joint KEY[i] of it)."""
+    return _kinds(st._base_scenario()).get(key) == "joint"
 
 
 def _kinds(sc) -> dict:

@@ -139,8 +139,9 @@ def _text_axes(st: StudySpec) -> set:
     return {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
 
 
-def row_columns(st: StudySpec) -> list[tuple[str, str]]:
-    """(column, type) of every row of the study's store, in order: "int64", "float64", "bool", "string"."""
+def row_columns(st: StudySpec, joints: int | None = None) -> list[tuple[str, str]]:
+    """(column, type) of every row of the study's store, in order: "int64", "float64", "bool", "string";
+    joints: the arm's joint count n (columns NAME_1 ... NAME_n of each metric; None: the study's)."""
     from .study_engine import METRIC_NAMES
 
     text_axes = {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
@@ -152,7 +153,8 @@ def row_columns(st: StudySpec) -> list[tuple[str, str]]:
             cols.append((key, "string" if key in text_axes else "float64"))
     cols += [("completed", "bool"), ("left_funnel", "bool"), ("failed", "bool"), ("error", "string")]
     cols += [("stop_time", "float64"), ("stop_reason", "string"), ("sim_seconds", "float64"), ("engine", "string")]
-    cols += [(f"{m}_{i}", "float64") for m in METRIC_NAMES for i in (1, 2)]
+    n = st.joints if joints is None else int(joints)
+    cols += [(f"{m}_{i}", "float64") for m in METRIC_NAMES for i in range(1, n + 1)]
     if st.points:
         cols.append(("robustness", "float64"))
     return cols

@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import InputError, ToolkitError
 from .friction import LuGre
+from .loading import fit_to_robot
 from .scenario import Scenario
 from .simulate import MAX_STEPS
 from .spec import plain
@@ -187,6 +188,7 @@ def batch_inputs(scenarios: list[Scenario]):
     structure = _structure(scenarios[0], grid)
     rows = defaultdict(list)
     for sc in scenarios:
+        sc = fit_to_robot(sc, structure.robot)  # every per-joint value for the arm's n joints
         for k, v in scenario_row(sc, structure).items():
             rows[k].append(v)
     lens = {k: len(v) for k, v in rows.items()}
@@ -307,10 +309,11 @@ class RowMaker:
     ``batch_key``: runs with the same key run in one batch (robot, law, variant, lattice, names)."""
 
     def __init__(self, sc: Scenario):
-        self.sc = sc
         key = group_key(sc)
         self.law, self.variant = key[1], key[2]
         self.structure = _structure(sc, key[3])
+        sc = fit_to_robot(sc, self.structure.robot)  # every per-joint value for the arm's n joints
+        self.sc = sc
         self.row = scenario_row(sc, self.structure)
         self.batch_key = (key, id(self.structure), tuple(sorted(self.row)))
         self._infos = {k: info for k, info, _ in sc.keys()}

@@ -205,7 +205,7 @@ def run_study(
         chunks = store.chunks()
         todo = store.missing()
         done0 = store.totals.done
-        engine = "toolkit.batch (numba kernels on the planar closed form; Pinocchio ABA otherwise)"
+        engine = "toolkit.batch (numba kernels on the planar 2R closed form or the compiled serial chain)"
         # started: chunks are running (a signal during a chunk's save is held until it is saved and
         # counted: StudyStore.write_chunk)
         state = {"sched": "none", "workers": 1, "started": False}
