@@ -166,8 +166,9 @@ def test_closed_form_check_and_variants(st, scorbot):
         check_closed_form(robot, dict(cf, m2=5.001, s2=1.0), st.g_down, 9.81)
 
 
-def test_non_planar_model_runs_through_pinocchio(tmp_path):
-    """A 2-DoF arm with perpendicular axes: no closed form, the batch falls back to simulate."""
+def test_non_planar_model_runs_on_the_compiled_chain(tmp_path):
+    """A 2-DoF arm with perpendicular axes: no closed form; the kernels run the compiled serial chain,
+    checked against a PD written independently in Python on Pinocchio's ABA (toolkit.simulate)."""
     link = '<link name="{n}"><inertial><origin xyz="{x} 0 0"/><mass value="{m}"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>'  # noqa: E501
     joint = '<joint name="{n}" type="revolute"><parent link="{p}"/><child link="{c}"/><origin xyz="{x} 0 0"/><axis xyz="{a}"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>'  # noqa: E501
     urdf = (
@@ -186,7 +187,7 @@ def test_non_planar_model_runs_through_pinocchio(tmp_path):
     assert st.planar is None and "parallel" in st.reason
     p = {"duration": 0.2, "friction": 0.0, "kp": [[50.0, 20.0], [80.0, 30.0]]}
     res = simulate_batch(st, p, "pd", traces=1)
-    assert res.engine == "pinocchio" and res.completed.all()
+    assert res.engine == "numba" and res.completed.all() and st.check["M"] <= 1e-12
     import pinocchio as pin
 
     from toolkit.plant import Plant
@@ -210,7 +211,7 @@ def test_non_planar_model_runs_through_pinocchio(tmp_path):
             return {"name": self.name, "parameters": {}}
 
     rec = simulate(Plant(robot), PythonPD(), duration=0.2, reference=PAPER_REFERENCE)
-    np.testing.assert_allclose(res.traces.q[1], rec.q, rtol=0, atol=1e-14, err_msg="compiled PD = a Python PD")
+    np.testing.assert_allclose(res.traces.q[1], rec.q, rtol=0, atol=1e-12, err_msg="compiled PD = a Python PD")
     with pytest.raises(InputError, match="planar 2R"):
         simulate_batch(st, {"m2": 2.0, "duration": 0.1}, "pd")
 
