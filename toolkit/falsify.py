@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .study_chunk import robustness  # the search's objective, one definition with the store's rows
+
 __all__ = [
     "Dim", "Problem", "PROBLEMS", "Result", "robustness", "search", "random_search", "replay", "falsify",
     "write_store", "store_points",
@@ -139,18 +141,6 @@ def problems() -> dict:
 
 
 PROBLEMS = ("bsmc-every-start-search", "logblf-every-start-search", "logblf-mismatch-search")
-
-
-def robustness(metrics_rows) -> np.ndarray:
-    """r = 1 - max over joints of max |ξ| [1] per run (run_scenarios rows); a missing (non-finite)
-    number: -1; a run that stopped: at most 0."""
-    out = []
-    for completed, _, _, _, m, _ in metrics_rows:
-        r = 1.0 - max(np.inf if v is None else v for v in m["max_abs_xi"])
-        if not np.isfinite(r):
-            r = -1.0
-        out.append(r if completed else min(r, 0.0))  # a run that stopped is a counterexample
-    return np.array(out)
 
 
 @dataclass

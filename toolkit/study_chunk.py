@@ -7,10 +7,12 @@ from __future__ import annotations
 import itertools
 import re
 
+import numpy as np
+
 from .errors import ToolkitError
 from .study import StudySpec
 
-__all__ = ["run_chunk", "row_columns", "run_row", "XI_METRIC"]
+__all__ = ["run_chunk", "row_columns", "run_row", "robustness", "XI_METRIC"]
 
 # The engine's per-run result, read here and nowhere else: run_rows gives (completed, stop
 # time [s], stop reason, simulated s, {metric: [joint 1, joint 2]}, engine); the funnel verdict
@@ -129,10 +131,20 @@ def _row(st: StudySpec, k: int, vals: dict, res, error) -> dict:
         for i, v in enumerate(per_joint, 1):
             row[f"{name}_{i}"] = v
     if st.points:  # a study of given points (a search's runs): its objective
-        from .falsify import robustness
-
         row["robustness"] = float(robustness([res])[0])
     return row
+
+
+def robustness(metrics_rows) -> np.ndarray:
+    """r = 1 - max over joints of max |ξ| [1] per run (run_scenarios rows); a missing (non-finite)
+    number: -1; a run that stopped: at most 0."""
+    out = []
+    for completed, _, _, _, m, _ in metrics_rows:
+        r = 1.0 - max(np.inf if v is None else v for v in m["max_abs_xi"])
+        if not np.isfinite(r):
+            r = -1.0
+        out.append(r if completed else min(r, 0.0))  # a run that stopped is a counterexample
+    return np.array(out)
 
 
 def _text_axes(st: StudySpec) -> set:
