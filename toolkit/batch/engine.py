@@ -207,11 +207,17 @@ def resolve_params(structure: BatchStructure, params: dict, law, n: int | None =
         out["rms_window"] = np.stack([WINDOW_START * dur, dur], axis=1)
     out["hf_window_samples"] = 2 * np.floor(out["hf_window"] / (2 * T) + 1e-9).astype(np.int64) + 1
     M0 = _m0(structure, out, N)
-    given = [k for k in params if k in infos] if law.derive is not None else []
-    for i in range(N):  # the law's derived defaults, from the controller's model and the run's own leaves
-        obj = _run_params(lobj, infos, out, given, i) if given else lobj
-        for name, val in law.derived(obj, M0[i]).items():
-            if name not in params:
+    derives = set(law.derived(lobj, M0[0])) - set(params)  # what the rule fills in that the runs do not give
+    given = [k for k in params if k in infos]
+    objs: dict = {}
+    for i in range(
+        N if derives else 0
+    ):  # the law's derived defaults, from the controller's model and the run's own leaves
+        key = tuple(np.asarray(out[k][i]).tobytes() for k in given)
+        if key not in objs:
+            objs[key] = _run_params(lobj, infos, out, given, i) if given else lobj
+        for name, val in law.derived(objs[key], M0[i]).items():
+            if name in derives:
                 out.setdefault(name, np.zeros((N, nj)))
                 out[name][i] = val
     return out
