@@ -24,19 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-SPEC = """
-[study]
-name = "bench-bsmc"
-runs = {runs}
-seed = 3
-[base]
-"controller.name" = "bsmc"
-duration = 10.0
-[random]
-"robot.link_mass.forearm" = {{ uniform = [1.795, 5.385] }}
-"plant.friction.scale" = {{ uniform = [0.5, 2.0] }}
-"controller.varsigma" = {{ loguniform = [3.0, 30.0] }}
-"""
+from bench_study import STUDY_SPEC as SPEC  # the same 1000-run BSMC study as bench_study's
 
 
 def _dask() -> str:
