@@ -221,6 +221,8 @@ def test_a_resume_after_a_change_is_refused_naming_it(tmp_path, what):
             '[grid]\nperiod = [0.0005, 0.002]\n[random]\n"plant.friction.scale" = { uniform = [0.5, 5000.0] }',
             "grid point 1 (period=0.002), random axis plant.friction.scale at 5000 (an end of its uniform range)",
         ),
+        ("[random]\nduration = { uniform = [0.1, 0.2] }", "a random axis on duration draws values that are not whole"),
+        ("[random]\nperiod = { loguniform = [0.0005, 0.002] }", "a random axis on period draws values that are not"),
         ('[grid]\n"robot.urdf" = ["bundled", "/nonexistent.urdf"]', "URDF file not found: /nonexistent.urdf"),
         ('[grid]\n"robot.urdf" = ["bundled", "DOCTYPE"]', "declares a DOCTYPE or entities; refused"),
     ],

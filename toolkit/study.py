@@ -225,6 +225,12 @@ class StudySpec:
         else:
             points = sorted({_ravel([j if a == i else 0 for a in range(len(sizes))], sizes)
                              for i, m in enumerate(sizes) for j in range(m)})  # fmt: skip
+        timing = [k for k, _, _ in self.random if k in ("duration", "period")]
+        if timing:  # a continuous draw is almost never a whole number of periods: every run would fail
+            raise InputError(
+                f"study '{self.name}': a random axis on {timing[0]} draws values that are not whole numbers of "
+                "periods, so every run would fail; put it on the grid (e.g. [grid] duration = [5.0, 10.0])"
+            )
         kinds = _kinds(self._base_scenario())
         ends = [(k, x, what) for k, d, (a, b) in self.random for x, what in _ends(d, a, b)]
         with_ends = set(points) if len(points) * (1 + len(ends)) <= MAX_CHECKED_POINTS else {0}
