@@ -292,15 +292,15 @@ class StudySpec:
 
     @functools.cached_property
     def _random_plan(self) -> list:
-        """(key, distribution, (a, b), draws per run) of every random axis (two draws for a per-joint key)."""
+        """(key, distribution, (a, b), per joint) of every random axis (a per-joint key draws n values)."""
         kinds = _kinds(self._base_scenario())
-        return [(k, d, p, self.joints if kinds.get(k) == "joint" else 1) for k, d, p in self.random]
+        return [(k, d, p, kinds.get(k) == "joint") for k, d, p in self.random]
 
     @functools.cached_property
     def joints(self) -> int:
         """The joint count n of the base's arm (after its locks): a random per-joint axis draws n
         values, each metric has n columns."""
-        return self._fitted_base().initial.q.__len__()
+        return len(self._fitted_base().initial.q)
 
     def _base_scenario(self):
         key = self._base_key
@@ -337,14 +337,15 @@ class StudySpec:
         vals = self._grid_axes(g)
         if self.random:
             rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(index,)))
-            for k, dist, (a, b), n in self._random_plan:
+            for k, dist, (a, b), per_joint in self._random_plan:
+                n = self.joints if per_joint else 1
                 if dist == "uniform":
                     x = rng.uniform(a, b, n)
                 elif dist == "normal":
                     x = rng.normal(a, b, n)
                 else:
                     x = np.exp(rng.uniform(math.log(a), math.log(b), n))
-                vals[k] = x.tolist() if kinds_joint(self, k) else float(x[0])
+                vals[k] = x.tolist() if per_joint else float(x[0])
         return vals
 
     def scenario(self, index: int, draws: bool = True):
@@ -388,11 +389,6 @@ def _fitted(sc, base: dict):
         if _is_element(k):
             sc = sc.set(k, v)
     return sc
-
-
-def kinds_joint(st, key: str) -> bool:
-    """Whether a random axis draws one value per joint (a per-joint key, not one joint KEY[i] of it)."""
-    return _kinds(st._base_scenario()).get(key) == "joint"
 
 
 def _kinds(sc) -> dict:
