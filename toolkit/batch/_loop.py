@@ -266,7 +266,8 @@ def run_one(
             break
         if kind == STEP_ACCEL:
             plant.inverse(cm, wc, q, v, u, gv)
-            u[:] = gv
+            for i in range(n):  # element by element: a slice assignment compiles a shape check (1.5 s)
+                u[i] = gv[i]
         elif kind == STEP_PLUS_GRAVITY:
             plant.gravity(cm, wc, q, gv)
             for i in range(n):
@@ -316,7 +317,8 @@ def run_one(
     if cut > 0:
         law_final(st, n, sig)  # the signals of the last control step that need the law's state
     if tr_row >= 0 and stf.shape[1] == st.shape[0]:
-        stf[tr_row, :] = st
+        for i in range(st.shape[0]):
+            stf[tr_row, i] = st[i]
     met = np.empty(NMET * n)
     acc_finish(acc, n, hw, cut, met)
     for i in range(n):
