@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import stat
+import time
 from pathlib import Path
 
 import numpy as np
@@ -59,24 +61,42 @@ def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
 
 
 _LOADED: dict = {}
+_DIGESTS: dict = {}  # (path, device, inode, size, mtime, ctime) -> (resolved path, SHA-256 of the bytes)
+
+
+def file_digest(p: Path) -> tuple[str, str] | None:
+    """(resolved path, SHA-256 of the bytes) of a regular file of at most 8 MiB, else None. The
+    file's identity and times stand for its bytes (a write changes st_mtime_ns and st_ctime_ns)
+    once they are older than the clock's granularity can hide: a file changed in the last 2 s is
+    read and hashed again."""
+    import hashlib
+
+    try:
+        st = p.stat()
+        if not (stat.S_ISREG(st.st_mode) and st.st_size <= 8 * 2**20):
+            return None
+        ident = (str(p), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+        digest = _DIGESTS.get(ident)
+        if digest is None:
+            digest = (str(p.resolve()), hashlib.sha256(p.read_bytes()).hexdigest())
+            if max(st.st_mtime_ns, st.st_ctime_ns) < time.time_ns() - 2_000_000_000:
+                if len(_DIGESTS) > 64:
+                    _DIGESTS.clear()
+                _DIGESTS[ident] = digest
+        return digest
+    except OSError:
+        return None  # load_model reports the problem
 
 
 def _load_cached(path: Path | None, geometry: bool, lock: tuple = ()) -> RobotModel:
     """load_model of a serial chain of 1-12 revolute joints (after ``lock``: (joint, position)
     pairs), reused while the file's bytes are the same (keyed by the resolved path, the SHA-256 of
     its bytes and the locks: an edited file is loaded and checked again)."""
-    import hashlib
-
     from .model import bundled_urdf
 
     p = bundled_urdf() if path is None else path
-    try:
-        if p.is_file() and p.stat().st_size <= 8 * 2**20:
-            key = (str(p.resolve()), hashlib.sha256(p.read_bytes()).hexdigest(), geometry, lock)
-        else:
-            key = None
-    except OSError:
-        key = None  # load_model reports the problem
+    digest = file_digest(p)
+    key = None if digest is None else (*digest, geometry, lock)
     if key is not None and key in _LOADED:
         return _LOADED[key]
     robot = load_model(path, geometry=geometry, lock=dict(lock) or None, chain=True)
@@ -287,7 +307,33 @@ def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> t
     Returns (substeps, the rule with its numbers)."""
     if friction is None:
         return 1, "choice: 1 substep (no friction: no stiff term)"
+    lam = _lambda_min(robot)
+    n, rate = substeps_for(lam, friction.s0, friction.s1, friction.s2, period)
+    rule = (
+        f"choice: h * max((sigma1 + sigma2) / lambda_min, sqrt(sigma0 / lambda_min)) <= {STABLE_STAGE}, "
+        f"lambda_min = {lam:.4g} kg m^2, rate {rate:.4g} 1/s"
+    )
+    return n, rule
+
+
+_LAMBDAS: dict = {}
+
+
+def _lambda_min(robot: RobotModel) -> float:
+    """The lightest inertia [kg m^2] of M(q) over the substep rule's configurations (see
+    :func:`auto_substeps`), reused for a model with the same file, joint placements, inertias
+    and limits."""
     m = robot.model
+    key = (
+        robot.urdf_sha256,
+        m.nv,
+        b"".join(np.asarray(m.jointPlacements[j].homogeneous).tobytes() for j in range(1, m.njoints)),
+        b"".join(np.asarray(m.inertias[j].toDynamicParameters()).tobytes() for j in range(1, m.njoints)),
+        np.asarray(robot.lower, dtype=float).tobytes(),
+        np.asarray(robot.upper, dtype=float).tobytes(),
+    )
+    if key in _LAMBDAS:
+        return _LAMBDAS[key]
     d = m.createData()
     if m.nv == 2:
         g1, g2 = rule_grid(robot)
@@ -304,9 +350,7 @@ def auto_substeps(robot: RobotModel, friction: LuGre | None, period: float) -> t
         raise InputError(
             f"the mass matrix of {robot.urdf_path.name} is singular in the joint range (lambda_min {lam:.3g})"
         )
-    n, rate = substeps_for(lam, friction.s0, friction.s1, friction.s2, period)
-    rule = (
-        f"choice: h * max((sigma1 + sigma2) / lambda_min, sqrt(sigma0 / lambda_min)) <= {STABLE_STAGE}, "
-        f"lambda_min = {lam:.4g} kg m^2, rate {rate:.4g} 1/s"
-    )
-    return n, rule
+    if len(_LAMBDAS) > 256:
+        _LAMBDAS.clear()
+    _LAMBDAS[key] = lam
+    return lam

@@ -54,17 +54,25 @@ BUNDLED_URDF_NAME = "scorbot_er2_2dof.urdf"
 TIP_FRAME = "wrist"  # the bundled Scorbot's tip; other models: RobotModel.tip_frame
 
 
+_BUNDLED_PATH: Path | None = None
+
+
 def bundled_urdf() -> Path:
     """Path of the bundled Scorbot URDF, for editable and regular installs alike.
 
     A wheel carries it as ``toolkit/_urdf/`` (see ``pyproject.toml``); a source checkout
     or editable install finds it in the top-level ``urdf/`` folder.
     """
+    global _BUNDLED_PATH
+    if _BUNDLED_PATH is not None and _BUNDLED_PATH.is_file():  # one stat instead of a resource lookup
+        return _BUNDLED_PATH
     installed = resources.files("toolkit").joinpath("_urdf").joinpath(BUNDLED_URDF_NAME)
     if installed.is_file():
-        return Path(str(installed))
+        _BUNDLED_PATH = Path(str(installed))
+        return _BUNDLED_PATH
     source = Path(__file__).resolve().parent.parent / "urdf" / BUNDLED_URDF_NAME
     if source.is_file():
+        _BUNDLED_PATH = source
         return source
     raise UrdfError(f"bundled URDF {BUNDLED_URDF_NAME} not found (broken installation)")
 

@@ -87,7 +87,11 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
         gravity_compensation=bool(scenario.plant.gravity_compensation.value),
     )
     law = scenario.law
-    nominal = load_robot(dataclasses.replace(scenario, robot=dataclasses.replace(scenario.robot, link_mass=())))
+    nominal = (  # the robot itself when the scenario sets no link mass
+        load_robot(dataclasses.replace(scenario, robot=dataclasses.replace(scenario.robot, link_mass=())))
+        if scenario.robot.link_mass
+        else robot
+    )
     controller = law.resolve(  # the controller's model is the nominal robot, never the perturbed plant
         nominal, scenario.controller, None if scenario.variant is None else scenario.variant.value, scenario.funnel
     )
