@@ -141,3 +141,19 @@ def test_study_rows_without_a_scenario_per_run_equal_the_scenarios_rows():
             assert np.array_equal(a, b), f"run {k}: {name} = {a} without a scenario, {b} from its scenario"
     assert len(errors) >= 4, f"the premise: refusals of four kinds, {errors}"
     assert sum(e is None for _, _, (_, _, e) in made) >= st.total // 2, "the premise: most runs can be made"
+
+
+def test_scenarios_locking_a_joint_at_other_angles_are_other_arms(tmp_path):
+    """Two scenarios of one URDF that lock its third joint at -1 and +1 rad are two arms (the
+    subtree of joint 2 differs): run together they equal each run alone, and they differ."""
+    from toolkit.robots import repeated_chain_urdf
+
+    urdf = tmp_path / "chain3.urdf"
+    urdf.write_text(repeated_chain_urdf(3))
+    base = paper_scenario("pd").set("robot.urdf", str(urdf)).set("duration", 0.2)
+    scs = [base.set("robot.lock.j3", angle) for angle in (-1.0, 1.0)]
+    together = run_scenarios(scs)
+    alone = [run_scenarios([sc])[0] for sc in scs]
+    assert together == alone, f"a batch of two locks differs from each alone: {together} != {alone}"
+    a, b = (r[4]["rms_error"] for r in alone)
+    assert a != b, f"locking j3 at -1 and +1 rad gave the same RMS error {a}: one arm ran twice"

@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import dataclasses
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, ToolkitError
 from .friction import LuGre
 from .loading import fit_to_robot
-from .scenario import Scenario
+from .scenario import BUNDLED, Scenario
 from .simulate import MAX_STEPS
 from .spec import plain
 
@@ -43,15 +44,38 @@ _FRICTION = ("Fs", "Fc", "vs", "sigma0", "sigma1", "sigma2")
 
 
 def group_key(sc: Scenario) -> tuple:
-    """Scenarios with the same key run in one batch: the URDF, the law, its variant, the RBF lattice."""
+    """Scenarios with the same key run in one batch: the URDF and its locked joints, the law, its
+    variant, the RBF lattice."""
     from .rbf import RBFDesign
 
     rbf = getattr(sc.controller, "rbf", None)  # a law without a network: the design's default (unused)
     grid = (rbf if isinstance(rbf, RBFDesign) else RBFDesign()).grid.value
-    return (sc.robot.urdf.value, sc.controller_name.value, None if sc.variant is None else sc.variant.value, grid)
+    return (
+        sc.robot.urdf.value,
+        _locks(sc),
+        sc.controller_name.value,
+        None if sc.variant is None else sc.variant.value,
+        grid,
+    )
+
+
+def _locks(sc) -> tuple:
+    """The scenario's robot.lock as ((joint, position [rad]), ...): another lock is another arm."""
+    return tuple((k, float(p.value)) for k, p in sc.robot.lock)
 
 
 _bases: dict = {}
+
+
+def _base_key(sc) -> tuple:
+    """What the robot of :func:`_base` depends on: the URDF (its path and the digest of its bytes: an
+    edited file is another key), the locked joints, the recorded SHA-256 and gravity."""
+    from .loading import file_digest
+    from .model import bundled_urdf
+
+    urdf = sc.robot.urdf.value
+    digest = file_digest(bundled_urdf() if urdf == BUNDLED else Path(urdf))
+    return (urdf, digest, _locks(sc), sc.robot.sha256, float(sc.plant.gravity))
 
 
 def _base(sc: Scenario):
@@ -61,7 +85,7 @@ def _base(sc: Scenario):
     from .errors import ToolkitError
     from .loading import load_robot
 
-    key = (sc.robot.urdf.value, sc.robot.sha256, float(sc.plant.gravity))
+    key = _base_key(sc)
     if key not in _bases:
         robot = load_robot(_without_masses(getattr(sc, "scenario", sc)))  # a _View: the scenario it views
         try:
@@ -184,7 +208,7 @@ def batch_inputs(scenarios: list[Scenario]):
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
         raise InputError(f"one batch needs one robot, law, variant and RBF lattice; got {sorted(map(str, keys))}")
-    urdf, law, variant, grid = keys.pop()
+    urdf, _, law, variant, grid = keys.pop()
     structure = _structure(scenarios[0], grid)
     rows = defaultdict(list)
     for sc in scenarios:
@@ -310,8 +334,8 @@ class RowMaker:
 
     def __init__(self, sc: Scenario):
         key = group_key(sc)
-        self.law, self.variant = key[1], key[2]
-        self.structure = _structure(sc, key[3])
+        _, _, self.law, self.variant, grid = key
+        self.structure = _structure(sc, grid)
         sc = fit_to_robot(sc, self.structure.robot)  # every per-joint value for the arm's n joints
         self.sc = sc
         self.row = scenario_row(sc, self.structure)
@@ -468,7 +492,7 @@ _structures: dict = {}
 def _structure(sc: Scenario, grid: int):
     from .batch import batch_structure
 
-    key = (sc.robot.urdf.value, sc.robot.sha256, float(sc.plant.gravity), grid)  # the robot _base loads
+    key = (*_base_key(sc), grid)  # the robot _base loads
     if key not in _structures:
         _structures[key] = batch_structure(_base(sc)[0], rbf_grid=int(grid))
     return _structures[key]
