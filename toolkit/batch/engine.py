@@ -137,8 +137,27 @@ def _defaults(structure: BatchStructure) -> dict:
     return d
 
 
+_MEMO: dict = {}
+
+
+def _per_object(kind: str, obj, make):
+    """make(obj), computed once per object (kept alive with its value, so that an id is never
+    reused while its entry stands): a law's declaration or a batch structure, both unchanging."""
+    key = (kind, id(obj))
+    hit = _MEMO.get(key)
+    if hit is None or hit[0] is not obj:
+        if len(_MEMO) > 256:
+            _MEMO.clear()
+        hit = _MEMO[key] = (obj, make(obj))
+    return hit[1]
+
+
 def _law_names(law) -> tuple[dict, dict]:
     """(infos by dotted name, alias -> dotted name for a unique last part)."""
+    return _per_object("names", law, _law_names_of)
+
+
+def _law_names_of(law) -> tuple[dict, dict]:
     infos = law_infos(law)
     last: dict = {}
     for k in infos:
@@ -173,7 +192,7 @@ def resolve_params(structure: BatchStructure, params: dict, law, n: int | None =
     N = n if n is not None else n_runs(params, table, nj)
     if not (isinstance(N, (int, np.integer)) and N >= 1):
         raise InputError(f"the number of runs must be a positive integer, got {N!r}")
-    d = _defaults(structure)
+    d = dict(_per_object("defaults", structure, _defaults))  # a copy: the law's defaults are added to it
     lobj = law.params()
     from ..controllers.base import pack_params
 
