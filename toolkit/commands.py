@@ -44,7 +44,6 @@ REPLAY_DEFAULT_HTML = "replay.html"  # scorbot replay without --html: in the cur
 def cmd_replay(args) -> dict:
     from .io import check_writable, write_text
     from .record import load_record
-    from .replay import replay_html, serve
 
     serving = args.open or args.serve
     if not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
@@ -78,6 +77,8 @@ def cmd_replay(args) -> dict:
             f"{len(records)} run(s) of up to {longest:.6g} s at {args.fps:g} fps need {frames} frames, more than the "
             f"limit of {MAX_REPLAY_FRAMES} frames per replay; lower --fps or replay fewer runs"
         )
+    from .replay import replay_html, serve  # meshcat, Pinocchio's viewer, trimesh: ~1.5 s, once the records hold
+
     page, info = replay_html(records, fps=args.fps)
     out = {
         "runs": info.runs,
