@@ -6,12 +6,11 @@ arrays (the replay), the run's numbers against the same run through the Python A
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.record import load_record
 from toolkit.robots import example_robot_data_urdf
@@ -22,7 +21,7 @@ LOCK = ["--lock", "panda_finger_joint1", "--lock", "panda_finger_joint2=0.01"]
 
 
 def scorbot(*args, ok=True):
-    res = subprocess.run([sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, timeout=600)
+    res = scorbot_here(args)  # in this process: tests/inprocess.py
     if ok:
         assert res.returncode == 0, f"exit {res.returncode}: {res.stderr}"
     return res

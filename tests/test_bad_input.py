@@ -2,11 +2,10 @@
 from the CLI, never a traceback; DOCTYPEs and entities are never expanded."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 
 from toolkit import InputError, ModelStructureError, UrdfError, load_model
 from toolkit.closed_form import planar2r_from_model
@@ -14,9 +13,7 @@ from toolkit.dynamics import Dynamics
 
 
 def scorbot_cli(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=120
-    )
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 def assert_one_line_exit2(res, needle):

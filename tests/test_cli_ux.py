@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.record import load_record
 
@@ -20,7 +20,7 @@ CLI = [sys.executable, "-m", "toolkit.cli"]
 
 
 def scorbot(*args, cwd=None):
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 def one_line(res, status, *needles):

@@ -1,11 +1,10 @@
 """The decentralized split (eqs. 2-3): eq. 2 reproduces row i of eq. 1 for any split."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 from numpy.testing import assert_allclose
 
 from toolkit import InputError
@@ -98,9 +97,7 @@ def test_bad_inputs(scorbot):
 
 
 def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "toolkit.cli", "coupling", *args], capture_output=True, text=True, timeout=300
-    )
+    return scorbot_here(["coupling", *args])  # in this process: tests/inprocess.py
 
 
 def test_cli_coupling_json():

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from inprocess import scorbot_here
 from numpy.testing import assert_allclose
 
 from toolkit import closed_form as cf
@@ -34,9 +35,7 @@ REL = 1e-12  # relative tolerance of the closed form against Pinocchio
 
 
 def run_cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
-    )
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 def _close(x, ref, what):

@@ -2,11 +2,10 @@
 `coupling`, `simulate` with every registered law, and `replay`, each as the real command."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.controllers import LAWS
 from toolkit.record import load_record
@@ -14,9 +13,7 @@ from toolkit.robots import example_robot_data_urdf
 
 
 def cli(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
-    )
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,8 @@ that must load (12 joints, a lock position on the limit)."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.model import load_model
 from toolkit.robots import example_robot_data_urdf, repeated_chain_urdf
@@ -17,9 +15,7 @@ chain_urdf = repeated_chain_urdf
 
 
 def run(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, timeout=300, cwd=cwd
-    )
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 def one_line_exit2(res, needle):

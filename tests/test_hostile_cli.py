@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.cli import EXIT_BROKEN_PIPE, EXIT_INCOMPLETE, EXIT_INTERRUPTED
 from toolkit.io import TEMP_SUFFIX
@@ -30,6 +31,11 @@ CLI = [sys.executable, "-m", "toolkit.cli"]
 
 
 def scorbot(*args, cwd=None, env=None, umask=None, prefix=(), timeout=300):
+    """``scorbot ARGS``: in this process (tests/inprocess.py) unless the call needs a process of its
+    own (an environment, a umask, a wrapper command)."""
+    if env is None and umask is None and not prefix:
+        return scorbot_here(args, cwd=cwd)
+
     def pre():
         if umask is not None:
             os.umask(umask)

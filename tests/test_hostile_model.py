@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from inprocess import scorbot_here
 from numpy.testing import assert_allclose
 
 from toolkit import ModelStructureError, UrdfError, bundled_urdf, load_model
@@ -35,6 +36,10 @@ def _limit_memory():
 
 
 def run_cli(args, cwd: Path, timeout=120, limit_memory=False):
+    """``scorbot ARGS``: in this process (tests/inprocess.py), or in a process of its own under a
+    memory limit."""
+    if not limit_memory:
+        return scorbot_here(args, cwd=cwd)
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parent.parent))
     return subprocess.run(
         [sys.executable, "-m", "toolkit.cli", *args],

@@ -22,6 +22,7 @@ import zlib
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.record import MAX_META_BYTES, MAX_META_DEPTH, MAX_RECORD_STEPS, RecordError, load_record
 
@@ -31,6 +32,14 @@ TIME_LIMIT = 60.0  # s, generous: inflating the 4e9-byte member alone takes > 10
 
 
 def scorbot(*args, cwd=None, limit_memory=None):
+    """``scorbot ARGS``: in this process (tests/inprocess.py), or in a process of its own under a
+    memory limit."""
+    if not limit_memory:
+        t0 = time.perf_counter()
+        res = scorbot_here(args, cwd=cwd)
+        res.wall = time.perf_counter() - t0
+        return res
+
     def pre():
         if limit_memory:
             resource.setrlimit(resource.RLIMIT_AS, (limit_memory, limit_memory))

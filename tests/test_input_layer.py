@@ -6,11 +6,11 @@ never a traceback; the law set to itself or changed keeps what the user set.
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 
 from toolkit.errors import InputError
 from toolkit.inputs import MAX_DEPTH, MAX_INT, load_json, load_toml, parse_set_value
@@ -22,7 +22,7 @@ BIG = "1" * 401
 
 
 def scorbot(*args, cwd=None):
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 def one_line(res, status, *needles):

@@ -1,11 +1,10 @@
 """Run records: round trip, atomic save, and clear errors for bad files."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from inprocess import scorbot_here
 from numpy.testing import assert_array_equal
 
 from toolkit.record import RecordError, load_record
@@ -66,7 +65,7 @@ def test_bad_files(record, tmp_path):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, timeout=300)
+    return scorbot_here(args)  # in this process: tests/inprocess.py
 
 
 def test_cli_simulate_json_and_inspect(tmp_path):

@@ -3,13 +3,12 @@ record's scenario reruns the run array for array, keys documented from the objec
 robot-specific values (link masses, gravity, friction, disturbance) applied as stated."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from inprocess import scorbot_here
 from numpy.testing import assert_allclose, assert_array_equal
 
 from toolkit import InputError
@@ -23,9 +22,7 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 
 
 def cli(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
-    )
+    return scorbot_here(args, cwd=cwd)  # in this process: tests/inprocess.py
 
 
 @pytest.mark.parametrize("name", sorted(LAWS))

@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from inprocess import needs_process, scorbot_here
 
 from toolkit import InputError
 from toolkit.metrics import run_metrics
@@ -34,6 +35,9 @@ duration = 0.3
 
 
 def cli(*args, cwd=None):
+    """``scorbot ARGS``: in this process (tests/inprocess.py) unless it starts a Dask cluster."""
+    if not needs_process(args):
+        return scorbot_here(args, cwd=cwd)
     return subprocess.run(
         [sys.executable, "-m", "toolkit.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=600
     )

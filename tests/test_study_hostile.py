@@ -17,6 +17,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 import tomllib
+from inprocess import needs_process, scorbot_here
 
 from toolkit.model import bundled_urdf
 from toolkit.store import read_store
@@ -40,6 +41,9 @@ duration = 0.2
 
 
 def cli(*args, timeout=300, **kw):
+    """``scorbot ARGS``: in this process (tests/inprocess.py) unless it starts a Dask cluster."""
+    if not needs_process(args) and set(kw) <= {"cwd"}:
+        return scorbot_here(args, **kw)
     return subprocess.run(
         [sys.executable, "-m", "toolkit.cli", *map(str, args)], capture_output=True, text=True, timeout=timeout, **kw
     )
