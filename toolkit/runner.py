@@ -141,7 +141,7 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
     from .study_engine import batch_inputs
 
     steps_for(b.duration, b.period)  # a bad duration or period in the words of every run
-    structure, law, variant, params = batch_inputs([b.scenario])
+    structure, law, variant, params = batch_inputs([b.scenario], fitted=True)  # build() fitted it
     t0 = time.perf_counter()
     res = simulate_batch(
         structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0,

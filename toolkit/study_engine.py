@@ -203,8 +203,9 @@ def _lambda_min(sc, cfs: list[dict]) -> np.ndarray:
     return np.linalg.eigvalsh(M)[..., 0].min(axis=1)
 
 
-def batch_inputs(scenarios: list[Scenario]):
-    """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`)."""
+def batch_inputs(scenarios: list[Scenario], *, fitted: bool = False):
+    """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`).
+    fitted: the scenarios already hold a value per joint of their arm (toolkit.loading.fit_to_robot)."""
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
         raise InputError(f"one batch needs one robot, law, variant and RBF lattice; got {sorted(map(str, keys))}")
@@ -212,7 +213,8 @@ def batch_inputs(scenarios: list[Scenario]):
     structure = _structure(scenarios[0], grid)
     rows = defaultdict(list)
     for sc in scenarios:
-        sc = fit_to_robot(sc, structure.robot)  # every per-joint value for the arm's n joints
+        if not fitted:
+            sc = fit_to_robot(sc, structure.robot)  # every per-joint value for the arm's n joints
         for k, v in scenario_row(sc, structure).items():
             rows[k].append(v)
     lens = {k: len(v) for k, v in rows.items()}
