@@ -382,6 +382,24 @@ def test_the_loop_cache_key_covers_every_source_it_compiles(plant):
         }
         missing = sorted(str(f.relative_to(root)) for f in jitted - hashed)
         assert not missing, f"{law.name} on {plant}: compiled sources outside the cache key: {missing}"
+    # the plant's step module is cached on its own, under the hash of its own sources; every loop's
+    # hash covers the step's template too (a loop links the step's compiled code)
+    with cp._LOCK:
+        step = cp._step_module(plant, 2)
+    seen, todo = set(), {Path(step.__file__).resolve()}
+    while todo:
+        f = todo.pop()
+        seen.add(f)
+        todo |= {g for g in toolkit_imports(f) if g not in seen and g.name not in ("__init__.py",)}
+    jitted = {f for f in seen - {Path(step.__file__).resolve()} if "njit" in f.read_text()}
+    hashed = {Path(p).resolve() for p in cp._STEP_SHARED} | {
+        (Path(cp.__file__).parent / f"{cp.PLANTS[plant]}.py").resolve()
+    }
+    missing = sorted(str(f.relative_to(root)) for f in jitted - hashed)
+    assert not missing, f"the plant step on {plant}: compiled sources outside its cache key: {missing}"
+    assert all(Path(p).resolve() in {Path(q).resolve() for q in cp._SHARED} for p in cp._STEP_SHARED), (
+        "a loop's hash must cover the sources of the plant step it links"
+    )
 
 
 def test_the_first_use_of_a_law_says_it_compiles(tmp_path):
