@@ -125,8 +125,11 @@ def run(scenario: Scenario, *, robot: RobotModel | None = None, engine: str = "p
     return run_built(build(scenario, robot), engine=engine)
 
 
-POLL_STEPS = 200
-"""choice: a single run checks for Ctrl-C / SIGTERM every 200 control steps (0.2 s at 1 kHz)."""
+POLL_STEPS = 1000
+"""choice: a single run checks for Ctrl-C / SIGTERM every 1000 control steps (1 s of simulated time
+at 1 kHz: under 1 ms of wall time on the kernels, about 25 ms on the reference path). A check
+leaves the compiled loop through numba's object mode (~15 us); every 200 steps cost 0.6-1 ms of
+the paper's 10 s run (about 8 ms)."""
 
 
 def run_built(b: Built, *, engine: str = "pinocchio"):
