@@ -172,6 +172,8 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
         else "pinocchio: the compiled loop with Pinocchio's ABA as the rigid-body solve (the reference path)"
     )
     meta["integrator"]["refined_steps"] = int(res.refined_steps[0])
+    for k, kind in (("substeps", int), ("refine", int), ("v_small", float), ("dv_rel", float)):
+        meta["integrator"][k] = kind(res.params[k][0])  # what the loop ran with (the batch's own rule)
     meta["stop"] = {
         "code": code,
         "reason": res.stop_reason(0),
