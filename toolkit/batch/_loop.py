@@ -44,6 +44,7 @@ from ..physics import (
 )
 from . import _plant_cf as plant  # <plant>
 from . import _step as step  # <step>
+from ._views import borrow, keep
 
 NJ = 2  # <n> joints of the run loop (the generated module's own count; the template's: 2)
 FIELDS = (
@@ -94,7 +95,7 @@ def run_one(
         every = 0
     T = P[r, _T]
     Kr = K[r]
-    pm, cm, p = PM[r], CM[r], L[r]
+    pm_own, cm_own, p_own = PM[r], CM[r], L[r]
     fr = P[r, _FR] > 0.5
     fp = np.empty((n, 6))
     for i in range(n):
@@ -103,22 +104,32 @@ def run_one(
     substeps, refine = int(P[r, _SUB]), int(P[r, _REF])
     v_small, dv_rel = P[r, _VSM], P[r, _DVR]
     gcomp = P[r, _GCOMP] > 0.5
-    q, v, z = np.empty(n), np.empty(n), np.empty(n)
+    # Every array a control step passes on is a borrowed view (toolkit/batch/_views.py: no atomic
+    # reference counts per step) of an owner that stays bound to the end of the run: the vectors
+    # of one joint each are blocks of one owner, the others their own (the names ending in _own).
+    vec_own = np.zeros(16 * n)
+    vec = borrow(vec_own)
+    q, v, z, e, de = vec[0:n], vec[n : 2 * n], vec[2 * n : 3 * n], vec[3 * n : 4 * n], vec[4 * n : 5 * n]
+    qd, dqd, ddqd = vec[5 * n : 6 * n], vec[6 * n : 7 * n], vec[7 * n : 8 * n]
+    rho, drho, ddrho = vec[8 * n : 9 * n], vec[9 * n : 10 * n], vec[10 * n : 11 * n]
+    u, d, gv, stopinfo = vec[11 * n : 12 * n], vec[12 * n : 13 * n], vec[13 * n : 14 * n], vec[14 * n : 14 * n + 2]
     for i in range(n):
         q[i], v[i], z[i] = P[r, _Q0 + i], P[r, _DQ0 + i], P[r, _Z0 + i]
-    st = law_init(st0, n)
-    sig = np.full((nsig, n), np.nan)
+    pm, cm, p = borrow(pm_own), borrow(cm_own), borrow(p_own)
+    st_own = law_init(st0, n)
+    st = borrow(st_own)
+    sig_own = np.full((nsig, n), np.nan)
+    sig = borrow(sig_own)
     nfin = fin_idx.shape[0]
     hw = int(P[r, _HFW])
-    acc = acc_new(n, hw)
+    acc_own = acc_new(n, hw)
+    acc = borrow(acc_own)
     lo, hi, dut = P[r, _RMSW], P[r, _RMSW + 1], P[r, _DUT]
     code, cut, nref, sj, sval = STOP_NONE, Kr, 0, -1, np.nan
-    e, de = np.empty(n), np.empty(n)
-    qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
-    rho, drho, ddrho = np.empty(n), np.empty(n), np.empty(n)
-    u, d, gv = np.zeros(n), np.zeros(n), np.zeros(n)
-    ws, wc = plant.workspace(pm), plant.workspace(cm)
-    x = plant_scratch(pm, fp)
+    ws_own, wc_own = plant.workspace(pm), plant.workspace(cm)
+    ws, wc = borrow(ws_own), borrow(wc_own)
+    x_own = plant_scratch(pm, fp)
+    x = borrow(x_own)
     # no sin for a joint with no sinusoidal disturbance (0 sin = 0), unless its phase overflows within
     # the run (0 sin(inf) is NaN: the run stops, as it would with the sine evaluated)
     dist_sin = np.zeros(n, dtype=np.bool_)
@@ -129,7 +140,6 @@ def run_one(
     for i in range(1, n):
         if P[r, _AL + i] != P[r, _AL]:
             same_alpha = False
-    stopinfo = np.zeros(2)
     for k in range(Kr + 1):
         tk = k * T
         ex = 0.0
@@ -228,6 +238,8 @@ def run_one(
     outf[r, outf.shape[1] - 2] = cut * T
     outf[r, outf.shape[1] - 1] = sval
     outi[r, 0], outi[r, 1], outi[r, 2], outi[r, 3], outi[r, 4] = cut, code, Kr, nref, sj
+    keep(vec_own), keep(st_own), keep(sig_own), keep(acc_own), keep(x_own)  # the owners, bound to here
+    keep(ws_own), keep(wc_own), keep(pm_own), keep(cm_own), keep(p_own)
 
 
 @njit(cache=True, nogil=True)
