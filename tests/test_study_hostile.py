@@ -19,6 +19,7 @@ import pytest
 import tomllib
 from inprocess import needs_process, scorbot_here
 
+from toolkit.errors import InputError
 from toolkit.model import bundled_urdf
 from toolkit.store import read_store
 from toolkit.study import StudySpec
@@ -551,3 +552,20 @@ def test_the_bundled_urdf_is_named_by_its_name_not_its_path(made):
 
     files = json.loads((made / "ref" / "study.json").read_text())["identity"]["files"]
     assert files == {f"bundled:{bundled_urdf().name}": file_sha256(bundled_urdf())}, files
+
+
+def test_a_lock_on_an_axis_needs_the_lock_in_the_base():
+    """Locking a joint on an axis would put the runs on arms of other joint counts: refused with one
+    line when the spec is read, unless the base locks that joint too (the axis then moves it)."""
+    spec = """[study]
+name = "lock-axis"
+[base]
+"controller.name" = "pd"
+[grid]
+"robot.lock.elbow" = [-0.5, 0.5]
+"""
+    with pytest.raises(InputError, match=r"robot.lock.elbow on an axis needs robot.lock.elbow in \[base\]"):
+        StudySpec.from_toml(spec, check=False)
+    locked = spec.replace('"controller.name" = "pd"', '"controller.name" = "pd"\n"robot.lock.elbow" = 0.0')
+    st = StudySpec.from_toml(locked, check=False)
+    assert tuple(dict(st.grid)["robot.lock.elbow"]) == (-0.5, 0.5), f"the locked base's grid: {st.grid}"

@@ -128,6 +128,12 @@ class StudySpec:
         dup = {k for k in keys if keys.count(k) > 1}
         if dup:
             raise InputError(f"{where}: key '{sorted(dup)[0]}' is on more than one axis")
+        unlocked = [k for k in keys if k.startswith("robot.lock.") and k not in dict(base)]
+        if unlocked:  # locking a joint removes it: the runs would be on arms of other joint counts
+            raise InputError(
+                f"{where}: {unlocked[0]} on an axis needs {unlocked[0]} in [base] too: a study is on one "
+                f"arm, and locking a joint takes it out (the axis then moves the locked joint's position)"
+            )
         out = cls(name, runs, seed, base, tuple(grid), tuple(rnd), text, tuple(points))
         if out.total > MAX_RUNS:
             raise InputError(f"{where}: {out.total} runs exceed the limit of {MAX_RUNS:.0e} per study")
