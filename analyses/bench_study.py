@@ -163,6 +163,7 @@ def run(
         walls.append(w)
     wall = statistics.median(walls)
     ref = {k: (v[:ref_runs] if np.ndim(v) else v) for k, v in p.items()}
+    simulate_batch(st, {"duration": 0.01}, "bsmc", "printed", engine="pinocchio", n=1)  # its loop compiled or loaded
     t0 = time.perf_counter()
     simulate_batch(st, ref, "bsmc", "printed", engine="pinocchio")
     ref_wall = time.perf_counter() - t0
