@@ -46,7 +46,9 @@ class SineDisturbance:
 @dataclasses.dataclass(frozen=True)
 class Built:
     """What a scenario builds: robot (with its link masses and gravity), plant, controller,
-    reference, initial state (q0, dq0, z0), disturbance (None when zero), period, duration [s]."""
+    reference, initial state (q0, dq0, z0), disturbance (None when zero), period, duration [s]
+    (their descriptions go into the record), the scenario fitted to the arm, and its plan (what the
+    engines run: toolkit.study_engine.Plan, resolved and checked here, once)."""
 
     robot: RobotModel
     plant: Plant
@@ -59,6 +61,7 @@ class Built:
     period: float
     duration: float
     scenario: Scenario
+    plan: object = None
 
 
 def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
@@ -105,7 +108,14 @@ def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
         disturbance = None
     init = scenario.initial
     q0, dq0, z0 = (np.array(plain(getattr(init, k)), dtype=float) for k in ("q", "dq", "z"))
-    return Built(robot, plant, controller, reference, q0, dq0, z0, disturbance, period, duration, scenario)
+    from .simulate import steps_for
+    from .study_engine import plan
+
+    steps_for(duration, period)  # a bad duration or period in the words of every run
+    return Built(
+        robot, plant, controller, reference, q0, dq0, z0, disturbance, period, duration, scenario,
+        plan([scenario], fitted=True),
+    )  # fmt: skip
 
 
 ENGINES = ("pinocchio", "kernels")
@@ -137,18 +147,17 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
     one run, every sample traced)."""
     import time
 
-    from .batch import simulate_batch
     from .physics import STOP_INITIAL
     from .record import RunRecord
-    from .simulate import run_meta, steps_for
-    from .study_engine import batch_inputs
+    from .simulate import run_meta
+    from .study_engine import plan, run_plan
 
-    steps_for(b.duration, b.period)  # a bad duration or period in the words of every run
-    structure, law, variant, params = batch_inputs([b.scenario], fitted=True)  # build() fitted it
+    p = b.plan if b.plan is not None else plan([b.scenario], fitted=True)
+    structure = p.structure
     t0 = time.perf_counter()
-    res = simulate_batch(
-        structure, params, law, variant, traces=1, trace_runs=[0], threads=1, check_runs=0,
-        engine="numba" if engine == "kernels" else "pinocchio", poll=POLL_STEPS,
+    res = run_plan(
+        p, traces=1, trace_runs=[0], threads=1, check_runs=0, engine="numba" if engine == "kernels" else "pinocchio",
+        poll=POLL_STEPS,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     code = int(res.stop_code[0])

@@ -25,7 +25,18 @@ from .scenario import BUNDLED, Scenario
 from .simulate import MAX_STEPS
 from .spec import plain
 
-__all__ = ["group_key", "batch_inputs", "scenario_row", "RowMaker", "run_rows", "run_scenarios", "METRIC_NAMES"]
+__all__ = [
+    "Plan",
+    "plan",
+    "run_plan",
+    "group_key",
+    "batch_inputs",
+    "scenario_row",
+    "RowMaker",
+    "run_rows",
+    "run_scenarios",
+    "METRIC_NAMES",
+]
 
 
 def _metric_names() -> tuple[str, ...]:
@@ -203,9 +214,43 @@ def _lambda_min(sc, cfs: list[dict]) -> np.ndarray:
     return np.linalg.eigvalsh(M)[..., 0].min(axis=1)
 
 
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """Scenarios compiled for the engines, every key resolved and checked once: the arm's batch
+    structure (robot, closed form or serial chain, RBF lattice), the law and its variant, and the
+    batch parameters, one row per scenario (the plant, friction, substeps, reference, funnel,
+    period, duration, initial state and the law's parameters, in SI units). Both engines run it
+    (:func:`run_plan`); a study's chunk makes the same rows without a Scenario per run
+    (:class:`RowMaker`)."""
+
+    structure: object
+    law: str
+    variant: str | None
+    params: dict
+
+    @property
+    def runs(self) -> int:
+        return int(np.asarray(self.params["period"]).shape[0])
+
+
+def plan(scenarios: list[Scenario], *, fitted: bool = False) -> Plan:
+    """The :class:`Plan` of one group of scenarios (same :func:`group_key`). fitted: the scenarios
+    already hold a value per joint of their arm (toolkit.loading.fit_to_robot)."""
+    return Plan(*batch_inputs(scenarios, fitted=fitted))
+
+
+def run_plan(p: Plan, **options):
+    """Run a plan on the batch engine (``options``: those of :func:`toolkit.batch.simulate_batch`:
+    engine, threads, traces, ...); returns its BatchResult."""
+    from .batch import simulate_batch
+
+    return simulate_batch(p.structure, p.params, p.law, p.variant, **options)
+
+
 def batch_inputs(scenarios: list[Scenario], *, fitted: bool = False):
-    """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`).
-    fitted: the scenarios already hold a value per joint of their arm (toolkit.loading.fit_to_robot)."""
+    """(structure, law, variant, params) for one group of scenarios (same :func:`group_key`), the
+    fields of their :class:`Plan`. fitted: the scenarios already hold a value per joint of their
+    arm (toolkit.loading.fit_to_robot)."""
     keys = {group_key(s) for s in scenarios}
     if len(keys) != 1:
         raise InputError(f"one batch needs one robot, law, variant and RBF lattice; got {sorted(map(str, keys))}")
@@ -521,15 +566,12 @@ def run_scenarios(scenarios: list[Scenario], *, threads: int | None = None, engi
     """Run scenarios through the batch engine, grouped by :func:`group_key`; returns a list of
     (completed, stop_time [s], stop_reason, sim_seconds [s], {metric: [joint 1, joint 2]}, engine)
     in the order given."""
-    from .batch import simulate_batch
-
     groups = defaultdict(list)
     for i, sc in enumerate(scenarios):
         groups[group_key(sc)].append(i)
     out = [None] * len(scenarios)
     for idx in groups.values():
-        structure, law, variant, params = batch_inputs([scenarios[i] for i in idx])
-        res = simulate_batch(structure, params, law, variant, threads=threads, engine=engine, check_runs=2)
+        res = run_plan(plan([scenarios[i] for i in idx]), threads=threads, engine=engine, check_runs=2)
         for j, i in enumerate(idx):
             out[i] = _result(res, j)
     return out
