@@ -525,11 +525,9 @@ _LAW_KINDS = ("joint", "scalar", "int", "bool")
 def run_rows(structure, law, variant, rows: list[dict], *, threads: int | None = None, engine: str = "auto"):
     """Run batch rows (:func:`scenario_row`, :meth:`RowMaker.make`; one robot, law, variant and
     lattice, the same parameter names) in one batch; returns the per-run results of
-    :func:`run_scenarios`, in order."""
-    from .batch import simulate_batch
-
+    :func:`run_scenarios`, in order: the rows are a :class:`Plan`'s."""
     params = {k: np.asarray([r[k] for r in rows], dtype=float) for k in rows[0]}
-    res = simulate_batch(structure, params, law, variant, threads=threads, engine=engine, check_runs=2)
+    res = run_plan(Plan(structure, law, variant, params), threads=threads, engine=engine, check_runs=2)
     return [_result(res, j) for j in range(len(rows))]
 
 
