@@ -36,7 +36,9 @@ _WS = _PM + plant.row_length(NJ)
 NX = _WS + plant.scratch_length(NJ)
 
 
-@njit(cache=False)  # a call, not inlined: the step compiles in 2.4 s instead of 4.3 s, at the same speed
+# a call, not inlined (the step compiles in 2.4 s instead of 4.3 s, at the same speed), of one
+# signature: the offsets as int64, not the literals of each call site (one compile, not two)
+@njit("void(float64[::1], boolean, int64, int64, int64, float64, int64, int64, int64, int64)", cache=True)
 def _substep(x, fr, iq, iv, iz, h, ivf, jq, jv, jz):
     """One RK4 substep of length h [s] of x (see NX) from the state at x[iq], x[iv], x[iz] (NJ
     each) into x[jq], x[jv], x[jz] (which may be the same blocks), with the held torque x[_UD]
