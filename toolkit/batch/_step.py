@@ -36,9 +36,7 @@ _WS = _PM + plant.row_length(NJ)
 NX = _WS + plant.scratch_length(NJ)
 
 
-# a call, not inlined (the step compiles in 2.4 s instead of 4.3 s, at the same speed), of one
-# signature: the offsets as int64, not the literals of each call site (one compile, not two)
-@njit("void(float64[::1], boolean, int64, int64, int64, float64, int64, int64, int64, int64)", cache=True)
+@njit(cache=False)  # a call, not inlined: the step compiles in 2.4 s instead of 4.3 s, at the same speed
 def _substep(x, fr, iq, iv, iz, h, ivf, jq, jv, jz):
     """One RK4 substep of length h [s] of x (see NX) from the state at x[iq], x[iv], x[iz] (NJ
     each) into x[jq], x[jv], x[jz] (which may be the same blocks), with the held torque x[_UD]
@@ -98,8 +96,11 @@ def plant_step(x, fr, period, substeps, refine, v_small, dv_rel):
     toolkit.plant). Returns the number of refined substeps."""
     h = period / substeps
     nref = 0
+    # the offsets as int64 values, not the literals of each call site: _substep compiles once, not twice
+    q, v, z, qn, vn, zn = np.int64(_Q), np.int64(_V), np.int64(_Z), np.int64(_QN), np.int64(_VN), np.int64(_ZN)
+    qr, vr, zr, vm = np.int64(_QR), np.int64(_VR), np.int64(_ZR), np.int64(_VM)
     for _ in range(substeps):
-        _substep(x, fr, _Q, _V, _Z, h, _V, _QN, _VN, _ZN)
+        _substep(x, fr, q, v, z, h, v, qn, vn, zn)
         if fr and refine > 1 and _needs_refine(x, _V, _VN, v_small, dv_rel):
             nref += 1
             hr = h / refine
@@ -109,7 +110,7 @@ def plant_step(x, fr, period, substeps, refine, v_small, dv_rel):
                 s = (j + 0.5) / refine  # predictor rate at the substep's midpoint
                 for i in range(NJ):
                     x[_VM + i] = x[_V + i] + s * (x[_VN + i] - x[_V + i])
-                _substep(x, fr, _QR, _VR, _ZR, hr, _VM, _QR, _VR, _ZR)
+                _substep(x, fr, qr, vr, zr, hr, vm, qr, vr, zr)
             for i in range(NJ):
                 x[_QN + i], x[_VN + i], x[_ZN + i] = x[_QR + i], x[_VR + i], x[_ZR + i]
         for i in range(NJ):
