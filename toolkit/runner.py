@@ -139,7 +139,7 @@ POLL_STEPS = 1000
 """choice: a single run checks for Ctrl-C / SIGTERM every 1000 control steps (1 s of simulated time
 at 1 kHz: under 1 ms of wall time on the kernels, about 25 ms on the reference path). A check
 leaves the compiled loop through numba's object mode (~15 us); every 200 steps cost 0.6-1 ms of
-the paper's 10 s run (about 8 ms)."""
+the paper's 10 s run (about 7 ms)."""
 
 
 def run_built(b: Built, *, engine: str = "pinocchio"):
