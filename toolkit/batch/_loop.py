@@ -90,7 +90,7 @@ def run_one(
     every-th sample into row tr_row (if >= 0) of trx (states) and trs (per-step values), and the law's
     final working state into stf[tr_row] (when stf has its width); polls for Ctrl-C / SIGTERM every
     ``poll`` steps (0: never)."""
-    n = NJ
+    n = np.int64(NJ)  # an int64, as the law sees q.shape[0]: its helpers compile once, not per literal
     if tr_row < 0:
         every = 0
     T = P[r, _T]
