@@ -41,12 +41,30 @@ STABLE_STAGE = 0.5
 RK4's real stability bound (2.79), and accurate (analyses/bench_simulate.py)."""
 
 
+def lock_pairs(scenario) -> tuple:
+    """The scenario's robot.lock as ((joint, position [rad]), ...): another lock is another arm."""
+    return tuple((k, float(p.value)) for k, p in scenario.robot.lock)
+
+
+def urdf_file(scenario) -> Path | None:
+    """The scenario's URDF file (None: the bundled Scorbot's)."""
+    urdf = scenario.robot.urdf.value
+    return None if urdf == BUNDLED else Path(urdf)
+
+
+def robot_identity(scenario) -> tuple:
+    """What the scenario's arm depends on besides its masses and gravity: the URDF (its path and
+    the digest of its bytes, :func:`file_digest`: an edited file is another arm) and the locks."""
+    from .model import bundled_urdf
+
+    path = urdf_file(scenario)
+    return (scenario.robot.urdf.value, file_digest(bundled_urdf() if path is None else path), lock_pairs(scenario))
+
+
 def load_robot(scenario: Scenario, geometry: bool = False) -> RobotModel:
     """The scenario's robot: its URDF (checked against the recorded SHA-256) with the joints of
     ``robot.lock`` held fixed, its link masses and gravity."""
-    urdf = scenario.robot.urdf.value
-    lock = tuple((k, float(p.value)) for k, p in scenario.robot.lock)
-    robot = _load_cached(None if urdf == BUNDLED else Path(urdf), geometry, lock)
+    robot = _load_cached(urdf_file(scenario), geometry, lock_pairs(scenario))
     sha = scenario.robot.sha256
     if sha is not None and sha.value != robot.urdf_sha256:
         raise InputError(

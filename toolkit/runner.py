@@ -61,7 +61,7 @@ class Built:
     period: float
     duration: float
     scenario: Scenario
-    plan: object = None
+    plan: object
 
 
 def build(scenario: Scenario, robot: RobotModel | None = None) -> Built:
@@ -150,9 +150,9 @@ def run_built(b: Built, *, engine: str = "pinocchio"):
     from .physics import STOP_INITIAL
     from .record import RunRecord
     from .simulate import run_meta
-    from .study_engine import plan, run_plan
+    from .study_engine import run_plan
 
-    p = b.plan if b.plan is not None else plan([b.scenario], fitted=True)
+    p = b.plan
     structure = p.structure
     t0 = time.perf_counter()
     res = run_plan(

@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import dataclasses
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, ToolkitError
 from .friction import LuGre
-from .loading import fit_to_robot
-from .scenario import BUNDLED, Scenario
+from .loading import fit_to_robot, lock_pairs, robot_identity
+from .scenario import Scenario
 from .simulate import MAX_STEPS
 from .spec import plain
 
@@ -63,30 +62,20 @@ def group_key(sc: Scenario) -> tuple:
     grid = (rbf if isinstance(rbf, RBFDesign) else RBFDesign()).grid.value
     return (
         sc.robot.urdf.value,
-        _locks(sc),
+        lock_pairs(sc),
         sc.controller_name.value,
         None if sc.variant is None else sc.variant.value,
         grid,
     )
 
 
-def _locks(sc) -> tuple:
-    """The scenario's robot.lock as ((joint, position [rad]), ...): another lock is another arm."""
-    return tuple((k, float(p.value)) for k, p in sc.robot.lock)
-
-
 _bases: dict = {}
 
 
 def _base_key(sc) -> tuple:
-    """What the robot of :func:`_base` depends on: the URDF (its path and the digest of its bytes: an
-    edited file is another key), the locked joints, the recorded SHA-256 and gravity."""
-    from .loading import file_digest
-    from .model import bundled_urdf
-
-    urdf = sc.robot.urdf.value
-    digest = file_digest(bundled_urdf() if urdf == BUNDLED else Path(urdf))
-    return (urdf, digest, _locks(sc), sc.robot.sha256, float(sc.plant.gravity))
+    """What the robot of :func:`_base` depends on: the arm (toolkit.loading.robot_identity), the
+    recorded SHA-256 and gravity."""
+    return (*robot_identity(sc), sc.robot.sha256, float(sc.plant.gravity))
 
 
 def _base(sc: Scenario):
@@ -227,10 +216,6 @@ class Plan:
     law: str
     variant: str | None
     params: dict
-
-    @property
-    def runs(self) -> int:
-        return int(np.asarray(self.params["period"]).shape[0])
 
 
 def plan(scenarios: list[Scenario], *, fitted: bool = False) -> Plan:
