@@ -421,6 +421,64 @@ def test_the_first_use_of_a_law_says_it_compiles(tmp_path):
     assert len(list(tmp_path.glob("loop_pd_cf2_*.py"))) == 1, "one generated module, for the one law used"
 
 
+_HALVES_REPORT = """
+import json, sys
+from toolkit.batch import batch_structure, compile as cp, simulate_batch
+from toolkit.robots import repeated_chain_urdf
+from toolkit import load_model
+cp.compile_first(int(sys.argv[1]))
+if sys.argv[2] == "loop":
+    simulate_batch(batch_structure(), {"duration": 0.01}, "known_model", threads=1)
+    path = sys.argv[3] + "/c3.urdf"
+    open(path, "w").write(repeated_chain_urdf(3))
+    chain = batch_structure(load_model(path, geometry=False, chain=True))
+    simulate_batch(chain, {"duration": 0.01}, "known_model", threads=1)
+else:  # only what loop_module compiles before the loop: the half asked for
+    from toolkit.controllers import LAWS
+    cp.loop_module(LAWS["known_model"], "cf", 2)
+out = {}
+for plant, n in (("cf", 2), ("chain", 3)):
+    with cp._LOCK:
+        halves = cp._halves(plant, n)
+    for h, half in enumerate(halves):
+        for fn, sig in half:
+            name = f"{plant}{n}:{fn.py_func.__module__.rsplit('.', 1)[-1]}.{fn.py_func.__name__}"
+            out[name] = {"half": h, "declared": str(tuple(sig)), "compiled": [str(tuple(s)) for s in fn.signatures],
+                         "hits": sum(fn._cache_hits.values()), "misses": sum(fn._cache_misses.values())}
+print(json.dumps(out))
+"""
+
+
+def test_two_processes_share_the_first_compile_of_a_loop(tmp_path):
+    """compile_first: a process that compiles the second half of an uncached loop's callees leaves
+    them in numba's cache, and a later process compiling the loop (first half first) loads them
+    instead of compiling them again. Both halves' declared argument types are the ones the loop
+    calls them with (each callee has that one signature after the loop compiled), on the closed
+    form and on the compiled chain (fresh kernel folder and numba cache; the computed-torque law,
+    whose loop calls every callee, the inverse model too)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "SCORBOT_KERNEL_DIR": str(tmp_path / "k"), "NUMBA_CACHE_DIR": str(tmp_path / "n")}
+    run = [sys.executable, "-c", _HALVES_REPORT]
+    first = subprocess.run([*run, "1", "half"], capture_output=True, text=True, env=env, timeout=600)
+    assert first.returncode == 0, first.stderr
+    second = subprocess.run([*run, "0", "loop", str(tmp_path)], capture_output=True, text=True, env=env, timeout=600)
+    assert second.returncode == 0, second.stderr
+    rep = json.loads(second.stdout.strip().splitlines()[-1])
+    for name, r in rep.items():
+        assert r["compiled"] == [r["declared"]], f"{name}: called with {r['compiled']}, declared {r['declared']}"
+    shared = [k for k, r in rep.items() if k.startswith("cf2:") and r["half"] == 1]
+    assert "cf2:metric_defs.acc_step" in shared, f"the closed form's second half: {shared}"
+    for name in shared:
+        r = rep[name]
+        assert (r["hits"], r["misses"]) == (1, 0), f"{name}: {r['hits']} cache loads, {r['misses']} compiles"
+    step = next(r for k, r in rep.items() if k.startswith("cf2:") and k.endswith(".plant_step"))
+    assert step["misses"] == 1, f"the first half compiles where it is asked for first: {step}"
+
+
 def test_traces_of_refused_and_stopped_runs_are_the_same_on_both_engines(st):
     """A run refused at its start (|e(0)| >= rho(0)) traces its one sample (state and reference
     at t = 0) on both engines, and t is NaN past each run's last sample (not its planned one):

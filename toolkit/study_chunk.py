@@ -20,13 +20,18 @@ __all__ = ["run_chunk", "row_columns", "run_row", "robustness", "XI_METRIC"]
 XI_METRIC = "max_abs_xi"
 
 
-def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1, files=None, spec=None):
+def run_chunk(
+    spec_text: str, indices: list[int], engine: str = "auto", threads: int | None = 1, files=None, spec=None,
+    first: int | None = None,
+):  # fmt: skip
     """Rows (one per run) of the runs ``indices`` of the study: its axis values, whether it left the
     funnel or failed (an error: the run could not be made, with the reason), stop time and reason,
     and the run's metrics per joint, from the batch engine. Pure: the same indices give the same
     rows. threads: numba threads (1 inside a Dask worker). files: {path: sha256} of the files the
     runs read (the study's identity): a file that changed since the study started stops the chunk.
-    spec: the StudySpec of ``spec_text`` when the caller has it (the in-process path).
+    spec: the StudySpec of ``spec_text`` when the caller has it (the in-process path). first: the
+    half of an uncached run loop's callees to compile first (toolkit.batch.compile.compile_first:
+    the chunk's index modulo 2 on Dask, so that two workers share the first compile).
 
     A run's batch parameters come from its grid point's scenario, made once per grid point, with
     the run's random values set as the scenario would set them (:class:`toolkit.study_engine.RowMaker`:
@@ -39,6 +44,9 @@ def run_chunk(spec_text: str, indices: list[int], engine: str = "auto", threads:
             now = file_sha256(path)
             if now != sha:
                 raise ToolkitError(f"{path} changed while the study ran (sha256 {sha[:12]}... -> {str(now)[:12]}...)")
+    from .batch.compile import compile_first
+
+    compile_first(first)
     st = spec if spec is not None else StudySpec.from_toml(spec_text, check=False)
     rows, batches = {}, {}
     for k, vals, (maker, row, error) in _batch_rows(st, indices):

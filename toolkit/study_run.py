@@ -283,9 +283,9 @@ def _run_on_dask(st, store, todo, ident, scheduler, workers, progress, state) ->
             progress(store.totals.done, st.total)
         prefix = f"{st.name[:40]}-{ident['id'][:16]}-{secrets.token_hex(4)}"
         futs = {
-            client.submit(run_chunk, st.text, list(chunks[c]), files=ident["files"], key=f"{prefix}-chunk-{c}",
-                          pure=False, retries=3): c
-            for c in todo
+            client.submit(run_chunk, st.text, list(chunks[c]), files=ident["files"], first=i % 2,
+                          key=f"{prefix}-chunk-{c}", pure=False, retries=3): c
+            for i, c in enumerate(todo)
         }  # fmt: skip
         for fut in as_completed(futs):
             c = futs[fut]

@@ -10,7 +10,9 @@ q'' = M^-1 (tau - C v - G) [rad/s^2] at q + off (the RK4 stages' positions as of
 prepared q; here by angle addition, cheaper than libm); ``gravity(pm, ws, q, out)`` G(q) [N m];
 ``inverse(pm, ws, q, v, acc, out)`` M acc + C v + G [N m] (RNEA). pm: the plant's row of
 constants (:func:`cf_derive`): a, b [kg m^2], m2 [kg], A, B [m^2], s2, first moments [kg m],
-gravity in the plane [m/s^2]. Not cached on its own: compiled into each run loop.
+gravity in the plane [m/s^2]. Every function here calls only this file's, so numba's cache (keyed by
+this file's stamp) is safe for those the run loop calls by name (workspace, gravity, inverse): a
+Dask worker loads what another compiled (toolkit.batch.compile.compile_first).
 """
 
 from __future__ import annotations
@@ -92,7 +94,7 @@ def scratch_length(n: int) -> int:
     return 4
 
 
-@njit(cache=False)
+@njit(cache=True)
 def workspace(pm):
     """The solve's scratch: cos q0, sin q0, cos q1, sin q1 of the prepared q."""
     return np.zeros(4)
@@ -120,13 +122,13 @@ def accel(x, ipm, iws, iq, ioff, iv, itau, iout):
     x[iout], x[iout + 1] = (M22 * r0 - M12 * r1) / det, (M11 * r1 - M12 * r0) / det
 
 
-@njit(cache=False)
+@njit(cache=True)
 def gravity(pm, ws, q, out):
     """G(q) [N m] = dV/dq into out."""
     out[0], out[1] = _nle_sc(pm, math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1]), 0.0, 0.0)
 
 
-@njit(cache=False)
+@njit(cache=True)
 def inverse(pm, ws, q, v, a, out):
     """Inverse dynamics M a + C v + G [N m] (what RNEA computes) into out."""
     c0, s0, c1, s1 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])

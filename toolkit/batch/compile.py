@@ -12,7 +12,10 @@ the same way once per plant and joint count, ``step_<plant><n>_<hash>.py``, and 
 every law's loop links that one compile (a second law's first compile takes about half the time
 of the first's).
 The modules live in one folder (:func:`kernel_dir`), shared by every process of the machine
-(Dask workers load what the client compiled). Only the pair a run needs is compiled.
+(Dask workers load what the client compiled). Only the pair a run needs is compiled. Two processes
+that start the same uncached loop at once (a study's first two tasks on two Dask workers) split
+the loop's callees between them (:func:`compile_first`): each compiles one half into numba's cache
+first and loads the other's when the loop reaches it.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import threading
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["loop_module", "kernel_dir", "catching_signals", "PLANTS"]
+__all__ = ["loop_module", "kernel_dir", "catching_signals", "compile_first", "PLANTS"]
 
 _HERE = Path(__file__).resolve().parent
 _PKG = _HERE.parent
@@ -51,6 +54,8 @@ _SHARED = (
 )
 _LOADED: dict[tuple, object] = {}
 _LOCK = threading.Lock()
+_STAMP = 946684800  # the generated modules' mtime [s since the epoch: 2000-01-01]
+_FIRST: list[int | None] = [None]  # the half of a loop's callees this process compiles first (compile_first)
 
 
 def kernel_dir() -> Path:
@@ -136,6 +141,10 @@ def _import_generated(name: str, text: str, prefix: str):
     if not path.exists() or path.read_text() != text:
         tmp = folder / f".{name}.{os.getpid()}.tmp"
         tmp.write_text(text)
+        # numba keys a cache entry by its source's (mtime, size): one fixed mtime for a name whose
+        # text is fixed by its hash, so that processes writing it at once (Dask workers) agree on
+        # the stamp and load each other's compiles instead of discarding them as stale
+        os.utime(tmp, (_STAMP, _STAMP))
         os.replace(tmp, path)
         _prune(folder, prefix, name)
     spec = importlib.util.spec_from_file_location(f"toolkit_kernels.{name}", path)
@@ -166,11 +175,51 @@ def loop_module(law, plant: str = "cf", n: int = 2):
         digest = _source_hash(law_file, plant)
         name = f"loop_{law.name}_{plant}{int(n)}_{digest}"
         mod = _import_generated(name, _text(law, plant, n), f"loop_{law.name}_{plant}{int(n)}_")
-        if not _is_cached(mod.run_one) and _tell():
-            where = {"cf": "the closed form", "chain": "the serial-chain plant"}.get(plant, "Pinocchio's ABA")
-            print(f"compiling {what} on {where} (first use)...", file=sys.stderr, flush=True)
+        if not _is_cached(mod.run_rows):
+            if _tell():
+                where = {"cf": "the closed form", "chain": "the serial-chain plant"}.get(plant, "Pinocchio's ABA")
+                print(f"compiling {what} on {where} (first use)...", file=sys.stderr, flush=True)
+            if _FIRST[0] is not None:
+                for fn, sig in _halves(plant, n)[_FIRST[0] % 2]:
+                    fn.compile(sig)
         _LOADED[key] = mod
         return mod
+
+
+def compile_first(half: int | None) -> None:
+    """Which half of an uncached run loop's callees this process compiles first (0 or 1; None: the
+    loop compiles them as it meets them). Two processes that start the same uncached loop at once
+    (the first tasks of a study on two Dask workers) then each compile one half into numba's cache
+    and load the other's when the loop reaches it, instead of both compiling everything (about 2 s
+    less each, BSMC on the closed form). Correct whatever the timing: a half not yet in the cache is
+    compiled where it is needed, as without this."""
+    _FIRST[0] = None if half is None else int(half)
+
+
+def _halves(plant: str, n: int):
+    """The run loop's callees that compile on their own, as two lists of (dispatcher, argument
+    types the loop calls it with, toolkit/batch/_loop.py) of about equal compile time (1.8 s each,
+    fresh, BSMC on the closed form): the plant's step; its scratch, the metrics, the reference and
+    funnel, the plant's inverse model. Called under _LOCK."""
+    import importlib
+
+    from numba import types as t
+
+    from .. import metric_defs as m
+    from .. import physics
+
+    a1, a2, i8, f8, b1 = t.float64[::1], t.float64[:, ::1], t.int64, t.float64, t.boolean
+    step = _step_module(plant, n)
+    pl = importlib.import_module(f"toolkit.batch.{PLANTS[plant]}")
+    return (
+        [(step.plant_step, (a1, b1, f8, i8, i8, f8, f8))],
+        [
+            (step.plant_scratch, (a1, a2)), (m.acc_new, (i8, i8)), (m.acc_sample, (a1, i8, i8, f8, f8, f8, a1, a1)),
+            (m.acc_step, (a1, i8, i8, i8, b1, a1, f8)), (m.acc_finish, (a1, i8, i8, i8, a1)),
+            (physics.funnel, (f8,) * 4), (physics.sine, (f8,) * 4),
+            (pl.workspace, (a1,)), (pl.gravity, (a1,) * 4), (pl.inverse, (a1,) * 6),
+        ],
+    )  # fmt: skip
 
 
 def _prune(folder: Path, prefix: str, keep: str) -> None:
