@@ -38,6 +38,8 @@ bench: $(STAMP)
 	$(PY) analyses/bench_coupling.py
 	$(PY) analyses/bench_replay.py
 	$(PY) analyses/bench_study.py
+	$(PY) analyses/bench_study.py --study
+	$(PY) analyses/bench_study.py --first-dask
 	$(PY) analyses/bench_dask.py
 	$(PY) analyses/bench_chain_engine.py
 

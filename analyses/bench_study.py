@@ -31,11 +31,18 @@ compile of the one law a run needs, on a fresh kernel folder, in a fresh process
    chunks' saves), of the process (imports, the spec's checks and the store) and of the batch,
    their differences, the load average, and whether the store's rows hold the batch's numbers.
    Also once on a local Dask cluster (``--workers 2``).
+5. ``--first-dask`` (alone): the first study of :data:`STUDY_SPEC` on a fresh local Dask cluster of
+   ``--threads`` workers with nothing compiled: ``scorbot study run --workers`` in a fresh process
+   with an empty kernel folder and numba cache (``SCORBOT_KERNEL_DIR``, ``NUMBA_CACHE_DIR``),
+   ``--repeat`` times (medians of the study's own wall time and of the process's), then once on
+   the caches the last one left, and whether its rows equal an in-process study's.
 
     python analyses/bench_study.py [--runs N] [--threads T] [--repeat R] [--ref-runs M] [--with-1e5] [--out DIR]
     python analyses/bench_study.py --study [--threads T] [--repeat R] [--out DIR]
+    python analyses/bench_study.py --first-dask [--threads T] [--repeat R] [--out DIR]
 
-Writes ``results/bench/study.json`` (``study_path.json`` with ``--study``). The machine is shared:
+Writes ``results/bench/study.json`` (``study_path.json`` with ``--study``, ``first_dask.json``
+with ``--first-dask``). The machine is shared:
 quote medians and ratios of one run.
 """
 
@@ -44,6 +51,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import platform
 import resource
 import statistics
 import subprocess
@@ -367,6 +375,46 @@ def study_path(runs=1000, threads=2, repeat=3, dask=True) -> dict:
     return out
 
 
+def first_dask(runs=1000, workers=2, repeat=3) -> dict:
+    """Item 5 of the module docstring: the first study on a fresh local cluster, nothing compiled."""
+    import shutil
+    import tempfile
+
+    from toolkit.store import read_store
+
+    text = STUDY_SPEC.format(runs=runs)
+    tmp = Path(tempfile.mkdtemp(prefix="bench_first_dask_"))
+    spec = tmp / "spec.toml"
+    spec.write_text(text)
+    cmd = [sys.executable, "-m", "toolkit.cli", "study", "run", str(spec), "--json"]
+    out: dict = {"machine": {"cpus": os.cpu_count(), "platform": platform.platform()}, "spec": text,
+                 "workers": workers, "repeat": repeat, "trials": []}  # fmt: skip
+
+    def study(i, caches, *extra):
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "SCORBOT_KERNEL_DIR": str(tmp / f"k{caches}"),
+               "NUMBA_CACHE_DIR": str(tmp / f"n{caches}")}  # fmt: skip
+        load = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        p = subprocess.run([*cmd, "--out", str(tmp / f"st{i}"), *extra], env=env, capture_output=True, text=True)
+        proc = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise RuntimeError(f"scorbot study run failed: {p.stderr.strip()}")
+        j = json.loads(p.stdout)
+        return {"load_average_1min_before": load, "study_wall_s": j["wall_time"], "process_wall_s": proc,
+                "scheduler": j["scheduler"], "runs_done": j["runs_done"]}  # fmt: skip
+
+    try:
+        for i in range(repeat):
+            out["trials"].append(study(i, i, "--workers", str(workers)))
+        out["cached"] = study("cached", repeat - 1, "--workers", str(workers))
+        study("here", repeat - 1)
+        out["same_rows_as_in_process"] = read_store(tmp / f"st{repeat - 1}")[2].equals(read_store(tmp / "sthere")[2])
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    out["median"] = {k: statistics.median(t[k] for t in out["trials"]) for k in ("study_wall_s", "process_wall_s")}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000)
@@ -380,8 +428,24 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "results" / "bench"))
     ap.add_argument("--study", action="store_true", help="only item 4: scorbot study run against simulate_batch")
     ap.add_argument("--no-dask", action="store_true", help="with --study: skip the local Dask cluster's run")
+    ap.add_argument("--first-dask", action="store_true", help="only item 5: the first study on a fresh cluster")
     ap.add_argument("--_scale-child", type=int, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.first_dask:
+        out = first_dask(a.runs, a.threads, a.repeat)
+        path = write_json(Path(a.out) / "first_dask.json", out)
+        for t in out["trials"]:
+            print(f"  load {t['load_average_1min_before']:.1f}: study {t['study_wall_s']:.2f} s, "
+                  f"process {t['process_wall_s']:.2f} s")  # fmt: skip
+        m, c = out["median"], out["cached"]
+        print(
+            f"first study of {a.runs} BSMC runs x 10 s on a fresh {a.threads}-worker "
+            f"local cluster, nothing compiled, median of {a.repeat}: study {m['study_wall_s']:.2f} s, process "
+            f"{m['process_wall_s']:.2f} s; cached: study {c['study_wall_s']:.2f} s, "
+            f"process {c['process_wall_s']:.2f} s; same rows as in-process: {out['same_rows_as_in_process']}"
+        )
+        print(f"wrote {path}")
+        return 0
     if a.study:
         out = study_path(a.runs, a.threads, a.repeat, not a.no_dask)
         path = write_json(Path(a.out) / "study_path.json", out)
