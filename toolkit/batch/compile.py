@@ -143,8 +143,12 @@ def _import_generated(name: str, text: str, prefix: str):
         tmp.write_text(text)
         # numba keys a cache entry by its source's (mtime, size): one fixed mtime for a name whose
         # text is fixed by its hash, so that processes writing it at once (Dask workers) agree on
-        # the stamp and load each other's compiles instead of discarding them as stale
-        os.utime(tmp, (_STAMP, _STAMP))
+        # the stamp and load each other's compiles instead of discarding them as stale (where the
+        # file system refuses the time, each process keeps its own compile, as before)
+        try:
+            os.utime(tmp, (_STAMP, _STAMP))
+        except OSError:
+            pass
         os.replace(tmp, path)
         _prune(folder, prefix, name)
     spec = importlib.util.spec_from_file_location(f"toolkit_kernels.{name}", path)
