@@ -31,7 +31,8 @@ def run_chunk(
     runs read (the study's identity): a file that changed since the study started stops the chunk.
     spec: the StudySpec of ``spec_text`` when the caller has it (the in-process path). first: the
     half of an uncached run loop's callees to compile first (toolkit.batch.compile.compile_first:
-    the chunk's index modulo 2 on Dask, so that two workers share the first compile).
+    on Dask the task's place in the submission order modulo 2, so that the first two tasks, on two
+    workers, share the first compile; None in-process).
 
     A run's batch parameters come from its grid point's scenario, made once per grid point, with
     the run's random values set as the scenario would set them (:class:`toolkit.study_engine.RowMaker`:
