@@ -59,7 +59,7 @@ def default_record_path(name: str, folder: Path = Path("results") / "runs") -> t
 def scenario_from_args(args):
     """The scenario of ``scorbot scenario|simulate``: --scenario FILE (else the paper's, with
     --controller and --urdf), then the shorthand options, then every --set KEY=VALUE in order."""
-    from .scenario import Scenario, paper_scenario
+    from .scenario import Scenario, is_element_key, paper_scenario
 
     if args.scenario:
         path = Path(args.scenario)
@@ -115,7 +115,7 @@ def scenario_from_args(args):
     fitted = False
     for k, v in sets:
         if k != "controller.name":
-            if k.endswith("]") and not fitted:  # KEY[i]: joint i, once the scenario has the arm's n joints
+            if is_element_key(k) and not fitted:  # KEY[i]: joint i, once the scenario has the arm's n joints
                 from .loading import fit_to_robot, load_robot
 
                 sc, fitted = fit_to_robot(sc, load_robot(sc)), True

@@ -36,12 +36,18 @@ from .inputs import expect_object, expect_str, load_json, parse_set_value
 from .params import Param
 from .spec import joint, leaf
 
-__all__ = ["Scenario", "SCENARIO_SCHEMA", "paper_scenario", "keys_markdown"]
+__all__ = ["Scenario", "SCENARIO_SCHEMA", "paper_scenario", "keys_markdown", "is_element_key"]
 
 SCENARIO_SCHEMA = 1
 BUNDLED = "bundled"
 _ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")  # KEY[i]: joint i of a per-joint key
 _S4 = "paper: Section 4"
+
+
+def is_element_key(key: str) -> bool:
+    """Whether ``key`` is KEY[i]: joint i (1-based) of a per-joint key, set once the scenario has
+    its arm's joint count."""
+    return isinstance(key, str) and _ELEMENT.match(key) is not None
 
 
 @dataclass(frozen=True)

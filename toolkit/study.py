@@ -48,6 +48,7 @@ import numpy as np
 
 from .errors import InputError, ToolkitError
 from .inputs import load_toml
+from .scenario import is_element_key
 
 __all__ = ["StudySpec", "EXAMPLE_SPEC", "MAX_RUNS"]  # and, through the module's __getattr__: run_chunk,
 
@@ -322,7 +323,7 @@ class StudySpec:
         base = dict(self.base)
         name = base.pop("controller.name", "bsmc")
         sc = paper_scenario(name, urdf=base.pop("robot.urdf", None))
-        return sc.with_changes([(k, v) for k, v in base.items() if not _is_element(k)])
+        return sc.with_changes([(k, v) for k, v in base.items() if not is_element_key(k)])
 
     def _fitted_base(self):
         """The base fitted to its arm (loads the robot), with the base's KEY[i] values set."""
@@ -368,7 +369,7 @@ class StudySpec:
             base = dict(self.base)
             base.pop("controller.name", None)
             sc = paper_scenario(axes.pop("controller.name"), urdf=base.pop("robot.urdf", None))
-            sc = _fitted(sc.with_changes([kv for kv in base.items() if not _is_element(kv[0])]), base)
+            sc = _fitted(sc.with_changes([kv for kv in base.items() if not is_element_key(kv[0])]), base)
         else:
             sc = self._fitted_base()
         for k, v in axes.items():
@@ -380,11 +381,6 @@ _BASES: dict = {}
 _KINDS: dict = {}
 
 
-def _is_element(key: str) -> bool:
-    """KEY[i]: joint i of a per-joint key (set once the scenario has the arm's joint count)."""
-    return key.endswith("]") and "[" in key
-
-
 def _fitted(sc, base: dict):
     """The scenario fitted to its arm (toolkit.loading.fit_to_robot: every per-joint value for its n
     joints), then the base's KEY[i] values set on it."""
@@ -392,7 +388,7 @@ def _fitted(sc, base: dict):
 
     sc = fit_to_robot(sc, load_robot(sc))
     for k, v in base.items():
-        if _is_element(k):
+        if is_element_key(k):
             sc = sc.set(k, v)
     return sc
 

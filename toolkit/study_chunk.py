@@ -165,7 +165,7 @@ def row_columns(st: StudySpec, joints: int | None = None) -> list[tuple[str, str
     joints: the arm's joint count n (columns NAME_1 ... NAME_n of each metric; None: the study's)."""
     from .study_engine import METRIC_NAMES
 
-    text_axes = {key for key, values in st.grid if any(isinstance(v, str) for v in values)}
+    text_axes = _text_axes(st)
     cols = [("run", "int64"), ("grid_point", "int64"), ("draw", "int64")]
     for key, v in st.axis_values(0).items():
         if isinstance(v, list):
