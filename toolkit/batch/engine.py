@@ -229,9 +229,8 @@ def resolve_params(structure: BatchStructure, params: dict, law, n: int | None =
     derives = set(law.derived(lobj, M0[0])) - set(params)  # what the rule fills in that the runs do not give
     given = [k for k in params if k in infos]
     objs: dict = {}
-    for i in range(
-        N if derives else 0
-    ):  # the law's derived defaults, from the controller's model and the run's own leaves
+    # the law's derived defaults, from the controller's model and the run's own leaves
+    for i in range(N) if derives else ():
         key = tuple(np.asarray(out[k][i]).tobytes() for k in given)
         if key not in objs:
             objs[key] = _run_params(lobj, infos, out, given, i) if given else lobj
